@@ -1,0 +1,25 @@
+//! The crate-wide error type.
+//!
+//! Each concern has its own `thiserror` enum ([`crate::model::ModelError`], ...); [`Error`]
+//! aggregates them so that callers can use `?` across modules. How a solve *ended* is never an
+//! error: solvers report a status enum.
+
+use thiserror::Error as ThisError;
+
+/// Any error of this crate.
+#[derive(Debug, ThisError)]
+pub enum Error {
+    /// Loading or building a robot model failed.
+    #[error(transparent)]
+    Model(#[from] crate::model::ModelError),
+    /// A vector or matrix argument has the wrong size.
+    #[error("wrong size for {what}: expected {expected}, got {got}")]
+    Dimension {
+        /// Which argument.
+        what: &'static str,
+        /// The size the callee expects.
+        expected: usize,
+        /// The size it was given.
+        got: usize,
+    },
+}

@@ -1,0 +1,28 @@
+//! # hybrid-trajopt
+//!
+//! Trajectory optimization for series-parallel hybrid robots: robots whose joints are driven
+//! through closed kinematic loops (linear actuators moving knees, elbows, wrists and torsos through
+//! four-bars and parallel platforms).
+//!
+//! Where to start:
+//! - [`model`]: load a robot ([`model::Model`]) from a URDF spanning tree plus a loop-closure
+//!   description, and create its workspace ([`model::Data`]).
+//! - [`algorithms`]: free functions on `(&Model, &mut Data, ...)`: forward kinematics, frame
+//!   Jacobians, RNEA and its analytical derivatives, CRBA.
+//! - [`spatial`]: the spatial algebra underneath (`Se3`, `Motion`, `Force`, `Inertia`).
+//! - [`nlp`], [`qp`], [`sqp`]: the sparse NLP interface, the QP backends and the SQP solver.
+//!
+//! Units are SI throughout (m, rad, s, kg, N, N m).
+
+#![warn(missing_docs)]
+
+pub mod algorithms;
+pub mod error;
+pub mod model;
+pub mod nlp;
+pub mod numdiff;
+pub mod qp;
+pub mod spatial;
+pub mod sqp;
+
+pub use error::Error;

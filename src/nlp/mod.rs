@@ -1,0 +1,1 @@
+//! Sparse nonlinear programs: the interface the SQP solver works on.

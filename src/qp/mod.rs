@@ -1,0 +1,1 @@
+//! Sparse QP backends behind one small trait.
