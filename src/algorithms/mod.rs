@@ -1,1 +1,23 @@
-//! Rigid-body algorithms.
+//! Rigid-body algorithms: free functions on `(&Model, &mut Data, ...)`.
+//!
+//! The entry point here is [`rnea`] (inverse dynamics); see also [`forward_kinematics`] and
+//! [`update_frame_placements`] for placements, [`compute_joint_jacobians`] + [`frame_jacobian`]
+//! for Jacobians, [`crba`] for the mass matrix and [`compute_rnea_derivatives`] for ∂τ/∂q and
+//! ∂τ/∂v. Every algorithm writes its results into [`crate::model::Data`] and allocates nothing.
+
+mod crba;
+mod jacobian;
+mod kinematics;
+mod rnea;
+mod rnea_derivatives;
+
+pub use crba::crba;
+pub use jacobian::{compute_joint_jacobians, frame_jacobian, ReferenceFrame};
+pub use kinematics::{
+    compute_joint_axes, forward_kinematics, frame_placement, joint_motion, motion_subspace,
+    update_frame_placements,
+};
+pub use rnea::{rnea, rnea_with_external_forces};
+pub use rnea_derivatives::{
+    compute_rnea_derivatives, compute_rnea_derivatives_with_external_forces,
+};
