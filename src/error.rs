@@ -12,6 +12,9 @@ pub enum Error {
     /// Loading or building a robot model failed.
     #[error(transparent)]
     Model(#[from] crate::model::ModelError),
+    /// Reading an input file or writing an output failed.
+    #[error(transparent)]
+    Io(#[from] crate::io::IoError),
     /// A vector or matrix argument has the wrong size.
     #[error("wrong size for {what}: expected {expected}, got {got}")]
     Dimension {

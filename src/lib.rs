@@ -18,6 +18,7 @@
 
 pub mod algorithms;
 pub mod error;
+pub mod io;
 pub mod model;
 pub mod nlp;
 pub mod numdiff;

@@ -177,8 +177,8 @@ impl Model {
                 self.submechanisms.push(sub);
             }
         }
-        for j in 0..self.nv() {
-            if !in_sub[j] {
+        for (j, &listed) in in_sub.iter().enumerate() {
+            if !listed {
                 self.submechanisms.push(Submechanism {
                     name: self.joints[j].name.clone(),
                     kind: "R".into(),

@@ -1,0 +1,36 @@
+//! File formats and reports: what the `sqp-solve` command line reads and prints.
+//!
+//! The entry point here is [`model_report`] (the JSON of `sqp-solve model`) and
+//! [`dynamics_report`] (the JSON of `sqp-solve dynamics`).
+
+mod reports;
+mod states;
+
+pub use reports::{
+    dynamics_report, model_report, ConstraintInfo, DynamicsCase, DynamicsReport, FrameOut,
+    ModelCounts, ModelReport, SubmechanismInfo,
+};
+pub use states::{StateCase, StatesFile};
+
+use thiserror::Error;
+
+/// Errors reading input files or producing reports.
+#[derive(Debug, Error)]
+pub enum IoError {
+    /// A file could not be read or written.
+    #[error("cannot access `{path}`: {reason}")]
+    File {
+        /// The file.
+        path: String,
+        /// The operating system's reason.
+        reason: String,
+    },
+    /// A file is malformed.
+    #[error("invalid file `{path}`: {reason}")]
+    Format {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        reason: String,
+    },
+}
