@@ -41,8 +41,10 @@ impl ModelArgs {
             let Some((name, value)) = item.split_once('=') else {
                 bail!("--lock expects NAME=VALUE, got `{item}`");
             };
-            let value: f64 =
-                value.trim().parse().with_context(|| format!("--lock {name}: bad value `{value}`"))?;
+            let value: f64 = value
+                .trim()
+                .parse()
+                .with_context(|| format!("--lock {name}: bad value `{value}`"))?;
             locked.insert(name.trim().to_string(), value);
         }
         let options = ModelOptions { locked, ..ModelOptions::default() };
@@ -70,8 +72,15 @@ enum Command {
     },
 }
 
-fn main() -> Result<()> {
+fn main() {
     let cli = Cli::parse();
+    if let Err(e) = run(cli) {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Model { model } => {
             let m = model.load()?;
