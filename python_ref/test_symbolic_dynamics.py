@@ -1,0 +1,233 @@
+"""Validate our CasADi (SX) dynamics (python_ref/hybrid) against Pinocchio: the entry point is `main`.
+
+For each model, at `--cases` seeded random states (q uniform in the URDF limits, [-pi, pi] if
+unbounded; v, a uniform in [-2, 2]) it compares, as max |ours - pinocchio| / max(1, max |pinocchio|):
+tau = RNEA(q, v, a) with gravity (evaluated through `rnea.map(N)`), the mass matrix, dtau/dq and
+dtau/dv (casadi.jacobian vs computeRNEADerivatives), tau with external wrenches on two frames, the
+world placement of every link frame, and for models with loops the residual phi(q) and its Jacobian,
+computed on the Pinocchio side from frame placements and frame Jacobians (pin_reference.py).
+Tolerance 1e-10. Then it assembles RH5v2 (python_ref/assembly.py) at every row of the actuator-length
+table of ../shared/models/rh5v2/NOTES.md and checks the lengths to 0.05 mm, and the assembled
+configurations with Pinocchio's loop residual.
+
+Run from anywhere: python python_ref/test_symbolic_dynamics.py [--shared PATH] [--cases N]
+Exits 1 on any failure and prints a table of the errors.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from assembly import assemble  # noqa: E402
+from hybrid import Dynamics, Payload, build_model, load_loops  # noqa: E402
+from pin_reference import PinReference  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+TOL = 1e-10
+ASSEMBLY_TOL_MM = 0.05
+
+# NOTES.md, "Actuator lengths": URDF origin offset of each prismatic actuator (m) and the table
+# (independent joint values -> actuator lengths in mm).
+ACTUATOR_OFFSET = {"ALElbowAct": 0.29542, "BodyActL": 0.23999, "BodyActR": 0.23999,
+                   "ALWristActL": 0.13346, "ALWristActR": 0.13346}
+NOTES_TABLE = [
+    ({"ALElbow": 0.0}, {"ALElbowAct": 295.42}),
+    ({"ALElbow": -1.0}, {"ALElbowAct": 244.28}),
+    ({"ALElbow": -1.8}, {"ALElbowAct": 178.00}),
+    ({"ALElbow": -1.8326}, {"ALElbowAct": 175.27}),
+    ({"BodyPitch": 0.5236}, {"BodyActL": 282.80, "BodyActR": 282.80}),
+    ({"BodyPitch": -0.349}, {"BodyActL": 208.19, "BodyActR": 208.19}),
+    ({"BodyRoll": 0.445}, {"BodyActL": 267.12, "BodyActR": 206.29}),
+    ({"ALWristPitch": 0.741}, {"ALWristActL": 113.18, "ALWristActR": 113.18}),
+    ({"ALWristYaw": 0.593}, {"ALWristActL": 118.16, "ALWristActR": 148.99}),
+]
+
+
+def rel_err(ours, ref) -> float:
+    ours, ref = np.asarray(ours, dtype=float), np.asarray(ref, dtype=float)
+    if ours.shape != ref.shape and ours.size == ref.size and min(ours.ndim, ref.ndim) <= 1:
+        ours, ref = ours.ravel(), ref.ravel()  # DM column vs numpy vector
+    if ours.shape != ref.shape:
+        raise ValueError(f"shape mismatch: ours {ours.shape}, reference {ref.shape}")
+    if ref.size == 0:
+        return 0.0
+    return float(np.max(np.abs(ours - ref)) / max(1.0, float(np.max(np.abs(ref)))))
+
+
+def sample(model, rng, n):
+    lo, hi = model.lower_limits(), model.upper_limits()
+    lo = np.where(np.isfinite(lo), lo, -np.pi)
+    hi = np.where(np.isfinite(hi), hi, np.pi)
+    return [(rng.uniform(lo, hi), rng.uniform(-2, 2, model.nq), rng.uniform(-2, 2, model.nq)) for _ in range(n)]
+
+
+def check_model(label, urdf, loops_path=None, file_path=None, locked=None, payloads=None,
+                wrench_frames=None, cases=10, seed=1):
+    """Returns (row of errors, build times, Dynamics)."""
+    t0 = time.perf_counter()
+    model = build_model(urdf, locked=locked,
+                        payloads=[Payload(f, m, o, i) for f, m, o, i in payloads or []])
+    loops = None if loops_path is None else load_loops(loops_path, file_path)
+    dyn = Dynamics(model, loops)
+    t_model = time.perf_counter() - t0
+    ref = PinReference(str(urdf), locked, payloads)
+    ref.bind(model.joint_names)
+    frames = list(model.frames)
+    if wrench_frames is None:
+        moving = [f for f in frames if model.frames[f].body >= 0]
+        wrench_frames = [moving[0], moving[-1]]
+    states = sample(model, np.random.default_rng(seed), cases)
+    err = {k: 0.0 for k in ("tau", "M", "dtau_dq", "dtau_dv", "fext", "frames", "phi", "J_phi")}
+
+    qs = np.stack([s[0] for s in states], axis=1)
+    vs = np.stack([s[1] for s in states], axis=1)
+    acc = np.stack([s[2] for s in states], axis=1)
+    taus = np.array(dyn.rnea.map(cases)(qs, vs, acc))
+    fk, deriv, mass = dyn.fk(frames), dyn.rnea_derivatives, dyn.mass_matrix
+    fext_fn = dyn.rnea_fext(wrench_frames)
+    rng = np.random.default_rng(seed + 1000)
+    for k, (q, v, a) in enumerate(states):
+        err["tau"] = max(err["tau"], rel_err(taus[:, k], ref.rnea(q, v, a)))
+        err["M"] = max(err["M"], rel_err(mass(q), ref.mass_matrix(q)))
+        _, dq, dv = deriv(q, v, a)
+        rq, rv = ref.rnea_derivatives(q, v, a)
+        err["dtau_dq"] = max(err["dtau_dq"], rel_err(dq, rq))
+        err["dtau_dv"] = max(err["dtau_dv"], rel_err(dv, rv))
+        w = rng.uniform(-10, 10, (6, len(wrench_frames)))
+        fref = ref.rnea(q, v, a, {f: w[:, i] for i, f in enumerate(wrench_frames)})
+        err["fext"] = max(err["fext"], rel_err(fext_fn(q, v, a, w), fref))
+        p, r = fk(q)
+        pp, rp = ref.frames(q, frames)
+        err["frames"] = max(err["frames"], rel_err(p, pp), rel_err(r, rp))
+        if loops is not None and loops.n_rows:
+            phi, jac = dyn.phi_jac(q)
+            rphi, rjac = ref.loop_residual(q, loops)
+            err["phi"] = max(err["phi"], rel_err(np.array(phi).ravel(), rphi))
+            err["J_phi"] = max(err["J_phi"], rel_err(jac, rjac))
+    if loops is None or not loops.n_rows:
+        err["phi"] = err["J_phi"] = None
+    elif not any(locked.values() if locked else []):
+        # the URDF is assembled at q = 0 (not so once a joint is locked at a non-zero value: r0 stays
+        # that of the original URDF, so e.g. locking ALElbowB11 at 0.1 opens the elbow loop)
+        err["phi(0)"] = float(np.max(np.abs(np.array(dyn.phi(np.zeros(model.nq))))))
+    times = {"model": t_model, **dyn.build_times}
+    return label, model, err, times, dyn, ref
+
+
+def check_assembly(dyn, ref, urdf_robot_joints):
+    """NOTES.md actuator-length table. Returns (rows, ok)."""
+    ok = True
+    rows = []
+    for name, off in ACTUATOR_OFFSET.items():
+        urdf_off = float(np.linalg.norm(urdf_robot_joints[name]))
+        if abs(urdf_off - off) > 1e-5:
+            ok = False
+            rows.append((f"offset {name}", f"URDF {urdf_off:.5f} m vs NOTES {off:.5f} m", "FAIL"))
+    for targets, lengths in NOTES_TABLE:
+        try:
+            res = assemble(dyn, targets)
+        except RuntimeError as exc:
+            rows.append((str(targets), str(exc), "FAIL"))
+            ok = False
+            continue
+        rphi, _ = ref.loop_residual(res.q, dyn.loops)
+        pin_res = float(np.max(np.abs(rphi)))
+        for act, want in lengths.items():
+            got = 1000.0 * (res.q[dyn.model.index(act)] + ACTUATOR_OFFSET[act])
+            good = abs(got - want) <= ASSEMBLY_TOL_MM and pin_res < 1e-9
+            ok &= good
+            rows.append((", ".join(f"{k}={v}" for k, v in targets.items()),
+                         f"{act} {got:8.3f} mm (NOTES {want:.2f}, diff {got - want:+.3f}; "
+                         f"pin |phi| {pin_res:.1e} m, {res.iterations} it)", "ok" if good else "FAIL"))
+    return rows, ok
+
+
+def own_models():
+    out = []
+    for urdf in sorted((ROOT / "models").glob("*.urdf")):
+        loops = urdf.with_name(urdf.stem + ".loops.toml")
+        out.append((f"models/{urdf.name}", urdf, loops if loops.exists() else None))
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description="CasADi dynamics vs Pinocchio")
+    ap.add_argument("--shared", default=str(ROOT.parent / "shared"), help="path of the shared/ folder")
+    ap.add_argument("--cases", type=int, default=10)
+    ap.add_argument("--seed", type=int, default=1)
+    args = ap.parse_args(argv)
+    rh5 = Path(args.shared) / "models" / "rh5v2"
+    sub = rh5 / "submechanisms"
+    yml = rh5 / "submechanisms.yml"
+    full_urdf = rh5 / "RH5v2.urdf"
+    from hybrid.urdf import parse_urdf
+    robot = parse_urdf(full_urdf)
+    head = {j.name: 0.0 for j in robot.joints if j.name.startswith("Head") and j.type != "fixed"}
+    payloads = [("GLBase_Link", 7.5, [0.0, 0.0, 0.10], None), ("GRBase_Link", 7.5, [0.0, 0.0, 0.10], None)]
+    specs = [
+        dict(label="RH5v2 full", urdf=full_urdf, loops_path=yml, wrench_frames=["GLBase_Link", "GRBase_Link"]),
+        dict(label="RH5v2 head locked + 2x7.5 kg", urdf=full_urdf, loops_path=yml, locked=head, payloads=payloads,
+             wrench_frames=["GLBase_Link", "GRBase_Link"]),
+        dict(label="RH5v2 locked non-zero", urdf=full_urdf, loops_path=yml,
+             locked={"HeadYaw": 0.4, "ALWristRoll": -0.7, "BodyYaw": 0.3, "ALElbowB11": 0.1},
+             payloads=[("ALWristFT_Link", 1.3, [0.01, -0.02, 0.05], np.diag([0.002, 0.003, 0.004]))]),
+    ]
+    for name in ("ALElbow", "ARElbow", "Body", "left_wrist_mechanism", "right_wrist_mechanism", "Head"):
+        specs.append(dict(label=f"submechanisms/{name}.urdf", urdf=sub / f"{name}.urdf", loops_path=yml,
+                          file_path=f"{name}.urdf"))
+    specs.append(dict(label="submechanisms_reduced.urdf", urdf=sub / "submechanisms_reduced.urdf",
+                      loops_path=sub / "submechanisms_reduced.yml"))
+    own = own_models()
+    for label, urdf, loops in own:
+        specs.append(dict(label=label, urdf=urdf, loops_path=loops))
+
+    t_start = time.perf_counter()
+    cols = ["tau", "M", "dtau_dq", "dtau_dv", "fext", "frames", "phi", "J_phi", "phi(0)"]
+    print(f"relative errors vs Pinocchio {__import__('pinocchio').__version__}, {args.cases} random states, "
+          f"tol {TOL:g}")
+    print(f"{'model':34s} {'nq':>3s} {'rows':>4s} " + " ".join(f"{c:>8s}" for c in cols) + "  build[s]")
+    failed = []
+    full = None
+    for spec in specs:
+        label, model, err, times, dyn, ref = check_model(cases=args.cases, seed=args.seed, **spec)
+        if spec["label"] == "RH5v2 full":
+            full = (dyn, ref)
+        cells = []
+        for c in cols:
+            e = err.get(c)
+            cells.append(f"{'-':>8s}" if e is None else f"{e:8.1e}")
+            if e is not None and not e <= TOL:
+                failed.append(f"{label}: {c} error {e:.3e} > {TOL:g}")
+        nrows = dyn.loops.n_rows if dyn.loops else 0
+        build = sum(v for k, v in times.items())
+        print(f"{label:34s} {model.nq:3d} {nrows:4d} " + " ".join(cells) + f"  {build:6.2f}")
+    if not own:
+        print("models/: no own models (models/*.urdf) in this checkout -- not checked")
+    dyn, ref = full
+    print("\nRH5v2 graph build times [s]: " + ", ".join(f"{k} {v:.3f}" for k, v in dyn.build_times.items()))
+    print(f"RH5v2 SX instructions: rnea {dyn.rnea.n_instructions()}, phi_jac {dyn.phi_jac.n_instructions()}, "
+          f"mass_matrix {dyn.mass_matrix.n_instructions()}")
+
+    print("\nassembly (python_ref/assembly.py) vs NOTES.md actuator-length table, tol 0.05 mm:")
+    rows, ok = check_assembly(dyn, ref, {j.name: j.xyz for j in robot.joints})
+    for targets, text, status in rows:
+        print(f"  {status:4s} {targets:22s} {text}")
+    if not ok:
+        failed.append("assembly table")
+    print(f"\ntotal time {time.perf_counter() - t_start:.1f} s")
+    if failed:
+        print("FAILED:\n  " + "\n  ".join(failed))
+        return 1
+    print("all checks passed")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
