@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -149,6 +150,88 @@ def check_assembly(dyn, ref, urdf_robot_joints):
     return rows, ok
 
 
+# a project-native loop file on the RH5v2 torso, with point offsets, vector axes and a frame on the
+# fixed base, to exercise what submechanisms.yml does not use
+TORSO_TOML = """
+[[submechanism]]
+name = "torso"
+type = "2SPU+1U"
+joints = ["BodyPitch", "BodyRoll", "BodyBL1", "BodyBL2", "BodyActL", "BodyBR1", "BodyBR2", "BodyActR"]
+active = ["BodyActL", "BodyActR"]
+independent = ["BodyPitch", "BodyRoll"]
+[[submechanism.loop]]
+name = "left_rod"
+point_frame = "BodyActL_Link"
+point_offset = [0.01, -0.02, 0.03]
+reference_frame = "BodyRoll_Link"
+axes = ["x", [0.6, 0.8, 0.0], "z"]
+[[submechanism.loop]]
+name = "base_point"
+point_frame = "BodyRoot_Link"
+point_offset = [0.1, 0.0, -0.05]
+reference_frame = "BodyBR2_Link"
+axes = [[0.0, 0.0, -1.0], "y"]
+"""
+
+
+def synthetic_urdf(seed: int = 7) -> str:
+    """A seeded branching tree with what RH5v2 lacks: continuous joints, negative and non-coordinate
+    axes, prismatic joints off the z axis, chained fixed joints with rotations, a massive root."""
+    rng = np.random.default_rng(seed)
+
+    def vec(x):
+        return " ".join(repr(float(c)) for c in x)
+
+    def inertial():
+        a = rng.uniform(-0.1, 0.1, (3, 3))
+        i = a @ a.T + 0.01 * np.eye(3)
+        return (f'<inertial><origin xyz="{vec(rng.uniform(-0.1, 0.1, 3))}" rpy="{vec(rng.uniform(-3, 3, 3))}"/>'
+                f'<mass value="{float(rng.uniform(0.5, 3.0))!r}"/><inertia ixx="{float(i[0, 0])!r}" '
+                f'ixy="{float(i[0, 1])!r}" ixz="{float(i[0, 2])!r}" iyy="{float(i[1, 1])!r}" '
+                f'iyz="{float(i[1, 2])!r}" izz="{float(i[2, 2])!r}"/></inertial>')
+
+    unaligned = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
+    tree = [  # name, type, parent, child, axis
+        ("j1", "revolute", "base", "l1", [0.0, 0.0, -1.0]),
+        ("j2", "continuous", "l1", "l2", unaligned),
+        ("f1", "fixed", "l2", "l2f", None),
+        ("f2", "fixed", "l2f", "l2g", None),
+        ("j3", "prismatic", "l2g", "l3", unaligned[::-1]),
+        ("j4", "revolute", "l1", "l4", [0.0, -1.0, 0.0]),
+        ("j5", "prismatic", "l4", "l5", [-1.0, 0.0, 0.0]),
+        ("f3", "fixed", "base", "bf", None),
+        ("j6", "continuous", "bf", "l6", [1.0, 0.0, 0.0]),
+        ("j7", "revolute", "l6", "l7", [0.0, 1.0, 0.0]),
+    ]
+    links = ["base"] + [t[3] for t in tree]
+    out = ["<robot name='synthetic'>"] + [f'<link name="{n}">{inertial()}</link>' for n in links]
+    for name, jt, par, chi, axis in tree:
+        body = (f'<joint name="{name}" type="{jt}"><parent link="{par}"/><child link="{chi}"/>'
+                f'<origin xyz="{vec(rng.uniform(-0.3, 0.3, 3))}" rpy="{vec(rng.uniform(-3, 3, 3))}"/>')
+        if axis is not None:
+            body += f'<axis xyz="{vec(axis)}"/>'
+        if jt in ("revolute", "prismatic"):
+            body += '<limit lower="-1.2" upper="0.9" effort="10" velocity="2"/>'
+        out.append(body + "</joint>")
+    return "".join(out) + "</robot>"
+
+
+SYNTHETIC_TOML = """
+[[submechanism]]
+name = "closed"
+type = "synthetic"
+joints = ["j1", "j2", "j3", "j6", "j7"]
+active = ["j3"]
+independent = ["j1"]
+[[submechanism.loop]]
+name = "tip"
+point_frame = "l3"
+point_offset = [0.05, 0.02, -0.04]
+reference_frame = "l7"
+axes = ["x", "y", [0.0, 0.6, 0.8]]
+"""
+
+
 def own_models():
     out = []
     for urdf in sorted((ROOT / "models").glob("*.urdf")):
@@ -184,6 +267,17 @@ def main(argv=None) -> int:
                           file_path=f"{name}.urdf"))
     specs.append(dict(label="submechanisms_reduced.urdf", urdf=sub / "submechanisms_reduced.urdf",
                       loops_path=sub / "submechanisms_reduced.yml"))
+    tmpdir = tempfile.TemporaryDirectory(prefix="hybrid_loops_")
+    torso_toml = Path(tmpdir.name) / "torso.loops.toml"
+    torso_toml.write_text(TORSO_TOML)
+    specs.append(dict(label="Body.urdf + TOML loops w/ offsets", urdf=sub / "Body.urdf", loops_path=torso_toml))
+    syn_urdf = Path(tmpdir.name) / "synthetic.urdf"
+    syn_urdf.write_text(synthetic_urdf())
+    syn_toml = Path(tmpdir.name) / "synthetic.loops.toml"
+    syn_toml.write_text(SYNTHETIC_TOML)
+    specs.append(dict(label="synthetic tree (cont., unaligned)", urdf=syn_urdf, loops_path=syn_toml))
+    specs.append(dict(label="synthetic, j2 locked + payload", urdf=syn_urdf, loops_path=syn_toml,
+                      locked={"j2": 0.8}, payloads=[("l2g", 2.0, [0.1, 0.2, -0.1], np.diag([0.01, 0.02, 0.03]))]))
     own = own_models()
     for label, urdf, loops in own:
         specs.append(dict(label=label, urdf=urdf, loops_path=loops))
@@ -192,7 +286,7 @@ def main(argv=None) -> int:
     cols = ["tau", "M", "dtau_dq", "dtau_dv", "fext", "frames", "phi", "J_phi", "phi(0)"]
     print(f"relative errors vs Pinocchio {__import__('pinocchio').__version__}, {args.cases} random states, "
           f"tol {TOL:g}")
-    print(f"{'model':34s} {'nq':>3s} {'rows':>4s} " + " ".join(f"{c:>8s}" for c in cols) + "  build[s]")
+    print(f"{'model':40s} {'nq':>3s} {'rows':>4s} " + " ".join(f"{c:>8s}" for c in cols) + "  build[s]")
     failed = []
     full = None
     for spec in specs:
@@ -207,7 +301,7 @@ def main(argv=None) -> int:
                 failed.append(f"{label}: {c} error {e:.3e} > {TOL:g}")
         nrows = dyn.loops.n_rows if dyn.loops else 0
         build = sum(v for k, v in times.items())
-        print(f"{label:34s} {model.nq:3d} {nrows:4d} " + " ".join(cells) + f"  {build:6.2f}")
+        print(f"{label:40s} {model.nq:3d} {nrows:4d} " + " ".join(cells) + f"  {build:6.2f}")
     if not own:
         print("models/: no own models (models/*.urdf) in this checkout -- not checked")
     dyn, ref = full

@@ -126,7 +126,7 @@ def _unit(vec, where: str) -> np.ndarray:
         raise LoopFileError(f"{where}: axis must be 3 numbers, found {vec!r}") from exc
     n = float(np.linalg.norm(v))
     if not math.isfinite(n) or abs(n - 1.0) > 1e-6:
-        raise LoopFileError(f"{where}: axis {list(v)} is not a unit vector (norm {n})")
+        raise LoopFileError(f"{where}: axis {v.tolist()} is not a unit vector (norm {n})")
     return v / n
 
 
