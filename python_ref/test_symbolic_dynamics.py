@@ -10,7 +10,7 @@ Tolerance 1e-10. Then it assembles RH5v2 (python_ref/assembly.py) at every row o
 table of ../shared/models/rh5v2/NOTES.md and checks the lengths to 0.05 mm, and the assembled
 configurations with Pinocchio's loop residual.
 
-Run from anywhere: python python_ref/test_symbolic_dynamics.py [--shared PATH] [--cases N]
+Run from anywhere: python python_ref/test_symbolic_dynamics.py [--shared PATH] [--models DIR] [--cases N]
 Exits 1 on any failure and prints a table of the errors.
 """
 
@@ -27,7 +27,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from assembly import assemble  # noqa: E402
-from hybrid import Dynamics, Payload, build_model, load_loops  # noqa: E402
+from hybrid import Dynamics, Payload, build_model, load_loops, parse_urdf  # noqa: E402
 from pin_reference import PinReference  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -85,7 +85,10 @@ def check_model(label, urdf, loops_path=None, file_path=None, locked=None, paylo
         moving = [f for f in frames if model.frames[f].body >= 0]
         wrench_frames = [moving[0], moving[-1]]
     states = sample(model, np.random.default_rng(seed), cases)
-    err = {k: 0.0 for k in ("tau", "M", "dtau_dq", "dtau_dv", "fext", "frames", "phi", "J_phi")}
+    err = {k: 0.0 for k in ("tau", "M", "dtau_dq", "dtau_dv", "fext", "frames", "phi", "J_phi", "id_res")}
+    active = loops.active_joints(model) if loops is not None else model.joint_names
+    id_res = dyn.id_residual(active)
+    sel = dyn.selection(active)
 
     qs = np.stack([s[0] for s in states], axis=1)
     vs = np.stack([s[1] for s in states], axis=1)
@@ -112,6 +115,12 @@ def check_model(label, urdf, loops_path=None, file_path=None, locked=None, paylo
             rphi, rjac = ref.loop_residual(q, loops)
             err["phi"] = max(err["phi"], rel_err(np.array(phi).ravel(), rphi))
             err["J_phi"] = max(err["J_phi"], rel_err(jac, rjac))
+        else:
+            rjac = np.zeros((0, model.nq))
+        u = rng.uniform(-50, 50, len(active))
+        lam = rng.uniform(-500, 500, rjac.shape[0])
+        r_ref = ref.rnea(q, v, a) - sel.T @ u - rjac.T @ lam
+        err["id_res"] = max(err["id_res"], rel_err(id_res(q, v, a, u, lam), r_ref))
     if loops is None or not loops.n_rows:
         err["phi"] = err["J_phi"] = None
     elif not any(locked.values() if locked else []):
@@ -122,12 +131,12 @@ def check_model(label, urdf, loops_path=None, file_path=None, locked=None, paylo
     return label, model, err, times, dyn, ref
 
 
-def check_assembly(dyn, ref, urdf_robot_joints):
+def check_assembly(dyn, ref, origin_lengths):
     """NOTES.md actuator-length table. Returns (rows, ok)."""
     ok = True
     rows = []
     for name, off in ACTUATOR_OFFSET.items():
-        urdf_off = float(np.linalg.norm(urdf_robot_joints[name]))
+        urdf_off = origin_lengths[name]
         if abs(urdf_off - off) > 1e-5:
             ok = False
             rows.append((f"offset {name}", f"URDF {urdf_off:.5f} m vs NOTES {off:.5f} m", "FAIL"))
@@ -232,9 +241,9 @@ axes = ["x", "y", [0.0, 0.6, 0.8]]
 """
 
 
-def own_models():
+def own_models(folder: Path):
     out = []
-    for urdf in sorted((ROOT / "models").glob("*.urdf")):
+    for urdf in sorted(folder.glob("*.urdf")):
         loops = urdf.with_name(urdf.stem + ".loops.toml")
         out.append((f"models/{urdf.name}", urdf, loops if loops.exists() else None))
     return out
@@ -243,6 +252,7 @@ def own_models():
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description="CasADi dynamics vs Pinocchio")
     ap.add_argument("--shared", default=str(ROOT.parent / "shared"), help="path of the shared/ folder")
+    ap.add_argument("--models", default=str(ROOT / "models"), help="folder of the project's own models")
     ap.add_argument("--cases", type=int, default=10)
     ap.add_argument("--seed", type=int, default=1)
     args = ap.parse_args(argv)
@@ -250,7 +260,7 @@ def main(argv=None) -> int:
     sub = rh5 / "submechanisms"
     yml = rh5 / "submechanisms.yml"
     full_urdf = rh5 / "RH5v2.urdf"
-    from hybrid.urdf import parse_urdf
+
     robot = parse_urdf(full_urdf)
     head = {j.name: 0.0 for j in robot.joints if j.name.startswith("Head") and j.type != "fixed"}
     payloads = [("GLBase_Link", 7.5, [0.0, 0.0, 0.10], None), ("GRBase_Link", 7.5, [0.0, 0.0, 0.10], None)]
@@ -278,12 +288,12 @@ def main(argv=None) -> int:
     specs.append(dict(label="synthetic tree (cont., unaligned)", urdf=syn_urdf, loops_path=syn_toml))
     specs.append(dict(label="synthetic, j2 locked + payload", urdf=syn_urdf, loops_path=syn_toml,
                       locked={"j2": 0.8}, payloads=[("l2g", 2.0, [0.1, 0.2, -0.1], np.diag([0.01, 0.02, 0.03]))]))
-    own = own_models()
+    own = own_models(Path(args.models))
     for label, urdf, loops in own:
         specs.append(dict(label=label, urdf=urdf, loops_path=loops))
 
     t_start = time.perf_counter()
-    cols = ["tau", "M", "dtau_dq", "dtau_dv", "fext", "frames", "phi", "J_phi", "phi(0)"]
+    cols = ["tau", "M", "dtau_dq", "dtau_dv", "fext", "frames", "phi", "J_phi", "phi(0)", "id_res"]
     print(f"relative errors vs Pinocchio {__import__('pinocchio').__version__}, {args.cases} random states, "
           f"tol {TOL:g}")
     print(f"{'model':40s} {'nq':>3s} {'rows':>4s} " + " ".join(f"{c:>8s}" for c in cols) + "  build[s]")
@@ -303,14 +313,14 @@ def main(argv=None) -> int:
         build = sum(v for k, v in times.items())
         print(f"{label:40s} {model.nq:3d} {nrows:4d} " + " ".join(cells) + f"  {build:6.2f}")
     if not own:
-        print("models/: no own models (models/*.urdf) in this checkout -- not checked")
+        print(f"{args.models}: no own models (*.urdf) -- not checked")
     dyn, ref = full
     print("\nRH5v2 graph build times [s]: " + ", ".join(f"{k} {v:.3f}" for k, v in dyn.build_times.items()))
     print(f"RH5v2 SX instructions: rnea {dyn.rnea.n_instructions()}, phi_jac {dyn.phi_jac.n_instructions()}, "
           f"mass_matrix {dyn.mass_matrix.n_instructions()}")
 
     print("\nassembly (python_ref/assembly.py) vs NOTES.md actuator-length table, tol 0.05 mm:")
-    rows, ok = check_assembly(dyn, ref, {j.name: j.xyz for j in robot.joints})
+    rows, ok = check_assembly(dyn, ref, {j.name: j.origin_length for j in dyn.model.joints})
     for targets, text, status in rows:
         print(f"  {status:4s} {targets:22s} {text}")
     if not ok:

@@ -1,8 +1,23 @@
 """hybrid: our own CasADi (SX) rigid-body model of series-parallel hybrid robots.
 
-The entry point here is `load_robot` (URDF + optional loop file -> Model, LoopSet, Dynamics).
-Modules: `urdf` (URDF reader), `model` (tree model: fixed/locked joint merging, payloads),
-`loops` (submechanisms.yml / native TOML loop files), `symbolic` (SX kinematics, RNEA, loop residual).
+The entry point here is `load_robot` (URDF + optional loop file -> `Dynamics`, holding `.model`
+and `.loops`). Modules: `urdf` (URDF reader), `model` (tree model: fixed/locked joint merging,
+payloads), `loops` (submechanisms.yml / native TOML loop files), `symbolic` (SX kinematics, RNEA,
+loop residual). Validated against Pinocchio by python_ref/test_symbolic_dynamics.py.
+
+Typical use (an OCP transcription, N knots):
+
+    dyn = load_robot("../shared/models/rh5v2/RH5v2.urdf", "../shared/models/rh5v2/submechanisms.yml",
+                     locked={"HeadPitch": 0.0, ...}, payloads=[Payload("GLBase_Link", 7.5, (0, 0, 0.1))])
+    m = dyn.model                                  # m.nq, m.joint_names, m.lower_limits(), ...
+    act = dyn.loops.active_joints(m)               # actuated joints (u), model order
+    ind = dyn.loops.independent_joints(m)
+    r = dyn.id_residual(act).map(N)(Q, V, A, U, LAM)   # RNEA - S^T u - J^T lam, columns = knots
+    c = dyn.phi.map(N)(Q)                          # loop residuals (m), rows dyn.row_names
+    p, R = dyn.fk(["GLBase_Link"])(q)              # world placement of frames
+
+Joint vectors are in model order (depth-first, formats.md); use `m.vector(dict)` / `m.as_dict(x)`
+to go from and to joint names.
 """
 
 from __future__ import annotations

@@ -108,6 +108,13 @@ class Joint:
     upper: float
     velocity: float
     effort: float
+    urdf_xyz: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    @property
+    def origin_length(self) -> float:
+        """Length (m) of the joint's URDF <origin xyz>. For the RH5v2 linear actuators the actuator
+        length is q + origin_length (NOTES.md)."""
+        return float(np.linalg.norm(self.urdf_xyz))
 
     @property
     def kind(self) -> str:
@@ -259,7 +266,8 @@ def build_model(
         zero[uj.child] = (rz @ uj.rotation, rz @ uj.xyz + pz)
         if uj.type == "fixed" or uj.name in locked:
             if uj.name in locked:
-                jt = Joint(uj.name, uj.type, body, r0, p0, uj.axis, uj.lower, uj.upper, uj.velocity, uj.effort)
+                jt = Joint(uj.name, uj.type, body, r0, p0, uj.axis, uj.lower, uj.upper, uj.velocity, uj.effort,
+                           uj.xyz)
                 rm, pm = jt.motion(float(locked[uj.name]))
                 r_child, p_child = r0 @ rm, r0 @ pm + p0
             else:
@@ -267,7 +275,9 @@ def build_model(
             place[uj.child] = (body, r_child, p_child)
             add_inertia(body, _link_inertia(robot, uj.child).transformed(r_child, p_child))
             continue
-        joints.append(Joint(uj.name, uj.type, body, r0, p0, uj.axis, uj.lower, uj.upper, uj.velocity, uj.effort))
+        joints.append(
+            Joint(uj.name, uj.type, body, r0, p0, uj.axis, uj.lower, uj.upper, uj.velocity, uj.effort, uj.xyz)
+        )
         inertias.append(_link_inertia(robot, uj.child))
         place[uj.child] = (len(joints) - 1, np.eye(3), np.zeros(3))
 

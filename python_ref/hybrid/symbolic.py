@@ -10,6 +10,7 @@ numerically (DM / numpy), symbolically (SX or MX), or mapped (`f.map(N)`):
 - `fk(frames)`      (q) -> p (3 x K), R (3 x 3K)    world placement of frames: p[:, k], R[:, 3k:3k+3]
 - `phi`             (q) -> phi (n_rows)             loop residuals (m), rows named `row_names`
 - `phi_jac`         (q) -> phi, J (n_rows x nq)     residuals and their Jacobian (casadi.jacobian)
+- `id_residual(act)` (q, v, a, u, lam) -> r         RNEA(q, v, a) - S^T u - J^T lam, u on joints `act`
 
 Everything is in the world frame of the URDF root (fixed base) with gravity `gravity` (m/s^2,
 default [0, 0, -9.81]). The recursion works in body frames with 3x3 rotations and 3-vectors (no 4x4
@@ -304,6 +305,27 @@ class Dynamics:
                                ["q"], ["phi", "J"])
 
         return self._fn("phi_jac", build)
+
+    def id_residual(self, active: list[str]) -> ca.Function:
+        """Function id_residual(q, v, a, u, lam) -> r = RNEA(q, v, a) - S^T u - J(q)^T lam.
+
+        The inverse-dynamics form of the constrained dynamics used by the OCP transcription: u
+        (len(active)) are the efforts of the `active` joints (N m or N), lam (n_rows) the loop
+        multipliers (N, along the rows of phi), J = d phi / d q. J^T lam is formed by reverse mode.
+        """
+        active = list(active)
+
+        def build():
+            u = ca.SX.sym("u", len(active))
+            lam = ca.SX.sym("lam", self.loops.n_rows if self.loops else 0)
+            tau = self.rnea_expr(self.q, self.v, self.a)
+            r = tau - ca.mtimes(_dm(self.selection(active).T), u)
+            if lam.numel():
+                r = r - ca.jtimes(self.phi_expr(self.q), self.q, lam, True)
+            return ca.Function("id_residual", [self.q, self.v, self.a, u, lam], [r],
+                               ["q", "v", "a", "u", "lam"], ["r"])
+
+        return self._fn(("id_residual", tuple(active)), build)
 
     def selection(self, joints: list[str]) -> np.ndarray:
         """Matrix S (len(joints) x nq) with S[k, index(joints[k])] = 1, so tau = S^T u for inputs u."""
