@@ -298,9 +298,15 @@ def main(argv=None) -> int:
           f"tol {TOL:g}")
     print(f"{'model':40s} {'nq':>3s} {'rows':>4s} " + " ".join(f"{c:>8s}" for c in cols) + "  build[s]")
     failed = []
+    passed = 0
     full = None
     for spec in specs:
-        label, model, err, times, dyn, ref = check_model(cases=args.cases, seed=args.seed, **spec)
+        try:
+            label, model, err, times, dyn, ref = check_model(cases=args.cases, seed=args.seed, **spec)
+        except Exception as exc:  # noqa: BLE001 - report and go on with the other models
+            failed.append(f"{spec['label']}: {type(exc).__name__}: {exc}")
+            print(f"{spec['label']:40s} ERROR {type(exc).__name__}: {exc}")
+            continue
         if spec["label"] == "RH5v2 full":
             full = (dyn, ref)
         cells = []
@@ -309,28 +315,35 @@ def main(argv=None) -> int:
             cells.append(f"{'-':>8s}" if e is None else f"{e:8.1e}")
             if e is not None and not e <= TOL:
                 failed.append(f"{label}: {c} error {e:.3e} > {TOL:g}")
+            elif e is not None:
+                passed += 1
         nrows = dyn.loops.n_rows if dyn.loops else 0
         build = sum(v for k, v in times.items())
         print(f"{label:40s} {model.nq:3d} {nrows:4d} " + " ".join(cells) + f"  {build:6.2f}")
     if not own:
         print(f"{args.models}: no own models (*.urdf) -- not checked")
+    if full is None:
+        print("RH5v2 full model failed to load: no assembly check")
+        print(f"symbolic_dynamics: {passed} passed, {len(failed) + 1} failed")
+        return 1
     dyn, ref = full
     print("\nRH5v2 graph build times [s]: " + ", ".join(f"{k} {v:.3f}" for k, v in dyn.build_times.items()))
     print(f"RH5v2 SX instructions: rnea {dyn.rnea.n_instructions()}, phi_jac {dyn.phi_jac.n_instructions()}, "
           f"mass_matrix {dyn.mass_matrix.n_instructions()}")
 
     print("\nassembly (python_ref/assembly.py) vs NOTES.md actuator-length table, tol 0.05 mm:")
-    rows, ok = check_assembly(dyn, ref, {j.name: j.origin_length for j in dyn.model.joints})
+    rows, _ = check_assembly(dyn, ref, {j.name: j.origin_length for j in dyn.model.joints})
     for targets, text, status in rows:
         print(f"  {status:4s} {targets:22s} {text}")
-    if not ok:
-        failed.append("assembly table")
+        if status == "ok":
+            passed += 1
+        else:
+            failed.append(f"assembly {targets}: {text}")
     print(f"\ntotal time {time.perf_counter() - t_start:.1f} s")
     if failed:
         print("FAILED:\n  " + "\n  ".join(failed))
-        return 1
-    print("all checks passed")
-    return 0
+    print(f"symbolic_dynamics: {passed} passed, {len(failed)} failed")
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":
