@@ -6,7 +6,8 @@ tau = RNEA(q, v, a) with gravity (evaluated through `rnea.map(N)`), the mass mat
 dtau/dv (casadi.jacobian vs computeRNEADerivatives), tau with external wrenches on two frames, the
 world placement of every link frame, and for models with loops the residual phi(q) and its Jacobian,
 computed on the Pinocchio side from frame placements and frame Jacobians (pin_reference.py).
-Tolerance 1e-10. Then it assembles RH5v2 (python_ref/assembly.py) at every row of the actuator-length
+Tolerance 1e-10. Then it assembles the own models and compares with the closed forms of
+python_ref/closed_forms.py (1e-9), and it assembles RH5v2 (python_ref/assembly.py) at every row of the actuator-length
 table of ../shared/models/rh5v2/NOTES.md and checks the lengths to 0.05 mm, and the assembled
 configurations with Pinocchio's loop residual.
 
@@ -241,6 +242,38 @@ axes = ["x", "y", [0.0, 0.6, 0.8]]
 """
 
 
+def check_closed_forms(folder: Path):
+    """Our assembly on the project's own models vs the closed forms of python_ref/closed_forms.py
+    (geometry derivations of the models branch). Returns rows (label, text, status)."""
+    try:
+        import closed_forms as cf
+    except ImportError:
+        return []
+    cases = [  # model, targets, {joint: closed-form value}
+        *[("four_bar", {"crank": t}, {"rocker": cf.four_bar_rocker_angle(t), "coupler": cf.four_bar_coupler_angle(t)})
+          for t in (-3.0, -1.5, 0.7, 2.0, 3.1)],
+        *[("rrpr_arm", {"elbow": t}, {"elbow_act": cf.RRPR_ARM.slide(t), "elbow_act_base": cf.RRPR_ARM.base_angle(t)})
+          for t in (-1.8, -1.0, -0.3)],
+        *[("hybrid_arm", {"elbow": t}, {"elbow_act": cf.HYBRID_ARM_ELBOW.slide(t),
+                                        "elbow_act_base": cf.HYBRID_ARM_ELBOW.base_angle(t)})
+          for t in (-1.6, -0.5)],
+    ]
+    rows, dyns = [], {}
+    for name, targets, want in cases:
+        urdf = folder / f"{name}.urdf"
+        if not urdf.exists():
+            continue
+        if name not in dyns:
+            dyns[name] = Dynamics(build_model(urdf), load_loops(folder / f"{name}.loops.toml"))
+        dyn = dyns[name]
+        res = assemble(dyn, targets)
+        errs = {j: abs(res.q[dyn.model.index(j)] - v) for j, v in want.items()}
+        good = max(errs.values()) <= 1e-9
+        text = ", ".join(f"{j} {res.q[dyn.model.index(j)]: .6f} (|diff| {e:.1e})" for j, e in errs.items())
+        rows.append((f"{name} " + ", ".join(f"{k}={v}" for k, v in targets.items()), text, "ok" if good else "FAIL"))
+    return rows
+
+
 def own_models(folder: Path):
     out = []
     for urdf in sorted(folder.glob("*.urdf")):
@@ -339,6 +372,15 @@ def main(argv=None) -> int:
             passed += 1
         else:
             failed.append(f"assembly {targets}: {text}")
+    cf_rows = check_closed_forms(Path(args.models))
+    if cf_rows:
+        print("\nassembly of own models vs python_ref/closed_forms.py, tol 1e-9:")
+    for targets, text, status in cf_rows:
+        print(f"  {status:4s} {targets:26s} {text}")
+        if status == "ok":
+            passed += 1
+        else:
+            failed.append(f"closed form {targets}: {text}")
     print(f"\ntotal time {time.perf_counter() - t_start:.1f} s")
     if failed:
         print("FAILED:\n  " + "\n  ".join(failed))
