@@ -5,12 +5,16 @@
 //! for Jacobians, [`crba`] for the mass matrix and [`compute_rnea_derivatives`] for ∂τ/∂q and
 //! ∂τ/∂v. Every algorithm writes its results into [`crate::model::Data`] and allocates nothing.
 
+mod closure;
+mod closure_derivatives;
 mod crba;
 mod jacobian;
 mod kinematics;
 mod rnea;
 mod rnea_derivatives;
 
+pub use closure::{compute_loop_jacobian, loop_residual, loop_velocity_and_drift};
+pub use closure_derivatives::compute_loop_jacobian_transpose_derivative;
 pub use crba::crba;
 pub use jacobian::{compute_joint_jacobians, frame_jacobian, ReferenceFrame};
 pub use kinematics::{

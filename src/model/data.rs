@@ -47,6 +47,20 @@ pub struct Data {
     pub o_sub: Vec<SubtreeTerms>,
     /// A 6 × nv scratch Jacobian (rows `[linear; angular]`).
     pub jacobian: DMatrix<f64>,
+    /// Loop residual φ(q) (m), one row per constrained axis (loop closure).
+    pub loop_residual: DVector<f64>,
+    /// Loop Jacobian J_c = ∂φ/∂q, rows × nv (loop closure).
+    pub loop_jacobian: DMatrix<f64>,
+    /// Velocity-level loop residual J_c v (m/s).
+    pub loop_velocity: DVector<f64>,
+    /// Acceleration drift J̇_c v (m/s²): φ̈ = J_c a + J̇_c v.
+    pub loop_drift: DVector<f64>,
+    /// ∂(J_cᵀ λ)/∂q, nv × nv, symmetric (closure derivatives).
+    pub djtl_dq: DMatrix<f64>,
+    /// Per-joint 3-vector scratch (loop closure).
+    pub(crate) scratch3: Vec<Vector3<f64>>,
+    /// Joint-index scratch (loop closure).
+    pub(crate) scratch_joints: Vec<usize>,
 }
 
 impl Data {
@@ -73,6 +87,13 @@ impl Data {
             phi: vec![Vector6::zeros(); n],
             o_sub: vec![SubtreeTerms::default(); n],
             jacobian: DMatrix::zeros(6, n),
+            loop_residual: DVector::zeros(model.n_loop_rows()),
+            loop_jacobian: DMatrix::zeros(model.n_loop_rows(), n),
+            loop_velocity: DVector::zeros(model.n_loop_rows()),
+            loop_drift: DVector::zeros(model.n_loop_rows()),
+            djtl_dq: DMatrix::zeros(n, n),
+            scratch3: vec![Vector3::zeros(); n],
+            scratch_joints: Vec::with_capacity(n),
         }
     }
 }

@@ -56,6 +56,39 @@ pub fn branched_tree() -> Result<Model, ModelError> {
     Model::build(tree, None, ModelOptions::default())
 }
 
+/// Loop description for [`branched_tree_with_loop`]: the point `tip` (on branch j5-j6) held in the
+/// frame of `l4` (branch j2-j3-j4) along x, y and z, and a second point held along two axes.
+pub const BRANCHED_TREE_LOOPS: &str = r#"
+[[submechanism]]
+name = "closed_branches"
+type = "test"
+joints = ["j2", "j3", "j4", "j5", "j6"]
+active = ["j3"]
+independent = ["j2"]
+
+[[submechanism.loop]]
+name = "tip_in_l4"
+point_frame = "tip"
+point_offset = [0.01, -0.02, 0.03]
+reference_frame = "l4"
+axes = ["x", "y", "z"]
+
+[[submechanism.loop]]
+name = "l5_in_l2_tool"
+point_frame = "l5"
+reference_frame = "l2_tool"
+axes = [[1.0, 1.0, 0.0], "z"]
+"#;
+
+/// [`branched_tree`] with two loop closures between its branches ([`BRANCHED_TREE_LOOPS`]); at
+/// q = 0 the loops are closed by construction. For derivative tests (the loops are not a
+/// physically meaningful mechanism).
+pub fn branched_tree_with_loop() -> Result<Model, ModelError> {
+    let (tree, _) = super::urdf::tree_from_str(BRANCHED_TREE, "sample::branched_tree")?;
+    let loops = super::loops_toml::parse(BRANCHED_TREE_LOOPS, "sample::BRANCHED_TREE_LOOPS")?;
+    Model::build(tree, Some(loops), ModelOptions::default())
+}
+
 /// A small seeded pseudo-random generator (SplitMix64), enough for reproducible test states.
 #[derive(Clone, Debug)]
 pub struct SplitMix64(u64);
