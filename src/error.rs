@@ -15,6 +15,12 @@ pub enum Error {
     /// Reading an input file or writing an output failed.
     #[error(transparent)]
     Io(#[from] crate::io::IoError),
+    /// Loops could not be closed.
+    #[error(transparent)]
+    Assembly(#[from] crate::algorithms::AssemblyError),
+    /// An actuation map is not defined at this configuration.
+    #[error(transparent)]
+    Actuation(#[from] crate::algorithms::ActuationError),
     /// A vector or matrix argument has the wrong size.
     #[error("wrong size for {what}: expected {expected}, got {got}")]
     Dimension {

@@ -5,6 +5,8 @@
 //! for Jacobians, [`crba`] for the mass matrix and [`compute_rnea_derivatives`] for ∂τ/∂q and
 //! ∂τ/∂v. Every algorithm writes its results into [`crate::model::Data`] and allocates nothing.
 
+mod actuation;
+mod assembly;
 mod closure;
 mod closure_derivatives;
 mod crba;
@@ -13,6 +15,8 @@ mod kinematics;
 mod rnea;
 mod rnea_derivatives;
 
+pub use actuation::{compute_actuation_map, implied_joint_limits, ActuationError, ActuationMap, ImpliedJointLimit};
+pub use assembly::{assemble, dependent_joints, Assembly, AssemblyError, AssemblySettings};
 pub use closure::{compute_loop_jacobian, loop_residual, loop_velocity_and_drift};
 pub use closure_derivatives::compute_loop_jacobian_transpose_derivative;
 pub use crba::crba;

@@ -3,9 +3,14 @@
 //! The entry point here is [`model_report`] (the JSON of `sqp-solve model`) and
 //! [`dynamics_report`] (the JSON of `sqp-solve dynamics`).
 
+mod actuation_report;
 mod reports;
 mod states;
 
+pub use actuation_report::{
+    assembly_report, limits_table, limits_table_markdown, sweep_report, AssemblyReport,
+    LimitsTableRow, NamedMatrix, SweepPoint, SweepReport,
+};
 pub use reports::{
     dynamics_report, model_report, ConstraintInfo, DynamicsCase, DynamicsReport, FrameOut,
     ModelCounts, ModelReport, SubmechanismInfo,

@@ -245,6 +245,29 @@ impl Model {
         Ok(x)
     }
 
+    /// Values of the independent joints (in [`Model::independent_joints`] order) from
+    /// `{joint name: value}`; independent joints left out are 0. A name that is not an independent
+    /// joint is an error naming it.
+    pub fn independent_from_map(&self, values: &BTreeMap<String, f64>) -> Result<Vec<f64>, ModelError> {
+        let mut x = vec![0.0; self.independent.len()];
+        for (name, &value) in values {
+            let j = self.joint_index(name)?;
+            let Some(k) = self.independent.iter().position(|&i| i == j) else {
+                let indep: Vec<&str> =
+                    self.independent.iter().map(|&i| self.joints[i].name.as_str()).collect();
+                return Err(ModelError::NotIndependent {
+                    name: name.clone(),
+                    independent: indep.join(", "),
+                });
+            };
+            if !value.is_finite() {
+                return Err(ModelError::NonFinite { what: format!("value of joint `{name}`") });
+            }
+            x[k] = value;
+        }
+        Ok(x)
+    }
+
     /// `{joint name: value}` from a joint-space vector.
     pub fn map_from_vector(&self, x: &DVector<f64>) -> BTreeMap<String, f64> {
         self.joints.iter().zip(x.iter()).map(|(j, &v)| (j.name.clone(), v)).collect()

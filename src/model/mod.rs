@@ -12,6 +12,7 @@
 mod build;
 mod core;
 mod data;
+pub mod limits;
 pub mod loops;
 mod loops_toml;
 mod payload;
@@ -23,6 +24,7 @@ pub mod urdf;
 pub use build::ModelOptions;
 pub use core::{Frame, Joint, JointKind, Model};
 pub use data::{Data, SubtreeTerms};
+pub use limits::{ActuatorLimit, ActuatorLimits, LimitsFile, TreeJointLimit};
 pub use loops::{LoopConstraint, LoopDescription, Submechanism};
 pub use payload::Payload;
 pub use tree::{JointLimits, KinematicTree};
@@ -102,6 +104,14 @@ pub enum ModelError {
         /// More context.
         hint: String,
     },
+    /// A joint given as independent that is not.
+    #[error("joint `{name}` is not an independent joint; independent joints: {independent}")]
+    NotIndependent {
+        /// The name given.
+        name: String,
+        /// The model's independent joints.
+        independent: String,
+    },
     /// A frame (link) name that the model does not have.
     #[error("unknown frame `{name}` in model `{model}` (frames are URDF link names)")]
     UnknownFrame {
@@ -109,6 +119,14 @@ pub enum ModelError {
         name: String,
         /// The model.
         model: String,
+    },
+    /// The limits file is malformed or inconsistent with the model.
+    #[error("invalid limits file `{file}`: {reason}")]
+    LimitsFile {
+        /// The limits file.
+        file: String,
+        /// What is wrong.
+        reason: String,
     },
     /// An option makes no sense for this model.
     #[error("invalid model option: {reason}")]

@@ -1,0 +1,264 @@
+//! Actuator limits and tree-abstraction limit sets, read from a TOML file.
+//!
+//! The entry point here is [`LimitsFile::from_file`]; [`LimitsFile::resolve`] checks the names
+//! against a model and gives [`ActuatorLimits`].
+//!
+//! ```toml
+//! # Linear actuators: actuator length = joint value + offset (m).
+//! [[linear]]
+//! joints = ["ALElbowAct", "ARElbowAct"]
+//! offset = 0.29542
+//! stroke = [0.1738, 0.29542]   # actuator length range (m)
+//! force = 921.0                # max |force| (N)
+//! speed = 0.266                # max |speed| (m/s)
+//!
+//! # Serial motors (revolute actuated joints).
+//! [[motor]]
+//! joints = ["ALShoulder1", "BodyYaw"]
+//! effort = 400.0               # max |torque| (N m)
+//! speed = 3.1415926            # max |speed| (rad/s), optional
+//!
+//! # Joint-space limits of the tree abstraction (paper's Table II): on independent joints,
+//! # torque and speed as [lower, upper] bounds of the configuration-dependent range; the limit
+//! # sets `lower`, `upper` and `middle` (their mean) are built from them.
+//! [[tree]]
+//! joints = ["ALElbow", "ARElbow"]
+//! range_deg = [-105.0, 0.0]    # or `range` in rad (URDF sign convention)
+//! torque = [18.98, 67.96]      # N m
+//! speed_deg = [177.0, 633.0]   # or `speed` in rad/s
+//! ```
+
+use super::{Model, ModelError};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// A group of linear actuators sharing their limits.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinearGroup {
+    /// Prismatic actuated joints.
+    pub joints: Vec<String>,
+    /// Actuator length minus joint value (m).
+    #[serde(default)]
+    pub offset: f64,
+    /// Actuator length range `[min, max]` (m).
+    pub stroke: [f64; 2],
+    /// Maximum |force| (N).
+    pub force: f64,
+    /// Maximum |speed| (m/s).
+    pub speed: f64,
+}
+
+/// A group of serial motors sharing their limits.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotorGroup {
+    /// Actuated revolute joints.
+    pub joints: Vec<String>,
+    /// Maximum |torque| (N m).
+    pub effort: f64,
+    /// Maximum |speed| (rad/s). Default: the URDF's velocity limit.
+    #[serde(default)]
+    pub speed: Option<f64>,
+}
+
+/// Tree-abstraction limits of a group of independent joints (Table II style).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TreeGroup {
+    /// Independent joints.
+    pub joints: Vec<String>,
+    /// Position range (rad), URDF sign convention.
+    #[serde(default)]
+    pub range: Option<[f64; 2]>,
+    /// Position range (deg), URDF sign convention.
+    #[serde(default)]
+    pub range_deg: Option<[f64; 2]>,
+    /// Torque capacity `[lower, upper]` over the range of motion (N m).
+    pub torque: [f64; 2],
+    /// Speed capacity `[lower, upper]` (rad/s).
+    #[serde(default)]
+    pub speed: Option<[f64; 2]>,
+    /// Speed capacity `[lower, upper]` (deg/s).
+    #[serde(default)]
+    pub speed_deg: Option<[f64; 2]>,
+}
+
+/// The limits file.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LimitsFile {
+    /// Linear actuators.
+    #[serde(default)]
+    pub linear: Vec<LinearGroup>,
+    /// Serial motors.
+    #[serde(default)]
+    pub motor: Vec<MotorGroup>,
+    /// Tree-abstraction limits.
+    #[serde(default)]
+    pub tree: Vec<TreeGroup>,
+}
+
+/// Limits of one actuated joint, resolved against a model.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ActuatorLimit {
+    /// Joint index.
+    pub joint: usize,
+    /// True for a linear actuator (prismatic), false for a motor.
+    pub linear: bool,
+    /// Actuator position minus joint value (m; 0 for motors).
+    pub offset: f64,
+    /// Actuator position range (m or rad): stroke for linear actuators, the URDF position limits
+    /// of motors.
+    pub position: [f64; 2],
+    /// Maximum |effort| (N or N m).
+    pub effort: f64,
+    /// Maximum |speed| (m/s or rad/s).
+    pub speed: f64,
+}
+
+/// Tree-abstraction limits of one independent joint (`[lower, upper]` capacities).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TreeJointLimit {
+    /// Joint index.
+    pub joint: usize,
+    /// Position range (rad), if given.
+    pub range: Option<[f64; 2]>,
+    /// Torque capacity `[lower, upper]` (N m).
+    pub torque: [f64; 2],
+    /// Speed capacity `[lower, upper]` (rad/s).
+    pub speed: [f64; 2],
+}
+
+/// Limits resolved against a model.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct ActuatorLimits {
+    /// One entry per actuated joint listed in the file.
+    pub actuators: Vec<ActuatorLimit>,
+    /// One entry per independent joint listed under `[[tree]]`.
+    pub tree: Vec<TreeJointLimit>,
+}
+
+impl ActuatorLimits {
+    /// The limit of actuated joint `joint`, if listed.
+    pub fn actuator(&self, joint: usize) -> Option<&ActuatorLimit> {
+        self.actuators.iter().find(|a| a.joint == joint)
+    }
+
+    /// The tree-abstraction limit of independent joint `joint`, if listed.
+    pub fn tree_joint(&self, joint: usize) -> Option<&TreeJointLimit> {
+        self.tree.iter().find(|a| a.joint == joint)
+    }
+}
+
+impl LimitsFile {
+    /// Reads a limits file.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Self, ModelError> {
+        let path = path.as_ref();
+        let source = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ModelError::Io { path: source.clone(), reason: e.to_string() })?;
+        Self::from_str_named(&text, &source)
+    }
+
+    /// Parses limits from TOML text; `source` names it in errors.
+    pub fn from_str_named(text: &str, source: &str) -> Result<Self, ModelError> {
+        toml::from_str(text).map_err(|e| ModelError::LimitsFile {
+            file: source.into(),
+            reason: e.to_string(),
+        })
+    }
+
+    /// Resolves joint names against `model`, checking that linear actuators are prismatic
+    /// actuated joints, motors are actuated joints, tree joints are independent, and every
+    /// number is finite and positive where it must be. `source` names the file in errors.
+    pub fn resolve(&self, model: &Model, source: &str) -> Result<ActuatorLimits, ModelError> {
+        let err = |reason: String| ModelError::LimitsFile { file: source.into(), reason };
+        let mut out = ActuatorLimits::default();
+        let positive = |what: &str, x: f64| {
+            if x.is_finite() && x > 0.0 {
+                Ok(())
+            } else {
+                Err(err(format!("{what} must be a positive number, found {x}")))
+            }
+        };
+        for g in &self.linear {
+            positive("linear actuator force", g.force)?;
+            positive("linear actuator speed", g.speed)?;
+            if !(g.stroke[0].is_finite() && g.stroke[1].is_finite() && g.stroke[0] < g.stroke[1])
+                || !g.offset.is_finite()
+            {
+                return Err(err(format!("bad stroke {:?} or offset {}", g.stroke, g.offset)));
+            }
+            for name in &g.joints {
+                let j = model.joint_index(name)?;
+                if model.joints()[j].kind != super::JointKind::Prismatic {
+                    return Err(err(format!("linear actuator `{name}` is not a prismatic joint")));
+                }
+                if !model.active_joints().contains(&j) {
+                    return Err(err(format!("linear actuator `{name}` is not an active joint")));
+                }
+                out.actuators.push(ActuatorLimit {
+                    joint: j,
+                    linear: true,
+                    offset: g.offset,
+                    position: g.stroke,
+                    effort: g.force,
+                    speed: g.speed,
+                });
+            }
+        }
+        for g in &self.motor {
+            positive("motor effort", g.effort)?;
+            for name in &g.joints {
+                let j = model.joint_index(name)?;
+                if !model.active_joints().contains(&j) {
+                    return Err(err(format!("motor `{name}` is not an active joint")));
+                }
+                let lim = model.joints()[j].limits;
+                let speed = g.speed.unwrap_or(lim.velocity);
+                positive(&format!("speed of motor `{name}`"), speed)?;
+                out.actuators.push(ActuatorLimit {
+                    joint: j,
+                    linear: false,
+                    offset: 0.0,
+                    position: [lim.lower, lim.upper],
+                    effort: g.effort,
+                    speed,
+                });
+            }
+        }
+        for g in &self.tree {
+            let range = match (g.range, g.range_deg) {
+                (Some(r), None) => Some(r),
+                (None, Some(d)) => Some([d[0].to_radians(), d[1].to_radians()]),
+                (None, None) => None,
+                (Some(_), Some(_)) => return Err(err("give `range` or `range_deg`, not both".into())),
+            };
+            let speed = match (g.speed, g.speed_deg) {
+                (Some(s), None) => s,
+                (None, Some(d)) => [d[0].to_radians(), d[1].to_radians()],
+                _ => return Err(err(format!("tree group {:?}: give exactly one of `speed` (rad/s) or `speed_deg`", g.joints))),
+            };
+            positive("tree torque (lower)", g.torque[0])?;
+            positive("tree speed (lower)", speed[0])?;
+            if g.torque[1] < g.torque[0] || speed[1] < speed[0] {
+                return Err(err(format!("tree group {:?}: upper below lower", g.joints)));
+            }
+            for name in &g.joints {
+                let j = model.joint_index(name)?;
+                if !model.independent_joints().contains(&j) {
+                    return Err(err(format!("tree limits name `{name}`, not an independent joint")));
+                }
+                out.tree.push(TreeJointLimit { joint: j, range, torque: g.torque, speed });
+            }
+        }
+        let mut seen = std::collections::HashSet::new();
+        for a in &out.actuators {
+            if !seen.insert(a.joint) {
+                return Err(err(format!("joint `{}` is listed twice", model.joints()[a.joint].name)));
+            }
+        }
+        Ok(out)
+    }
+}
