@@ -45,8 +45,35 @@ def load(name):
     return LoopModel(ROOT / "models" / f"{name}.urdf", ROOT / "models" / f"{name}.loops.toml")
 
 
+def check_structure(name, lm):
+    """Every movable joint in exactly one submechanism; active/independent inside it; the loop
+    Jacobian has full row rank at q = 0 and the dependent block is invertible there."""
+    seen = {}
+    for sm in lm.submechanisms:
+        for j in sm["joints"]:
+            if j in seen:
+                FAILURES.append(f"{name}: joint '{j}' in submechanisms '{seen[j]}' and '{sm['name']}'")
+            seen[j] = sm["name"]
+        for key in ("active", "independent"):
+            extra = set(sm[key]) - set(sm["joints"])
+            if extra:
+                FAILURES.append(f"{name}/{sm['name']}: {key} joints {sorted(extra)} not in its joints")
+    missing = set(lm.joint_names) - set(seen)
+    unknown = set(seen) - set(lm.joint_names)
+    if missing or unknown:
+        FAILURES.append(f"{name}: joints in no submechanism {sorted(missing)}, unknown joints {sorted(unknown)}")
+    k = lm.jacobian(np.zeros(lm.n))
+    ind = {lm.iv[j] for j in independent(lm)}
+    dep = [i for i in range(lm.n) if i not in ind]
+    rank, rank_dep = np.linalg.matrix_rank(k), np.linalg.matrix_rank(k[:, dep])
+    if rank != lm.m or rank_dep != lm.m or len(dep) != lm.m:
+        FAILURES.append(f"{name}: loop Jacobian rank {rank}, dependent block {rank_dep} ({len(dep)} columns), {lm.m} rows")
+    print(f"{name}: {lm.n} joints in {len(lm.submechanisms)} submechanisms, {lm.m} constraints, Jacobian rank {rank}")
+
+
 def check_q0(name, lm, designed):
     """Residual at q = 0 and coincidence of the cut points with their designed locations."""
+    check_structure(name, lm)
     x0 = np.zeros(lm.n)
     res = np.max(np.abs(lm.residual(x0))) if lm.m else 0.0
     if not res < 1e-12:

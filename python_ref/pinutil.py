@@ -80,7 +80,6 @@ class LoopModel:
         self.n = m.nv
         self.m = sum(len(lp["axes"]) for lp in self.loops)
         x0 = np.zeros(self.n)
-        self._r0 = [np.zeros(3) for _ in self.loops]
         self._r0 = [self._local(lp, x0) for lp in self.loops]
 
     # ----- coordinates -------------------------------------------------------------------------
@@ -96,13 +95,6 @@ class LoopModel:
                 q[jm.idx_q] = np.cos(x[jm.idx_v])
                 q[jm.idx_q + 1] = np.sin(x[jm.idx_v])
         return q
-
-    def coords(self, **values):
-        """Coordinate vector with the named joints set (others 0)."""
-        x = np.zeros(self.n)
-        for k, v in values.items():
-            x[self.iv[k]] = v
-        return x
 
     # ----- loop residual and Jacobian ----------------------------------------------------------
     def _kinematics(self, x, jacobians=False):
