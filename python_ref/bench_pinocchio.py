@@ -80,8 +80,8 @@ STMTS = {
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--urdf", required=True)
-    ap.add_argument("--iters", type=int, default=2000, help="calls per repeat (default 2000)")
-    ap.add_argument("--repeats", type=int, default=30, help="repeats, best is kept (default 30)")
+    ap.add_argument("--iters", type=int, default=500, help="calls per repeat (default 500)")
+    ap.add_argument("--repeats", type=int, default=200, help="repeats, best is kept (default 200; many short repeats make the minimum robust on a shared machine)")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     args = ap.parse_args()
