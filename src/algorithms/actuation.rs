@@ -48,7 +48,11 @@ impl ActuationMap {
     }
 
     /// Actuator efforts that produce independent-joint efforts `tau_i` (inverse statics).
-    pub fn actuator_efforts(&self, model: &Model, tau_i: &DVector<f64>) -> Result<DVector<f64>, Error> {
+    pub fn actuator_efforts(
+        &self,
+        model: &Model,
+        tau_i: &DVector<f64>,
+    ) -> Result<DVector<f64>, Error> {
         let (na, ni) = self.g_act.shape();
         if na != ni {
             return Err(ActuationError::NotInvertible {
@@ -81,7 +85,11 @@ impl ActuationMap {
 
 /// The velocity maps at configuration `q` (which should be assembled). Writes the loop Jacobian
 /// into `data`.
-pub fn compute_actuation_map(model: &Model, data: &mut Data, q: &[f64]) -> Result<ActuationMap, Error> {
+pub fn compute_actuation_map(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+) -> Result<ActuationMap, Error> {
     compute_loop_jacobian(model, data, q)?;
     let ind = model.independent_joints();
     let dep = super::dependent_joints(model);
@@ -97,9 +105,10 @@ pub fn compute_actuation_map(model: &Model, data: &mut Data, q: &[f64]) -> Resul
         // Regular when every row block of J_D has full row rank: check the pivots of Cholesky
         // against the scale of J_D Jᵀ_D.
         let scale = jjt.amax().max(f64::MIN_POSITIVE);
-        let chol = jjt.clone().cholesky().filter(|c| {
-            c.l().diagonal().iter().all(|d| d * d > 1e-12 * scale)
-        });
+        let chol = jjt
+            .clone()
+            .cholesky()
+            .filter(|c| c.l().diagonal().iter().all(|d| d * d > 1e-12 * scale));
         let Some(chol) = chol else {
             return Err(singular_mechanism(model, &jjt, scale).into());
         };
@@ -166,11 +175,7 @@ pub fn implied_joint_limits(
     let act = model.active_joints();
     let ni = model.independent_joints().len();
     // Columns of G_A⁻ᵀ: u per unit independent effort.
-    let inv_t = if act.len() == ni {
-        map.g_act.transpose().try_inverse()
-    } else {
-        None
-    };
+    let inv_t = if act.len() == ni { map.g_act.transpose().try_inverse() } else { None };
     let mut out = Vec::with_capacity(ni);
     for (k, &j) in model.independent_joints().iter().enumerate() {
         let mut speed = f64::INFINITY;

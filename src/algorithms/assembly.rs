@@ -128,7 +128,12 @@ pub fn assemble(
     let start: Vec<f64> = ind.iter().map(|&j| q[j]).collect();
     let span = start.iter().zip(q_independent).map(|(a, b)| (b - a).abs()).fold(0.0, f64::max);
     let mut iterations = solver.correct(model, data, &mut q, None).map_err(|e| {
-        e.into_error(model, "the reference configuration q = 0 is not assembled", 0.0, q_independent)
+        e.into_error(
+            model,
+            "the reference configuration q = 0 is not assembled",
+            0.0,
+            q_independent,
+        )
     })?;
     let mut t = 0.0;
     let mut h = if span > 0.0 { (settings.max_step / span).min(1.0) } else { 1.0 };
@@ -141,8 +146,7 @@ pub fn assemble(
             q_try[j] = start[k] + t_next * (q_independent[k] - start[k]);
         }
         // Tangent predictor: dependent joints follow the independent ones to first order.
-        let dq_ind: Vec<(usize, f64)> =
-            ind.iter().map(|&j| (j, q_try[j] - q[j])).collect();
+        let dq_ind: Vec<(usize, f64)> = ind.iter().map(|&j| (j, q_try[j] - q[j])).collect();
         solver.predict(model, data, &q, &dq_ind, &mut q_try)?;
         let q_pred = q_try.clone();
         match solver.correct(model, data, &mut q_try, Some(&q_pred)) {

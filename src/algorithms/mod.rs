@@ -15,7 +15,9 @@ mod kinematics;
 mod rnea;
 mod rnea_derivatives;
 
-pub use actuation::{compute_actuation_map, implied_joint_limits, ActuationError, ActuationMap, ImpliedJointLimit};
+pub use actuation::{
+    compute_actuation_map, implied_joint_limits, ActuationError, ActuationMap, ImpliedJointLimit,
+};
 pub use assembly::{assemble, dependent_joints, Assembly, AssemblyError, AssemblySettings};
 pub use closure::{compute_loop_jacobian, loop_residual, loop_velocity_and_drift};
 pub use closure_derivatives::compute_loop_jacobian_transpose_derivative;

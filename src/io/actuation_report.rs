@@ -64,12 +64,8 @@ fn report_at(
     limits: Option<&ActuatorLimits>,
 ) -> Result<AssemblyReport, Error> {
     let map = compute_actuation_map(model, data, a.q.as_slice())?;
-    let loop_residual = model
-        .constraint_names()
-        .iter()
-        .cloned()
-        .zip(data.loop_residual.iter().copied())
-        .collect();
+    let loop_residual =
+        model.constraint_names().iter().cloned().zip(data.loop_residual.iter().copied()).collect();
     let act = model.active_joints();
     let actuators = act.iter().map(|&j| (model.joints()[j].name.clone(), a.q[j])).collect();
     let actuator_lengths = act
@@ -79,7 +75,8 @@ fn report_at(
             l.linear.then(|| (model.joints()[j].name.clone(), a.q[j] + l.offset))
         })
         .collect();
-    let matrix = (0..map.g_act.nrows()).map(|r| map.g_act.row(r).iter().copied().collect()).collect();
+    let matrix =
+        (0..map.g_act.nrows()).map(|r| map.g_act.row(r).iter().copied().collect()).collect();
     Ok(AssemblyReport {
         q: model.map_from_vector(&a.q),
         loop_residual,
@@ -152,17 +149,17 @@ pub fn sweep_report(
     model.independent_from_map(&one)?; // rejects non-independent joints with a clear error
     if !(from.is_finite() && to.is_finite()) || steps == 0 {
         return Err(crate::model::ModelError::InvalidOption {
-            reason: format!("sweep {joint}:{from}:{to}:{steps}: expected finite bounds and STEPS >= 1"),
+            reason: format!(
+                "sweep {joint}:{from}:{to}:{steps}: expected finite bounds and STEPS >= 1"
+            ),
         }
         .into());
     }
-    let sub = model
-        .submechanisms()
-        .iter()
-        .find(|s| s.joints.contains(&j))
-        .ok_or_else(|| crate::model::ModelError::InvalidOption {
+    let sub = model.submechanisms().iter().find(|s| s.joints.contains(&j)).ok_or_else(|| {
+        crate::model::ModelError::InvalidOption {
             reason: format!("joint `{joint}` belongs to no submechanism"),
-        })?;
+        }
+    })?;
     let k = model.independent_joints().iter().position(|&i| i == j).unwrap_or(0);
     let acts: Vec<usize> = sub.active.clone();
     let mut data = model.create_data();
@@ -218,12 +215,16 @@ pub fn sweep_report(
         if vals.is_empty() {
             return None;
         }
-        Some([vals.iter().copied().fold(f64::INFINITY, f64::min), vals.iter().copied().fold(f64::NEG_INFINITY, f64::max)])
+        Some([
+            vals.iter().copied().fold(f64::INFINITY, f64::min),
+            vals.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        ])
     };
     let mut lever_arm_range = BTreeMap::new();
     for &aj in &acts {
         let name = &model.joints()[aj].name;
-        let vals: Vec<f64> = points.iter().filter_map(|p| p.lever_arms.get(name).map(|x| x.abs())).collect();
+        let vals: Vec<f64> =
+            points.iter().filter_map(|p| p.lever_arms.get(name).map(|x| x.abs())).collect();
         if let Some(r) = range(vals) {
             lever_arm_range.insert(name.clone(), r);
         }
@@ -267,13 +268,18 @@ pub struct LimitsTableRow {
 /// For every independent joint of a closed-loop submechanism: the range allowed by the actuator
 /// strokes and the range of torque and speed capacities implied by the actuator limits, next to
 /// the values given in the limits file (the paper's Table II).
-pub fn limits_table(model: &Model, limits: &ActuatorLimits, steps: usize) -> Result<Vec<LimitsTableRow>, Error> {
+pub fn limits_table(
+    model: &Model,
+    limits: &ActuatorLimits,
+    steps: usize,
+) -> Result<Vec<LimitsTableRow>, Error> {
     let mut rows = Vec::new();
     for sub in model.submechanisms().iter().filter(|s| !s.loops.is_empty()) {
         for &j in &sub.independent {
             let name = model.joints()[j].name.clone();
             let lim = model.joints()[j].limits;
-            let (lo, hi) = (lim.lower.max(-std::f64::consts::PI), lim.upper.min(std::f64::consts::PI));
+            let (lo, hi) =
+                (lim.lower.max(-std::f64::consts::PI), lim.upper.min(std::f64::consts::PI));
             let full = sweep_report(model, &name, lo, hi, steps, Some(limits))?;
             let stroke_range = stroke_interval(&full);
             let given = limits.tree_joint(j);
@@ -283,7 +289,14 @@ pub fn limits_table(model: &Model, limits: &ActuatorLimits, steps: usize) -> Res
                 (None, Some(r)) => r,
                 (None, None) => [lo, hi],
             };
-            let part = sweep_report(model, &name, evaluated_range[0], evaluated_range[1], steps, Some(limits))?;
+            let part = sweep_report(
+                model,
+                &name,
+                evaluated_range[0],
+                evaluated_range[1],
+                steps,
+                Some(limits),
+            )?;
             rows.push(LimitsTableRow {
                 joint: name,
                 submechanism: sub.name.clone(),

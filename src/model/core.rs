@@ -248,7 +248,10 @@ impl Model {
     /// Values of the independent joints (in [`Model::independent_joints`] order) from
     /// `{joint name: value}`; independent joints left out are 0. A name that is not an independent
     /// joint is an error naming it.
-    pub fn independent_from_map(&self, values: &BTreeMap<String, f64>) -> Result<Vec<f64>, ModelError> {
+    pub fn independent_from_map(
+        &self,
+        values: &BTreeMap<String, f64>,
+    ) -> Result<Vec<f64>, ModelError> {
         let mut x = vec![0.0; self.independent.len()];
         for (name, &value) in values {
             let j = self.joint_index(name)?;

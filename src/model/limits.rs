@@ -163,10 +163,8 @@ impl LimitsFile {
 
     /// Parses limits from TOML text; `source` names it in errors.
     pub fn from_str_named(text: &str, source: &str) -> Result<Self, ModelError> {
-        toml::from_str(text).map_err(|e| ModelError::LimitsFile {
-            file: source.into(),
-            reason: e.to_string(),
-        })
+        toml::from_str(text)
+            .map_err(|e| ModelError::LimitsFile { file: source.into(), reason: e.to_string() })
     }
 
     /// Resolves joint names against `model`, checking that linear actuators are prismatic
@@ -233,12 +231,19 @@ impl LimitsFile {
                 (Some(r), None) => Some(r),
                 (None, Some(d)) => Some([d[0].to_radians(), d[1].to_radians()]),
                 (None, None) => None,
-                (Some(_), Some(_)) => return Err(err("give `range` or `range_deg`, not both".into())),
+                (Some(_), Some(_)) => {
+                    return Err(err("give `range` or `range_deg`, not both".into()))
+                }
             };
             let speed = match (g.speed, g.speed_deg) {
                 (Some(s), None) => s,
                 (None, Some(d)) => [d[0].to_radians(), d[1].to_radians()],
-                _ => return Err(err(format!("tree group {:?}: give exactly one of `speed` (rad/s) or `speed_deg`", g.joints))),
+                _ => {
+                    return Err(err(format!(
+                        "tree group {:?}: give exactly one of `speed` (rad/s) or `speed_deg`",
+                        g.joints
+                    )))
+                }
             };
             positive("tree torque (lower)", g.torque[0])?;
             positive("tree speed (lower)", speed[0])?;
@@ -248,7 +253,9 @@ impl LimitsFile {
             for name in &g.joints {
                 let j = model.joint_index(name)?;
                 if !model.independent_joints().contains(&j) {
-                    return Err(err(format!("tree limits name `{name}`, not an independent joint")));
+                    return Err(err(format!(
+                        "tree limits name `{name}`, not an independent joint"
+                    )));
                 }
                 out.tree.push(TreeJointLimit { joint: j, range, torque: g.torque, speed });
             }
@@ -256,7 +263,10 @@ impl LimitsFile {
         let mut seen = std::collections::HashSet::new();
         for a in &out.actuators {
             if !seen.insert(a.joint) {
-                return Err(err(format!("joint `{}` is listed twice", model.joints()[a.joint].name)));
+                return Err(err(format!(
+                    "joint `{}` is listed twice",
+                    model.joints()[a.joint].name
+                )));
             }
         }
         Ok(out)
