@@ -47,40 +47,119 @@ impl ActuationMap {
         self.g_act.transpose() * u
     }
 
-    /// Actuator efforts that produce independent-joint efforts `tau_i` (inverse statics).
+    /// Actuator efforts that produce independent-joint efforts `tau_i` (inverse statics),
+    /// `u = G_A⁻ᵀ τ_I`, solved submechanism by submechanism (each one's actuators drive only its
+    /// own independent joints). Errors name the submechanism whose actuators cannot produce the
+    /// efforts (e.g. RH5v2's head, whose actuators no loop couples: lock it).
     pub fn actuator_efforts(
         &self,
         model: &Model,
         tau_i: &DVector<f64>,
     ) -> Result<DVector<f64>, Error> {
-        let (na, ni) = self.g_act.shape();
-        if na != ni {
-            return Err(ActuationError::NotInvertible {
-                reason: format!(
-                    "{na} active joints for {ni} independent joints (lock the extra joints, e.g. \
-                     the head)"
-                ),
-            }
-            .into());
+        let ni = model.independent_joints().len();
+        if tau_i.len() != ni {
+            return Err(Error::Dimension {
+                what: "independent efforts",
+                expected: ni,
+                got: tau_i.len(),
+            });
         }
-        let lu = self.g_act.transpose().lu();
-        lu.solve(tau_i).filter(|u| u.iter().all(|x| x.is_finite())).ok_or_else(|| {
-            let dead: Vec<String> = (0..na)
-                .filter(|&a| self.g_act.row(a).amax() == 0.0)
-                .map(|a| model.joints()[model.active_joints()[a]].name.clone())
-                .collect();
-            let reason = if dead.is_empty() {
-                "the actuator Jacobian is singular at this configuration".to_string()
-            } else {
-                format!(
-                    "actuators {} do not move with the independent joints (no loop closure \
-                     couples them); lock their submechanism",
-                    dead.join(", ")
-                )
+        let mut u = DVector::zeros(model.active_joints().len());
+        for b in self.blocks(model)? {
+            let gs = self.g_act.select_rows(&b.active).select_columns(&b.independent);
+            let rhs = DVector::from_iterator(
+                b.independent.len(),
+                b.independent.iter().map(|&k| tau_i[k]),
+            );
+            let x = gs.transpose().lu().solve(&rhs).filter(|x| x.iter().all(|v| v.is_finite()));
+            let Some(x) = x else {
+                return Err(ActuationError::NotInvertible {
+                    reason: format!(
+                        "the actuators of submechanism `{}` are singular at this configuration",
+                        b.name
+                    ),
+                }
+                .into());
             };
-            ActuationError::NotInvertible { reason }.into()
-        })
+            for (r, &a) in b.active.iter().enumerate() {
+                u[a] = x[r];
+            }
+        }
+        Ok(u)
     }
+
+    /// Per-submechanism blocks of `G_A` (indices into the active and independent lists), checking
+    /// that each is square and that no actuator moves with another submechanism's joints.
+    pub fn blocks(&self, model: &Model) -> Result<Vec<ActuationBlock>, Error> {
+        let act = model.active_joints();
+        let ind = model.independent_joints();
+        let mut out = Vec::new();
+        for s in model.submechanisms() {
+            let a: Vec<usize> =
+                s.active.iter().filter_map(|j| act.iter().position(|x| x == j)).collect();
+            let i: Vec<usize> =
+                s.independent.iter().filter_map(|j| ind.iter().position(|x| x == j)).collect();
+            if a.is_empty() && i.is_empty() {
+                continue;
+            }
+            if a.len() != i.len() {
+                return Err(ActuationError::NotInvertible {
+                    reason: format!(
+                        "submechanism `{}` has {} active and {} independent joints",
+                        s.name,
+                        a.len(),
+                        i.len()
+                    ),
+                }
+                .into());
+            }
+            let dead: Vec<String> = a
+                .iter()
+                .filter(|&&r| i.iter().all(|&c| self.g_act[(r, c)] == 0.0))
+                .map(|&r| model.joints()[act[r]].name.clone())
+                .collect();
+            if !dead.is_empty() {
+                return Err(ActuationError::NotInvertible {
+                    reason: format!(
+                        "actuators {} of submechanism `{}` do not move with its independent \
+                         joints (no loop closure couples them); lock that submechanism",
+                        dead.join(", "),
+                        s.name
+                    ),
+                }
+                .into());
+            }
+            for &r in &a {
+                for c in 0..ind.len() {
+                    if !i.contains(&c) && self.g_act[(r, c)].abs() > 1e-9 {
+                        return Err(ActuationError::NotInvertible {
+                            reason: format!(
+                                "actuator `{}` of submechanism `{}` also moves with `{}` of \
+                                 another submechanism",
+                                model.joints()[act[r]].name,
+                                s.name,
+                                model.joints()[ind[c]].name
+                            ),
+                        }
+                        .into());
+                    }
+                }
+            }
+            out.push(ActuationBlock { name: s.name.clone(), active: a, independent: i });
+        }
+        Ok(out)
+    }
+}
+
+/// One submechanism's block of the actuator Jacobian.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ActuationBlock {
+    /// Submechanism name.
+    pub name: String,
+    /// Rows: indices into [`Model::active_joints`].
+    pub active: Vec<usize>,
+    /// Columns: indices into [`Model::independent_joints`].
+    pub independent: Vec<usize>,
 }
 
 /// The velocity maps at configuration `q` (which should be assembled). Writes the loop Jacobian
@@ -174,8 +253,29 @@ pub fn implied_joint_limits(
 ) -> Result<Vec<ImpliedJointLimit>, Error> {
     let act = model.active_joints();
     let ni = model.independent_joints().len();
-    // Columns of G_A⁻ᵀ: u per unit independent effort.
-    let inv_t = if act.len() == ni { map.g_act.transpose().try_inverse() } else { None };
+    // u per unit independent effort, `G_A⁻ᵀ`, block by block where the block is square and
+    // regular (other blocks give no torque limit).
+    let mut inv_t = DMatrix::<f64>::zeros(act.len(), ni);
+    for s in model.submechanisms() {
+        let a: Vec<usize> =
+            s.active.iter().filter_map(|j| act.iter().position(|x| x == j)).collect();
+        let i: Vec<usize> = s
+            .independent
+            .iter()
+            .filter_map(|j| model.independent_joints().iter().position(|x| x == j))
+            .collect();
+        if a.is_empty() || a.len() != i.len() {
+            continue;
+        }
+        let gs = map.g_act.select_rows(&a).select_columns(&i);
+        if let Some(inv) = gs.transpose().try_inverse() {
+            for (r, &ar) in a.iter().enumerate() {
+                for (c, &ic) in i.iter().enumerate() {
+                    inv_t[(ar, ic)] = inv[(r, c)];
+                }
+            }
+        }
+    }
     let mut out = Vec::with_capacity(ni);
     for (k, &j) in model.independent_joints().iter().enumerate() {
         let mut speed = f64::INFINITY;
@@ -189,15 +289,68 @@ pub fn implied_joint_limits(
                 speed = l.speed / ga;
                 speed_actuator = Some(aj);
             }
-            if let Some(inv) = &inv_t {
-                let ua = inv[(a, k)].abs();
-                if ua > 0.0 && l.effort / ua < torque {
-                    torque = l.effort / ua;
-                    torque_actuator = Some(aj);
-                }
+            let ua = inv_t[(a, k)].abs();
+            if ua > 0.0 && l.effort / ua < torque {
+                torque = l.effort / ua;
+                torque_actuator = Some(aj);
             }
         }
         out.push(ImpliedJointLimit { joint: j, speed, speed_actuator, torque, torque_actuator });
+    }
+    Ok(out)
+}
+
+/// A trajectory mapped into actuator space.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ActuatorTrajectory {
+    /// Assembled full configurations, one per knot.
+    pub q: Vec<DVector<f64>>,
+    /// Actuator positions (joint values), one row per knot, columns [`Model::active_joints`].
+    pub positions: Vec<DVector<f64>>,
+    /// Actuator speeds `G_A q̇_I`, one row per knot.
+    pub speeds: Vec<DVector<f64>>,
+    /// Actuator efforts by inverse statics `G_A⁻ᵀ τ_I`, one row per effort sample.
+    pub efforts: Vec<DVector<f64>>,
+}
+
+/// Maps a trajectory given in independent joints (positions and velocities per knot, efforts per
+/// interval, each in [`Model::independent_joints`] order) into actuator space of `model`: assembles
+/// every knot (warm-started from the previous one, so the branch is tracked from q = 0), and maps
+/// velocities with `G_A` and efforts by inverse statics at the knot where each effort acts. This
+/// is how a tree-abstraction plan is checked against the real actuators.
+pub fn map_independent_trajectory(
+    model: &Model,
+    q_ind: &[DVector<f64>],
+    v_ind: &[DVector<f64>],
+    tau_ind: &[DVector<f64>],
+) -> Result<ActuatorTrajectory, Error> {
+    let settings = super::AssemblySettings::default();
+    let mut data = model.create_data();
+    let mut out =
+        ActuatorTrajectory { q: vec![], positions: vec![], speeds: vec![], efforts: vec![] };
+    let mut warm: Option<DVector<f64>> = None;
+    for (k, qi) in q_ind.iter().enumerate() {
+        let a = super::assemble(
+            model,
+            &mut data,
+            qi.as_slice(),
+            warm.as_ref().map(|w| w.as_slice()),
+            &settings,
+        )?;
+        let map = compute_actuation_map(model, &mut data, a.q.as_slice())?;
+        let pos = DVector::from_iterator(
+            model.active_joints().len(),
+            model.active_joints().iter().map(|&j| a.q[j]),
+        );
+        out.positions.push(pos);
+        if let Some(v) = v_ind.get(k) {
+            out.speeds.push(&map.g_act * v);
+        }
+        if let Some(t) = tau_ind.get(k) {
+            out.efforts.push(map.actuator_efforts(model, t)?);
+        }
+        warm = Some(a.q.clone());
+        out.q.push(a.q);
     }
     Ok(out)
 }

@@ -16,7 +16,8 @@ mod rnea;
 mod rnea_derivatives;
 
 pub use actuation::{
-    compute_actuation_map, implied_joint_limits, ActuationError, ActuationMap, ImpliedJointLimit,
+    compute_actuation_map, implied_joint_limits, map_independent_trajectory, ActuationBlock,
+    ActuationError, ActuationMap, ActuatorTrajectory, ImpliedJointLimit,
 };
 pub use assembly::{assemble, dependent_joints, Assembly, AssemblyError, AssemblySettings};
 pub use closure::{compute_loop_jacobian, loop_residual, loop_velocity_and_drift};

@@ -281,7 +281,9 @@ pub fn limits_table(
             let (lo, hi) =
                 (lim.lower.max(-std::f64::consts::PI), lim.upper.min(std::f64::consts::PI));
             let full = sweep_report(model, &name, lo, hi, steps, Some(limits))?;
-            let stroke_range = stroke_interval(&full);
+            let stroke_range = stroke_interval(&full)
+                .map(|r| refine_stroke_interval(model, limits, j, &full, r))
+                .transpose()?;
             let given = limits.tree_joint(j);
             let given_range = given.and_then(|g| g.range);
             let evaluated_range = match (given_range, stroke_range) {
@@ -336,6 +338,77 @@ fn stroke_interval(s: &SweepReport) -> Option<[f64; 2]> {
     Some([x.min(y), x.max(y)])
 }
 
+/// Whether every actuator of joint `j`'s submechanism is within its stroke with `j` at `x` (the
+/// other independent joints at 0), assembled from the warm start `warm`.
+fn within_stroke_at(
+    model: &Model,
+    limits: &ActuatorLimits,
+    j: usize,
+    x: f64,
+    warm: &[f64],
+) -> Result<bool, Error> {
+    let k = model.independent_joints().iter().position(|&i| i == j).unwrap_or(0);
+    let mut qi = vec![0.0; model.independent_joints().len()];
+    qi[k] = x;
+    let mut data = model.create_data();
+    let a = assemble(model, &mut data, &qi, Some(warm), &AssemblySettings::default())?;
+    let sub = model.submechanisms().iter().find(|s| s.joints.contains(&j));
+    Ok(sub.map_or(true, |s| {
+        s.active.iter().all(|&aj| {
+            limits.actuator(aj).map_or(true, |l| {
+                let p = a.q[aj] + l.offset;
+                p >= l.position[0] && p <= l.position[1]
+            })
+        })
+    }))
+}
+
+/// Refines the ends of a grid stroke interval by bisection to 1e-6 rad (an end at the sweep's
+/// bound stays there).
+fn refine_stroke_interval(
+    model: &Model,
+    limits: &ActuatorLimits,
+    j: usize,
+    s: &SweepReport,
+    r: [f64; 2],
+) -> Result<[f64; 2], Error> {
+    let warm = |x: f64| -> Result<Vec<f64>, Error> {
+        let k = model.independent_joints().iter().position(|&i| i == j).unwrap_or(0);
+        let mut qi = vec![0.0; model.independent_joints().len()];
+        qi[k] = x;
+        let mut data = model.create_data();
+        Ok(assemble(model, &mut data, &qi, None, &AssemblySettings::default())?
+            .q
+            .as_slice()
+            .to_vec())
+    };
+    let step = s.points.get(1).map_or(0.0, |p| (p.value - s.points[0].value).abs());
+    let (lo_bound, hi_bound) = (
+        s.points.iter().map(|p| p.value).fold(f64::INFINITY, f64::min),
+        s.points.iter().map(|p| p.value).fold(f64::NEG_INFINITY, f64::max),
+    );
+    let mut out = r;
+    for (end, outward) in [(0usize, -1.0), (1usize, 1.0)] {
+        let inside = r[end];
+        let bound = if end == 0 { lo_bound } else { hi_bound };
+        if (inside - bound).abs() < 1e-12 {
+            continue;
+        }
+        let (mut a, mut b) = (inside, inside + outward * step);
+        let w = warm(a)?;
+        while (b - a).abs() > 1e-6 {
+            let m = 0.5 * (a + b);
+            if within_stroke_at(model, limits, j, m, &w)? {
+                a = m;
+            } else {
+                b = m;
+            }
+        }
+        out[end] = a;
+    }
+    Ok(out)
+}
+
 /// The table as Markdown (degrees, N m, deg/s).
 pub fn limits_table_markdown(rows: &[LimitsTableRow]) -> String {
     let d = |r: Option<[f64; 2]>| {
@@ -346,7 +419,7 @@ pub fn limits_table_markdown(rows: &[LimitsTableRow]) -> String {
         r.map_or("-".into(), |r| format!("{:.0} to {:.0}", r[0].to_degrees(), r[1].to_degrees()))
     };
     let mut out = String::from(
-        "| joint | ROM given (deg) | ROM by stroke (deg) | torque given (Nm) | torque implied (Nm) | speed given (deg/s) | speed implied (deg/s) |\n|---|---|---|---|---|---|---|\n",
+        "| joint | ROM given (deg) | ROM by stroke, within URDF limits (deg) | torque given (Nm) | torque implied (Nm) | speed given (deg/s) | speed implied (deg/s) |\n|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         out += &format!(

@@ -314,6 +314,27 @@ impl Model {
         Model::build(self.tree.clone(), self.description.clone(), options)
     }
 
+    /// The tree abstraction: a serial (tree) model with every non-independent joint locked at its
+    /// reference value 0, and no loop closures. Payloads, gravity and other locks are kept; the
+    /// independent joints keep their names, so tree and full solutions can be compared by name.
+    pub fn tree_abstraction(&self) -> Result<Model, ModelError> {
+        let mut options = self.options.clone();
+        for j in super::super::algorithms::dependent_joints(self) {
+            options.locked.insert(self.joints[j].name.clone(), 0.0);
+        }
+        options.keep_loops = false;
+        let mut tree = Model::build(self.tree.clone(), self.description.clone(), options)?;
+        // Keep the full model's active/independent roles: in the tree, every joint is an
+        // independent joint driven directly (u = τ).
+        tree.active = (0..tree.nv()).collect();
+        tree.independent = (0..tree.nv()).collect();
+        for s in &mut tree.submechanisms {
+            s.active = s.joints.clone();
+            s.independent = s.joints.clone();
+        }
+        Ok(tree)
+    }
+
     /// A copy of this model with payloads added.
     pub fn with_payloads(&self, payloads: &[Payload]) -> Result<Model, ModelError> {
         let mut options = self.options.clone();

@@ -139,6 +139,31 @@ pub struct ActuatorLimits {
     pub tree: Vec<TreeJointLimit>,
 }
 
+/// Which joint-space limits the tree abstraction uses (the paper's three cases).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TreeLimitSet {
+    /// The lowest torque and speed capacity over the range of motion (conservative).
+    Lower,
+    /// The mean of lower and upper.
+    Middle,
+    /// The highest capacity (ambitious: not executable everywhere).
+    Upper,
+}
+
+impl TreeJointLimit {
+    /// `(torque, speed)` of a limit set (N m, rad/s).
+    pub fn capacity(&self, set: TreeLimitSet) -> (f64, f64) {
+        match set {
+            TreeLimitSet::Lower => (self.torque[0], self.speed[0]),
+            TreeLimitSet::Upper => (self.torque[1], self.speed[1]),
+            TreeLimitSet::Middle => {
+                (0.5 * (self.torque[0] + self.torque[1]), 0.5 * (self.speed[0] + self.speed[1]))
+            }
+        }
+    }
+}
+
 impl ActuatorLimits {
     /// The limit of actuated joint `joint`, if listed.
     pub fn actuator(&self, joint: usize) -> Option<&ActuatorLimit> {

@@ -24,7 +24,7 @@ pub mod urdf;
 pub use build::ModelOptions;
 pub use core::{Frame, Joint, JointKind, Model};
 pub use data::{Data, SubtreeTerms};
-pub use limits::{ActuatorLimit, ActuatorLimits, LimitsFile, TreeJointLimit};
+pub use limits::{ActuatorLimit, ActuatorLimits, LimitsFile, TreeJointLimit, TreeLimitSet};
 pub use loops::{LoopConstraint, LoopDescription, Submechanism};
 pub use payload::Payload;
 pub use tree::{JointLimits, KinematicTree};
