@@ -17,7 +17,7 @@ pub enum Error {
     Io(#[from] crate::io::IoError),
     /// Loops could not be closed.
     #[error(transparent)]
-    Assembly(#[from] crate::algorithms::AssemblyError),
+    Assembly(#[from] Box<crate::algorithms::AssemblyError>),
     /// An actuation map is not defined at this configuration.
     #[error(transparent)]
     Actuation(#[from] crate::algorithms::ActuationError),

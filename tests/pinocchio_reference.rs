@@ -78,10 +78,10 @@ fn check(name: &str) {
             let m = &data.o_mf[id];
             let t: Vec<f64> = serde_json::from_value(f["translation"].clone()).unwrap();
             let rot: Vec<Vec<f64>> = serde_json::from_value(f["rotation"].clone()).unwrap();
-            for i in 0..3 {
+            for (i, row) in rot.iter().enumerate() {
                 frame_err = frame_err.max((m.translation[i] - t[i]).abs());
-                for k in 0..3 {
-                    frame_err = frame_err.max((m.rotation[(i, k)] - rot[i][k]).abs());
+                for (k, x) in row.iter().enumerate() {
+                    frame_err = frame_err.max((m.rotation[(i, k)] - x).abs());
                 }
             }
         }

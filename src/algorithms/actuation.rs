@@ -130,7 +130,7 @@ impl ActuationMap {
                 .into());
             }
             for &r in &a {
-                for c in 0..ind.len() {
+                for (c, &ic) in ind.iter().enumerate() {
                     if !i.contains(&c) && self.g_act[(r, c)].abs() > 1e-9 {
                         return Err(ActuationError::NotInvertible {
                             reason: format!(
@@ -138,7 +138,7 @@ impl ActuationMap {
                                  another submechanism",
                                 model.joints()[act[r]].name,
                                 s.name,
-                                model.joints()[ind[c]].name
+                                model.joints()[ic].name
                             ),
                         }
                         .into());

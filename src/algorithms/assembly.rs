@@ -206,7 +206,7 @@ impl CorrectorFailure {
             }
             None => (String::new(), String::new(), String::new(), String::new()),
         };
-        Error::Assembly(AssemblyError {
+        Error::Assembly(Box::new(AssemblyError {
             mechanism,
             loop_name,
             reason: format!("{reason} ({})", self.reason),
@@ -214,7 +214,7 @@ impl CorrectorFailure {
             reached,
             target,
             joints,
-        })
+        }))
     }
 }
 

@@ -353,9 +353,9 @@ fn within_stroke_at(
     let mut data = model.create_data();
     let a = assemble(model, &mut data, &qi, Some(warm), &AssemblySettings::default())?;
     let sub = model.submechanisms().iter().find(|s| s.joints.contains(&j));
-    Ok(sub.map_or(true, |s| {
+    Ok(sub.is_none_or(|s| {
         s.active.iter().all(|&aj| {
-            limits.actuator(aj).map_or(true, |l| {
+            limits.actuator(aj).is_none_or(|l| {
                 let p = a.q[aj] + l.offset;
                 p >= l.position[0] && p <= l.position[1]
             })

@@ -208,8 +208,10 @@ impl LimitsFile {
         for g in &self.linear {
             positive("linear actuator force", g.force)?;
             positive("linear actuator speed", g.speed)?;
-            if !(g.stroke[0].is_finite() && g.stroke[1].is_finite() && g.stroke[0] < g.stroke[1])
-                || !g.offset.is_finite()
+            if !(g.stroke[0].is_finite()
+                && g.stroke[1].is_finite()
+                && g.stroke[0] < g.stroke[1]
+                && g.offset.is_finite())
             {
                 return Err(err(format!("bad stroke {:?} or offset {}", g.stroke, g.offset)));
             }
