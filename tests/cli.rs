@@ -1,0 +1,187 @@
+//! The `sqp-solve` command line: the JSON contracts of `model` and `dynamics`, and clear errors.
+
+use serde_json::Value;
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_sqp-solve");
+const RH5: &str = "../shared/models/rh5v2";
+
+fn run(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(BIN).args(args).output().expect("run sqp-solve");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn json(args: &[&str]) -> Value {
+    let (ok, out, err) = run(args);
+    assert!(ok, "sqp-solve {args:?} failed: {err}");
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("not JSON ({e}): {out}"))
+}
+
+#[test]
+fn model_prints_counts_names_and_constraints_for_rh5v2() {
+    let urdf = format!("{RH5}/RH5v2.urdf");
+    let loops = format!("{RH5}/submechanisms.yml");
+    let v = json(&["model", "--urdf", &urdf, "--loops", &loops]);
+    let c = &v["counts"];
+    // NOTES.md: 61 movable joints, 30 loop-closure scalars in 12 cuts, 20 active, 20 independent.
+    assert_eq!(c["movable_joints"], 61);
+    assert_eq!(c["loop_constraints"], 30);
+    assert_eq!(c["loops"], 12);
+    assert_eq!(c["active"], 20);
+    assert_eq!(c["independent"], 20);
+    assert_eq!(v["constraints"].as_array().unwrap().len(), 30);
+    assert!(v["independent_joints"].as_array().unwrap().iter().any(|j| j == "ALElbow"));
+    assert!(v["active_joints"].as_array().unwrap().iter().any(|j| j == "ALElbowAct"));
+    let names: Vec<&str> =
+        v["constraints"].as_array().unwrap().iter().map(|c| c["name"].as_str().unwrap()).collect();
+    assert!(names.contains(&"ALElbowAct/loopTY") && names.contains(&"BodyActL/loopTX"));
+}
+
+#[test]
+fn dynamics_prints_tau_matrices_and_frames_by_name() {
+    let dir = std::env::temp_dir().join(format!("sqp_cli_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let states = dir.join("states.json");
+    std::fs::write(
+        &states,
+        r#"{"gravity": [0, 0, -9.81], "cases": [{"q": {"elbow": -0.5, "shoulder_pitch": 0.2}, "v": {"elbow": 0.3}, "a": {}}]}"#,
+    )
+    .unwrap();
+    let v = json(&[
+        "dynamics",
+        "--urdf",
+        "models/rrpr_arm.urdf",
+        "--loops",
+        "models/rrpr_arm.loops.toml",
+        "--states",
+        states.to_str().unwrap(),
+        "--frames",
+        "hand,forearm",
+    ]);
+    let names = v["joint_names"].as_array().unwrap();
+    let n = names.len();
+    let case = &v["cases"][0];
+    assert_eq!(case["tau"].as_object().unwrap().len(), n);
+    for key in ["mass_matrix", "dtau_dq", "dtau_dv"] {
+        let m = case[key].as_array().unwrap();
+        assert_eq!(m.len(), n);
+        assert!(m.iter().all(|r| r.as_array().unwrap().len() == n));
+    }
+    // M is symmetric positive on the diagonal.
+    let m = case["mass_matrix"].as_array().unwrap();
+    for i in 0..n {
+        assert!(m[i][i].as_f64().unwrap() > 0.0);
+        for k in 0..n {
+            assert!((m[i][k].as_f64().unwrap() - m[k][i].as_f64().unwrap()).abs() < 1e-14);
+        }
+    }
+    let frames = case["frames"].as_object().unwrap();
+    assert_eq!(frames.len(), 2);
+    assert_eq!(frames["hand"]["rotation"].as_array().unwrap().len(), 3);
+    // Unknown joint and frame names are errors naming them.
+    std::fs::write(&states, r#"{"cases": [{"q": {"elbw": 0.1}}]}"#).unwrap();
+    let (ok, _, err) =
+        run(&["dynamics", "--urdf", "models/rrpr_arm.urdf", "--states", states.to_str().unwrap()]);
+    assert!(!ok && err.contains("`elbw`"), "{err}");
+    std::fs::write(&states, r#"{"cases": [{}]}"#).unwrap();
+    let (ok, _, err) = run(&[
+        "dynamics",
+        "--urdf",
+        "models/rrpr_arm.urdf",
+        "--states",
+        states.to_str().unwrap(),
+        "--frames",
+        "hnd",
+    ]);
+    assert!(!ok && err.contains("`hnd`"), "{err}");
+}
+
+#[test]
+fn assemble_adds_configuration_residual_and_actuator_jacobian() {
+    let urdf = format!("{RH5}/RH5v2.urdf");
+    let loops = format!("{RH5}/submechanisms.yml");
+    let v = json(&[
+        "model",
+        "--urdf",
+        &urdf,
+        "--loops",
+        &loops,
+        "--assemble",
+        r#"{"ALElbow": -1.0}"#,
+        "--actuator-limits",
+        "problems/rh5v2_limits.toml",
+    ]);
+    let a = &v["assembly"];
+    assert_eq!(a["q"].as_object().unwrap().len(), 61);
+    assert!(a["max_loop_residual"].as_f64().unwrap() < 1e-12);
+    let len = a["actuator_lengths"]["ALElbowAct"].as_f64().unwrap();
+    assert!((len * 1000.0 - 244.28).abs() < 0.05, "{len}"); // NOTES.md table
+    let j = &a["actuator_jacobian"];
+    assert_eq!(j["rows"].as_array().unwrap().len(), 20);
+    assert_eq!(j["cols"].as_array().unwrap().len(), 20);
+    // A name that is not an independent joint is an error.
+    let (ok, _, err) =
+        run(&["model", "--urdf", &urdf, "--loops", &loops, "--assemble", r#"{"ALElbowAct": 0.1}"#]);
+    assert!(
+        !ok && err.contains("`ALElbowAct`") && err.contains("not an independent joint"),
+        "{err}"
+    );
+}
+
+#[test]
+fn sweep_and_table_report_implied_limits() {
+    let urdf = format!("{RH5}/RH5v2.urdf");
+    let loops = format!("{RH5}/submechanisms.yml");
+    let v = json(&[
+        "model",
+        "--urdf",
+        &urdf,
+        "--loops",
+        &loops,
+        "--sweep",
+        "ALElbow:-1.8:0:36",
+        "--actuator-limits",
+        "problems/rh5v2_limits.toml",
+    ]);
+    assert_eq!(v["points"].as_array().unwrap().len(), 37);
+    let p = &v["points"][0];
+    assert!(p["lever_arms"]["ALElbowAct"].as_f64().unwrap() > 0.08);
+    // torque = force x lever arm, speed = actuator speed / lever arm.
+    let lever = p["lever_arms"]["ALElbowAct"].as_f64().unwrap();
+    assert!((p["torque_limit"].as_f64().unwrap() - 921.0 * lever).abs() < 1e-9);
+    assert!((p["speed_limit"].as_f64().unwrap() - 0.266 / lever).abs() < 1e-9);
+    let (ok, out, err) = run(&[
+        "model",
+        "--urdf",
+        &urdf,
+        "--loops",
+        &loops,
+        "--lock",
+        "HeadActC=0,HeadActL=0,HeadActR=0,HeadPitch=0,HeadRoll=0,HeadYaw=0",
+        "--actuator-limits",
+        "problems/rh5v2_limits.toml",
+        "--table",
+    ]);
+    assert!(ok, "{err}");
+    for joint in ["BodyPitch", "BodyRoll", "ALElbow", "ALWristPitch", "ALWristYaw"] {
+        assert!(out.lines().any(|l| l.starts_with(&format!("| {joint} |"))), "{out}");
+    }
+    assert!(out.contains("107.45 to 141.41"), "Table II values next to ours: {out}");
+}
+
+#[test]
+fn bad_inputs_give_clear_errors() {
+    let (ok, _, err) = run(&["model", "--urdf", "missing.urdf"]);
+    assert!(!ok && err.contains("missing.urdf"), "{err}");
+    let (ok, _, err) = run(&["model", "--urdf", "models/rrpr_arm.urdf", "--sweep", "elbow:0:x:3"]);
+    assert!(!ok && err.contains("`x`"), "{err}");
+    let (ok, _, err) = run(&["model", "--urdf", "models/rrpr_arm.urdf", "--lock", "elbow"]);
+    assert!(!ok && err.contains("NAME=VALUE"), "{err}");
+    let (ok, _, err) = run(&["model", "--urdf", "models/rrpr_arm.urdf", "--table"]);
+    assert!(!ok && err.contains("--actuator-limits"), "{err}");
+    assert!(!err.contains("panicked"));
+}
