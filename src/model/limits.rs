@@ -299,3 +299,68 @@ impl LimitsFile {
         Ok(out)
     }
 }
+
+#[derive(Deserialize)]
+struct JointLimitsYml {
+    limits: JointLimitsYmlBody,
+}
+
+#[derive(Deserialize)]
+struct JointLimitsYmlBody {
+    names: Vec<String>,
+    elements: Vec<JointLimitsYmlElement>,
+}
+
+#[derive(Deserialize)]
+struct JointLimitsYmlElement {
+    max: JointLimitsYmlBound,
+    min: JointLimitsYmlBound,
+}
+
+#[derive(Deserialize)]
+struct JointLimitsYmlBound {
+    position: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct JointLimitsToml {
+    positions: std::collections::BTreeMap<String, [f64; 2]>,
+}
+
+/// Reads joint position limits `{joint: [lower, upper]}` (rad or m): the makers'
+/// `joint_limits.yml` (`limits.names` with `limits.elements[i].min/max.position`) or a TOML file
+/// with a `[positions]` table `NAME = [lower, upper]`.
+pub fn read_joint_position_limits(
+    path: impl AsRef<Path>,
+) -> Result<std::collections::BTreeMap<String, [f64; 2]>, ModelError> {
+    let path = path.as_ref();
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| ModelError::Io { path: file.clone(), reason: e.to_string() })?;
+    let err = |reason: String| ModelError::LimitsFile { file: file.clone(), reason };
+    let out = if path.extension().and_then(|e| e.to_str()) == Some("toml") {
+        toml::from_str::<JointLimitsToml>(&text).map_err(|e| err(e.to_string()))?.positions
+    } else {
+        let y: JointLimitsYml = serde_saphyr::from_str(&text).map_err(|e| err(e.to_string()))?;
+        if y.limits.names.len() != y.limits.elements.len() {
+            return Err(err(format!(
+                "{} names but {} elements",
+                y.limits.names.len(),
+                y.limits.elements.len()
+            )));
+        }
+        y.limits
+            .names
+            .into_iter()
+            .zip(y.limits.elements)
+            .map(|(n, e)| (n, [e.min.position, e.max.position]))
+            .collect()
+    };
+    for (name, r) in &out {
+        if !(r[0].is_finite() && r[1].is_finite() && r[0] <= r[1]) {
+            return Err(err(format!("joint `{name}`: bad range {r:?}")));
+        }
+    }
+    Ok(out)
+}

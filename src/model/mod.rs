@@ -24,7 +24,10 @@ pub mod urdf;
 pub use build::ModelOptions;
 pub use core::{Frame, Joint, JointKind, Model};
 pub use data::{Data, SubtreeTerms};
-pub use limits::{ActuatorLimit, ActuatorLimits, LimitsFile, TreeJointLimit, TreeLimitSet};
+pub use limits::{
+    read_joint_position_limits, ActuatorLimit, ActuatorLimits, LimitsFile, TreeJointLimit,
+    TreeLimitSet,
+};
 pub use loops::{LoopConstraint, LoopDescription, Submechanism};
 pub use payload::Payload;
 pub use tree::{JointLimits, KinematicTree};
