@@ -12,6 +12,15 @@ pub enum Error {
     /// Loading or building a robot model failed.
     #[error(transparent)]
     Model(#[from] crate::model::ModelError),
+    /// A problem definition is inconsistent.
+    #[error(transparent)]
+    Nlp(#[from] crate::nlp::NlpError),
+    /// QP setup or update failed.
+    #[error(transparent)]
+    Qp(#[from] crate::qp::QpError),
+    /// Bad input to the SQP solver.
+    #[error(transparent)]
+    Sqp(#[from] crate::sqp::SqpError),
     /// A vector or matrix argument has the wrong size.
     #[error("wrong size for {what}: expected {expected}, got {got}")]
     Dimension {

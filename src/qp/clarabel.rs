@@ -129,7 +129,8 @@ pub(crate) fn check_kinds(
             return Err(QpError::Bounds { what, index, lower: a, upper: b });
         }
         let now = BoundKind::of(a, b);
-        if now != k {
+        // Two finite bounds may round to equal values; that is still a valid two-sided row.
+        if now != k && !(k == BoundKind::Both && now == BoundKind::Equal) {
             return Err(QpError::BoundStructureChanged {
                 what,
                 index,

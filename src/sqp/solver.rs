@@ -1,0 +1,524 @@
+//! The SQP iteration.
+//!
+//! The entry point here is [`Solver`]: [`Solver::new`] fixes every pattern from the problem's
+//! declarations, [`Solver::solve`] runs the iteration (see [`crate::sqp`] for the algorithm).
+
+use super::assemble::{ElasticQp, QpAssembly};
+use super::eval::Evaluator;
+use super::hessian::QpHessian;
+use super::kkt::{measures, violation, Measures};
+use super::log::IterationLog;
+use super::settings::SqpSettings;
+use super::status::{IterationStats, SqpResult, SqpStatus, Timing};
+use super::step::{Search, Step};
+use super::SqpError;
+use crate::nlp::{first_non_finite, Nlp, NlpError};
+use crate::qp::{is_finite_bound, QpSolver};
+use std::io::Write;
+use std::ops::ControlFlow;
+use std::time::Instant;
+
+/// Progress callback: called with every iteration's statistics; `ControlFlow::Break(())`
+/// stops the solve with [`SqpStatus::UserStop`].
+pub type ProgressCallback = Box<dyn FnMut(&IterationStats) -> ControlFlow<()> + Send>;
+
+/// Preallocated iteration vectors (scaled problem).
+pub(crate) struct Work {
+    pub(crate) x: Vec<f64>,
+    pub(crate) xt: Vec<f64>,
+    pub(crate) x_old: Vec<f64>,
+    pub(crate) xl: Vec<f64>,
+    pub(crate) xu: Vec<f64>,
+    pub(crate) cl_raw: Vec<f64>,
+    pub(crate) cu_raw: Vec<f64>,
+    pub(crate) cl: Vec<f64>,
+    pub(crate) cu: Vec<f64>,
+    pub(crate) c: Vec<f64>,
+    pub(crate) ct: Vec<f64>,
+    pub(crate) f: f64,
+    pub(crate) ft: f64,
+    pub(crate) g: Vec<f64>,
+    pub(crate) jac: Vec<f64>,
+    pub(crate) lam: Vec<f64>,
+    pub(crate) z: Vec<f64>,
+    pub(crate) d: Vec<f64>,
+    pub(crate) lam_qp: Vec<f64>,
+    pub(crate) z_qp: Vec<f64>,
+    pub(crate) jd: Vec<f64>,
+    pub(crate) glag: Vec<f64>,
+    pub(crate) glag_old: Vec<f64>,
+}
+
+impl Work {
+    fn new(n: usize, m: usize, nnz: usize) -> Self {
+        let vn = || vec![0.0; n];
+        let vm = || vec![0.0; m];
+        Self {
+            x: vn(),
+            xt: vn(),
+            x_old: vn(),
+            xl: vn(),
+            xu: vn(),
+            cl_raw: vm(),
+            cu_raw: vm(),
+            cl: vm(),
+            cu: vm(),
+            c: vm(),
+            ct: vm(),
+            f: 0.0,
+            ft: 0.0,
+            g: vn(),
+            jac: vec![0.0; nnz],
+            lam: vm(),
+            z: vn(),
+            d: vn(),
+            lam_qp: vm(),
+            z_qp: vn(),
+            jd: vm(),
+            glag: vn(),
+            glag_old: vn(),
+        }
+    }
+}
+
+/// The best iterate seen so far.
+struct Best {
+    x: Vec<f64>,
+    lam: Vec<f64>,
+    z: Vec<f64>,
+    c: Vec<f64>,
+    f: f64,
+    meas: Measures,
+    iter: usize,
+    score: f64,
+}
+
+/// Details of the step that produced the current iterate (for its log row).
+#[derive(Default, Clone, Copy)]
+struct StepInfo {
+    step_norm: f64,
+    alpha: f64,
+    qp_iterations: u32,
+    penalty: f64,
+    regularization: f64,
+    elastic: bool,
+    soc: bool,
+    trials: u32,
+}
+
+/// SQP solver for an [`Nlp`]; see the [module documentation](crate::sqp).
+pub struct Solver {
+    pub(crate) settings: SqpSettings,
+    pub(crate) n: usize,
+    pub(crate) m: usize,
+    pub(crate) hess: QpHessian,
+    pub(crate) asm: QpAssembly,
+    pub(crate) qp: Option<Box<dyn QpSolver>>,
+    pub(crate) elastic: Option<ElasticQp>,
+    pub(crate) ev: Evaluator,
+    pub(crate) w: Work,
+    pub(crate) tmp_n: Vec<f64>,
+    pub(crate) zero_n: Vec<f64>,
+    pub(crate) nu: f64,
+    pub(crate) timing: Timing,
+    pub(crate) log: IterationLog,
+    callback: Option<ProgressCallback>,
+    start: Instant,
+    finite_kinds: Vec<(bool, bool)>,
+}
+
+fn check_bounds(what: &'static str, lo: &[f64], hi: &[f64]) -> Result<(), NlpError> {
+    for (i, (&l, &u)) in lo.iter().zip(hi).enumerate() {
+        if l.is_nan() || u.is_nan() || l > u {
+            return Err(NlpError::Bounds { what, index: i, lower: l, upper: u });
+        }
+    }
+    Ok(())
+}
+
+impl Solver {
+    /// Validates `settings` and fixes the QP patterns from `nlp`'s declarations (Jacobian,
+    /// Hessian or least-squares pattern). No callback is evaluated here.
+    pub fn new<N: Nlp + ?Sized>(nlp: &N, settings: SqpSettings) -> Result<Self, SqpError> {
+        settings.validate()?;
+        let n = nlp.num_variables();
+        let m = nlp.num_constraints();
+        let jp = nlp.jacobian_pattern();
+        jp.check("Jacobian", m, n)?;
+        let (hess, p) = QpHessian::new(
+            nlp,
+            settings.hessian,
+            settings.regularization.inertia_check,
+            settings.bfgs_max_variables,
+        )?;
+        let asm = QpAssembly::new(m, p, &jp)?;
+        let out: Option<Box<dyn Write + Send>> =
+            if settings.print_level > 0 { Some(Box::new(std::io::stdout())) } else { None };
+        let log = IterationLog::new(out, settings.print_level);
+        Ok(Self {
+            n,
+            m,
+            hess,
+            asm,
+            qp: None,
+            elastic: None,
+            ev: Evaluator::new(n, m, jp.rows.clone()),
+            w: Work::new(n, m, jp.len()),
+            tmp_n: vec![0.0; n],
+            zero_n: vec![0.0; n],
+            nu: settings.penalty.initial,
+            timing: Timing::default(),
+            log,
+            callback: None,
+            start: Instant::now(),
+            finite_kinds: Vec::new(),
+            settings,
+        })
+    }
+
+    /// Sends the iteration log to `out` (printed when `print_level >= 1`; stdout by default).
+    pub fn set_log_writer(&mut self, out: Box<dyn Write + Send>) {
+        self.log.set_writer(out);
+    }
+
+    /// Sets the print level (0 quiet, 1 iteration log, 2 details).
+    pub fn set_print_level(&mut self, level: u8) {
+        self.settings.print_level = level.min(2);
+        self.log.set_level(self.settings.print_level);
+    }
+
+    /// Installs a progress callback (see [`ProgressCallback`]).
+    pub fn set_progress_callback(&mut self, cb: ProgressCallback) {
+        self.callback = Some(cb);
+    }
+
+    /// The settings in use.
+    pub fn settings(&self) -> &SqpSettings {
+        &self.settings
+    }
+
+    pub(crate) fn elapsed(&self) -> f64 {
+        self.start.elapsed().as_secs_f64()
+    }
+
+    /// Solves from the problem's [`Nlp::initial_point`].
+    pub fn solve<N: Nlp + ?Sized>(&mut self, nlp: &mut N) -> Result<SqpResult, SqpError> {
+        let mut x0 = vec![0.0; self.n];
+        nlp.initial_point(&mut x0);
+        self.solve_from(nlp, &x0)
+    }
+
+    /// Solves from `x0` (projected onto the variable bounds). Errors are bad input only (sizes,
+    /// bounds, non-finite `x0`); how the solve ended is the result's status.
+    pub fn solve_from<N: Nlp + ?Sized>(
+        &mut self,
+        nlp: &mut N,
+        x0: &[f64],
+    ) -> Result<SqpResult, SqpError> {
+        let (n, m) = (self.n, self.m);
+        if nlp.num_variables() != n || nlp.num_constraints() != m {
+            return Err(SqpError::ProblemChanged);
+        }
+        if x0.len() != n {
+            return Err(SqpError::Dimension { what: "x0", expected: n, got: x0.len() });
+        }
+        if let Some(i) = first_non_finite(x0) {
+            return Err(NlpError::InitialPoint(i).into());
+        }
+        self.start = Instant::now();
+        self.timing = Timing::default();
+        self.ev.reset();
+        let w = &mut self.w;
+        nlp.variable_bounds(&mut w.xl, &mut w.xu);
+        nlp.constraint_bounds(&mut w.cl_raw, &mut w.cu_raw);
+        check_bounds("variable", &w.xl, &w.xu)?;
+        check_bounds("constraint", &w.cl_raw, &w.cu_raw)?;
+        let kinds: Vec<(bool, bool)> = w
+            .xl
+            .iter()
+            .zip(&w.xu)
+            .chain(w.cl_raw.iter().zip(&w.cu_raw))
+            .map(|(&l, &u)| (is_finite_bound(l), if l == u { true } else { is_finite_bound(u) }))
+            .collect();
+        if kinds != self.finite_kinds {
+            self.qp = None;
+            self.elastic = None;
+            self.finite_kinds = kinds;
+        }
+        for j in 0..n {
+            w.x[j] = x0[j].clamp(w.xl[j], w.xu[j]);
+        }
+        w.lam.fill(0.0);
+        w.z.fill(0.0);
+        self.nu = self.settings.penalty.initial;
+        self.hess.bfgs_reset();
+        self.log.header(n, m, self.settings.backend.name(), self.hess.describe());
+
+        let w = &mut self.w;
+        let first = self
+            .ev
+            .functions(nlp, &w.x, &mut w.c)
+            .and_then(|f| self.ev.derivatives(nlp, &w.x, &mut w.g, &mut w.jac).map(|_| f));
+        match first {
+            Ok(f) => w.f = f,
+            Err(e) => {
+                self.log.note(format_args!("evaluation at the starting point failed: {e}"));
+                return Ok(self.start_failure());
+            }
+        }
+        if self.settings.scaling {
+            let s = &self.settings;
+            self.ev.set_scaling(
+                s.scaling_max_gradient,
+                s.scaling_min_factor,
+                &mut w.f,
+                &mut w.c,
+                &mut w.g,
+                &mut w.jac,
+            );
+        }
+        for i in 0..m {
+            w.cl[i] = w.cl_raw[i] * self.ev.con_scale[i];
+            w.cu[i] = w.cu_raw[i] * self.ev.con_scale[i];
+        }
+        Ok(self.iterate(nlp))
+    }
+
+    fn tolerances(&self) -> (f64, f64, f64) {
+        let s = &self.settings;
+        (s.tol_primal, s.tol_dual, s.tol_compl)
+    }
+
+    fn current_measures(&mut self) -> Measures {
+        let w = &mut self.w;
+        w.glag.copy_from_slice(&w.g);
+        self.asm.jac_t_mul_add(&w.jac, &w.lam, &mut w.glag);
+        for (gl, &zj) in w.glag.iter_mut().zip(&w.z) {
+            *gl += zj;
+        }
+        measures(&w.glag, &w.c, &w.cl, &w.cu, &w.x, &w.xl, &w.xu, &w.lam, &w.z)
+    }
+
+    fn iterate<N: Nlp + ?Sized>(&mut self, nlp: &mut N) -> SqpResult {
+        let (tp, td, tc) = self.tolerances();
+        let s = self.settings.clone();
+        let mut stats: Vec<IterationStats> = Vec::new();
+        let mut best: Option<Best> = None;
+        let mut acceptable = 0usize;
+        let mut iter = 0usize;
+        let mut info = StepInfo::default();
+        let mut ls_failures = 0u32;
+        let status = loop {
+            let meas = self.current_measures();
+            let row = IterationStats {
+                iter,
+                objective: self.w.f / self.ev.obj_scale,
+                inf_pr: meas.inf_pr,
+                inf_du: meas.inf_du,
+                inf_co: meas.inf_co,
+                step_norm: info.step_norm,
+                alpha: info.alpha,
+                qp_iterations: info.qp_iterations,
+                penalty: info.penalty,
+                regularization: info.regularization,
+                elastic: info.elastic,
+                soc: info.soc,
+                trials: info.trials,
+                time: self.elapsed(),
+            };
+            stats.push(row);
+            self.log.row(&row);
+            let score = meas.score(tp, td, tc);
+            if best.as_ref().is_none_or(|b| score <= b.score) {
+                let w = &self.w;
+                best = Some(Best {
+                    x: w.x.clone(),
+                    lam: w.lam.clone(),
+                    z: w.z.clone(),
+                    c: w.c.clone(),
+                    f: w.f,
+                    meas,
+                    iter,
+                    score,
+                });
+            }
+            if meas.within(tp, td, tc) {
+                break SqpStatus::Solved;
+            }
+            if meas.within(s.acceptable_tol_primal, s.acceptable_tol_dual, s.acceptable_tol_compl) {
+                acceptable += 1;
+                if acceptable >= s.acceptable_iter {
+                    break SqpStatus::AcceptableSolved;
+                }
+            } else {
+                acceptable = 0;
+            }
+            if iter >= s.max_iter {
+                break SqpStatus::MaxIterations;
+            }
+            if self.elapsed() >= s.max_time {
+                break SqpStatus::MaxTime;
+            }
+            if let Some(cb) = self.callback.as_mut() {
+                if cb(&row).is_break() {
+                    break SqpStatus::UserStop;
+                }
+            }
+            let is_acceptable = |b: &Option<Best>| {
+                b.as_ref().is_some_and(|b| {
+                    b.meas.within(s.acceptable_tol_primal, s.acceptable_tol_dual, s.acceptable_tol_compl)
+                })
+            };
+
+            // Step.
+            let mut qp_iters = 0u32;
+            let mut trials = 0u32;
+            let (elastic, theta_lin) = match self.compute_step(nlp, 2 * ls_failures, &mut qp_iters) {
+                Step::Ready { elastic, theta_lin } => (elastic, theta_lin),
+                Step::Fail(SqpStatus::QpFailed) if is_acceptable(&best) => {
+                    break SqpStatus::AcceptableSolved
+                }
+                Step::Fail(st) => break st,
+            };
+            let (theta1, theta_max) = violation(&self.w.c, &self.w.cl, &self.w.cu);
+            if elastic
+                && theta_max > tp
+                && theta1 - theta_lin <= s.tol_infeasibility * theta1.max(1.0)
+            {
+                break SqpStatus::LocallyInfeasible;
+            }
+            let (alpha, soc) =
+                match self.line_search(nlp, elastic, theta_lin, &mut trials, &mut qp_iters) {
+                    Search::Accepted { alpha, soc } => (alpha, soc),
+                    Search::Failed { nonfinite: true } => break SqpStatus::NumericalError,
+                    Search::Failed { .. } if elastic && theta_max > tp => {
+                        break SqpStatus::LocallyInfeasible
+                    }
+                    Search::Failed { .. } => {
+                        ls_failures += 1;
+                        self.hess.bfgs_reset();
+                        self.log.note(format_args!("line search failed; retry {ls_failures}"));
+                        if ls_failures > 3 {
+                            break if is_acceptable(&best) {
+                                SqpStatus::AcceptableSolved
+                            } else {
+                                SqpStatus::LineSearchFailed
+                            };
+                        }
+                        continue;
+                    }
+                };
+            ls_failures = 0;
+            info = StepInfo {
+                step_norm: self.w.d.iter().fold(0.0f64, |a, v| a.max(v.abs())),
+                alpha,
+                qp_iterations: qp_iters,
+                penalty: self.nu,
+                regularization: self.hess.delta,
+                elastic,
+                soc,
+                trials,
+            };
+            if self.accept(nlp).is_err() {
+                break SqpStatus::NumericalError;
+            }
+            iter += 1;
+        };
+        self.finish(status, best, stats, iter)
+    }
+
+    /// Moves to the accepted trial point and evaluates derivatives there.
+    fn accept<N: Nlp + ?Sized>(&mut self, nlp: &mut N) -> Result<(), ()> {
+        let bfgs = self.hess.is_bfgs();
+        let w = &mut self.w;
+        if bfgs {
+            w.glag_old.copy_from_slice(&w.g);
+            self.asm.jac_t_mul_add(&w.jac, &w.lam_qp, &mut w.glag_old);
+        }
+        std::mem::swap(&mut w.x_old, &mut w.x);
+        std::mem::swap(&mut w.x, &mut w.xt);
+        std::mem::swap(&mut w.c, &mut w.ct);
+        w.f = w.ft;
+        w.lam.copy_from_slice(&w.lam_qp);
+        w.z.copy_from_slice(&w.z_qp);
+        if let Err(e) = self.ev.derivatives(nlp, &w.x, &mut w.g, &mut w.jac) {
+            self.log.note(format_args!("derivative evaluation failed: {e}"));
+            return Err(());
+        }
+        if bfgs {
+            w.glag.copy_from_slice(&w.g);
+            self.asm.jac_t_mul_add(&w.jac, &w.lam, &mut w.glag);
+            for j in 0..self.n {
+                self.tmp_n[j] = w.x[j] - w.x_old[j];
+                w.glag[j] -= w.glag_old[j];
+            }
+            self.hess.bfgs_update(&self.tmp_n, &w.glag);
+        }
+        Ok(())
+    }
+
+    fn start_failure(&mut self) -> SqpResult {
+        let w = &self.w;
+        let best = Best {
+            x: w.x.clone(),
+            lam: w.lam.clone(),
+            z: w.z.clone(),
+            c: vec![f64::NAN; self.m],
+            f: f64::NAN,
+            meas: Measures { inf_pr: f64::NAN, inf_du: f64::NAN, inf_co: f64::NAN },
+            iter: 0,
+            score: f64::INFINITY,
+        };
+        self.finish(SqpStatus::NumericalError, Some(best), Vec::new(), 0)
+    }
+
+    fn finish(
+        &mut self,
+        status: SqpStatus,
+        best: Option<Best>,
+        stats: Vec<IterationStats>,
+        iterations: usize,
+    ) -> SqpResult {
+        let w = &self.w;
+        let best = best.unwrap_or_else(|| Best {
+            x: w.x.clone(),
+            lam: w.lam.clone(),
+            z: w.z.clone(),
+            c: w.c.clone(),
+            f: w.f,
+            meas: Measures::default(),
+            iter: iterations,
+            score: f64::INFINITY,
+        });
+        let (lambda, z) = self.ev.unscale_multipliers(&best.lam, &best.z);
+        let mut viol = 0.0f64;
+        for i in 0..self.m {
+            let ci = best.c[i] / self.ev.con_scale[i];
+            viol = viol.max((w.cl_raw[i] - ci).max(ci - w.cu_raw[i]).max(0.0));
+        }
+        if best.c.iter().any(|v| v.is_nan()) {
+            viol = f64::NAN;
+        }
+        self.timing.total = self.elapsed();
+        self.timing.evaluation = self.ev.time;
+        let result = SqpResult {
+            status,
+            x: best.x,
+            lambda,
+            z,
+            objective: best.f / self.ev.obj_scale,
+            constraint_violation: viol,
+            inf_pr: best.meas.inf_pr,
+            inf_du: best.meas.inf_du,
+            inf_co: best.meas.inf_co,
+            iterations,
+            best_iteration: best.iter,
+            stats,
+            timing: self.timing,
+            counts: self.ev.counts,
+            objective_scale: self.ev.obj_scale,
+        };
+        self.log.summary(&result);
+        result
+    }
+}

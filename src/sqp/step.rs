@@ -1,0 +1,340 @@
+//! One SQP step: the QP subproblem (with its fallbacks) and the line search.
+//!
+//! The entry points here are `Solver::compute_step` and `Solver::line_search`.
+//!
+//! QP fallbacks, in order: an unbounded QP (possible only with a singular PSD Hessian) gets a
+//! larger shift `δ` and is solved again; a QP the backend fails on gets a larger shift once;
+//! an infeasible QP (inconsistent linearization) is replaced by the elastic QP, whose penalty
+//! `ν` grows while that reduces the linearized infeasibility.
+
+use super::assemble::ElasticQp;
+use super::kkt::{sanitize, violation};
+use super::solver::Solver;
+use super::status::SqpStatus;
+use crate::nlp::Nlp;
+use crate::qp::{create_solver, QpStatus};
+use std::time::Instant;
+
+/// Result of [`Solver::compute_step`].
+pub(crate) enum Step {
+    /// `w.d`, `w.lam_qp`, `w.z_qp` hold the step and the new multipliers.
+    Ready { elastic: bool, theta_lin: f64 },
+    /// The iteration cannot continue.
+    Fail(SqpStatus),
+}
+
+/// Result of [`Solver::line_search`].
+pub(crate) enum Search {
+    /// `w.xt`, `w.ft`, `w.ct` hold the accepted point.
+    Accepted { alpha: f64, soc: bool },
+    /// No acceptable step; `nonfinite` if every rejection was a failed evaluation.
+    Failed { nonfinite: bool },
+}
+
+impl Solver {
+    fn solve_main_qp(&mut self, qp_iters: &mut u32) -> Result<QpStatus, SqpStatus> {
+        let t = Instant::now();
+        if self.qp.is_none() {
+            let s = create_solver(self.settings.backend, &self.asm.qp, &self.settings.qp);
+            self.timing.qp_setup += t.elapsed().as_secs_f64();
+            match s {
+                Ok(s) => self.qp = Some(s),
+                Err(e) => {
+                    self.log.note(format_args!("QP setup failed: {e}"));
+                    return Err(SqpStatus::QpFailed);
+                }
+            }
+        } else {
+            let r = self.qp.as_mut().map(|q| q.update_values(&self.asm.qp));
+            self.timing.qp_assembly += t.elapsed().as_secs_f64();
+            if let Some(Err(e)) = r {
+                self.log.note(format_args!("QP update failed: {e}"));
+                return Err(SqpStatus::QpFailed);
+            }
+        }
+        Ok(self.run_qp(false, qp_iters))
+    }
+
+    /// Solves the already-updated main (`elastic == false`) or elastic QP.
+    fn run_qp(&mut self, elastic: bool, qp_iters: &mut u32) -> QpStatus {
+        let remaining = self.settings.max_time - self.elapsed();
+        let t = Instant::now();
+        let w = &self.w;
+        let qp = if elastic {
+            self.elastic.as_mut().and_then(|e| e.solver.as_mut())
+        } else {
+            self.qp.as_mut()
+        };
+        let Some(qp) = qp else { return QpStatus::NumericalError };
+        if remaining.is_finite() {
+            qp.set_time_limit(remaining.min(self.settings.qp.time_limit));
+        }
+        if !elastic {
+            self.zero_n.fill(0.0);
+            qp.warm_start(&self.zero_n, &w.lam, &w.z);
+        }
+        let st = qp.solve();
+        *qp_iters += qp.info().iterations;
+        self.ev.counts.qp_solves += 1;
+        self.timing.qp_solve += t.elapsed().as_secs_f64();
+        st
+    }
+
+    fn take_solution(&mut self, elastic: bool) {
+        let n = self.n;
+        let m = self.m;
+        let qp = if elastic {
+            self.elastic.as_ref().and_then(|e| e.solver.as_ref())
+        } else {
+            self.qp.as_ref()
+        };
+        if let Some(qp) = qp {
+            let s = qp.solution();
+            self.w.d.copy_from_slice(&s.x[..n]);
+            self.w.lam_qp.copy_from_slice(&s.y[..m]);
+            self.w.z_qp.copy_from_slice(&s.z[..n]);
+        }
+        sanitize(&mut self.w.lam_qp, &self.w.cl, &self.w.cu);
+        sanitize(&mut self.w.z_qp, &self.w.xl, &self.w.xu);
+    }
+
+    /// Computes the step at the current iterate (Hessian, QP, fallbacks).
+    pub(crate) fn compute_step<N: Nlp + ?Sized>(
+        &mut self,
+        nlp: &mut N,
+        extra_shifts: u32,
+        qp_iters: &mut u32,
+    ) -> Step {
+        // Hessian values and convexification.
+        let t = Instant::now();
+        let ev0 = self.ev.time;
+        let w = &mut self.w;
+        if let Err(e) = self.hess.evaluate(nlp, &mut self.ev, &w.x, &w.lam, &mut self.asm.qp.P) {
+            self.log.note(format_args!("Hessian evaluation failed: {e}"));
+            return Step::Fail(SqpStatus::NumericalError);
+        }
+        let reg = &self.settings.regularization;
+        let mut ok = self.hess.convexify(&mut self.asm.qp.P, reg);
+        for _ in 0..extra_shifts {
+            ok = ok && self.hess.force_shift(&mut self.asm.qp.P, reg);
+        }
+        self.timing.hessian += t.elapsed().as_secs_f64() - (self.ev.time - ev0);
+        if !ok {
+            self.log.note(format_args!("no Hessian shift up to delta_max made it positive definite"));
+            return Step::Fail(SqpStatus::NumericalError);
+        }
+        let t = Instant::now();
+        let w = &self.w;
+        self.asm.set_jacobian(&w.jac);
+        self.asm.set_vectors(&w.g, &w.c, &w.cl, &w.cu, &w.x, &w.xl, &w.xu);
+        self.timing.qp_assembly += t.elapsed().as_secs_f64();
+
+        let mut shifts = 0;
+        let mut failures = 0;
+        loop {
+            let st = match self.solve_main_qp(qp_iters) {
+                Ok(s) => s,
+                Err(s) => return Step::Fail(s),
+            };
+            self.log.note(format_args!("QP status {st:?}"));
+            match st {
+                s if s.is_solved() => {
+                    self.take_solution(false);
+                    return Step::Ready { elastic: false, theta_lin: 0.0 };
+                }
+                QpStatus::PrimalInfeasible => break,
+                QpStatus::MaxTime => return Step::Fail(SqpStatus::MaxTime),
+                QpStatus::DualInfeasible if shifts < 6 => shifts += 1,
+                _ if failures < 1 => failures += 1,
+                _ => break,
+            }
+            let reg = &self.settings.regularization;
+            if !self.hess.force_shift(&mut self.asm.qp.P, reg) {
+                break;
+            }
+        }
+        if self.m == 0 {
+            return Step::Fail(SqpStatus::QpFailed);
+        }
+        self.elastic_step(qp_iters)
+    }
+
+    fn elastic_step(&mut self, qp_iters: &mut u32) -> Step {
+        let t = Instant::now();
+        if self.elastic.is_none() {
+            self.elastic = Some(ElasticQp::new(&self.asm.qp));
+        }
+        let Some(el) = self.elastic.as_mut() else { return Step::Fail(SqpStatus::QpFailed) };
+        el.fill(&self.asm.qp, self.nu);
+        let r = match el.solver.as_mut() {
+            Some(s) => s.update_values(&el.qp).map(|_| 0.0),
+            None => {
+                let ts = Instant::now();
+                create_solver(self.settings.backend, &el.qp, &self.settings.qp).map(|s| {
+                    el.solver = Some(s);
+                    ts.elapsed().as_secs_f64()
+                })
+            }
+        };
+        match r {
+            Ok(setup) => {
+                self.timing.qp_setup += setup;
+                self.timing.qp_assembly += t.elapsed().as_secs_f64() - setup;
+            }
+            Err(e) => {
+                self.log.note(format_args!("elastic QP setup/update failed: {e}"));
+                return Step::Fail(SqpStatus::QpFailed);
+            }
+        }
+        let (theta1, _) = violation(&self.w.c, &self.w.cl, &self.w.cu);
+        let mut st = self.run_qp(true, qp_iters);
+        if !st.is_solved() {
+            return Step::Fail(if st == QpStatus::MaxTime { SqpStatus::MaxTime } else { SqpStatus::QpFailed });
+        }
+        let slack = |s: &Self| match s.elastic.as_ref() {
+            Some(e) => e.solver.as_ref().map_or(0.0, |q| e.slack_sum(q.solution().x)),
+            None => 0.0,
+        };
+        let mut theta_lin = slack(self);
+        // Steering: raise ν while that still reduces the linearized infeasibility.
+        let pen = self.settings.penalty.clone();
+        let mut raises = 0;
+        while theta_lin > self.settings.tol_primal && self.nu < pen.max && raises < 6 {
+            let nu_new = (self.nu * pen.elastic_increase).min(pen.max);
+            let Some(el) = self.elastic.as_mut() else { break };
+            el.set_penalty(nu_new);
+            let upd = el.solver.as_mut().map(|s| s.update_vectors(&el.qp));
+            if !matches!(upd, Some(Ok(()))) {
+                break;
+            }
+            let st_new = self.run_qp(true, qp_iters);
+            raises += 1;
+            self.nu = nu_new;
+            if !st_new.is_solved() {
+                st = st_new;
+                break;
+            }
+            let t_new = slack(self);
+            let gain = theta_lin - t_new;
+            theta_lin = t_new;
+            if gain <= 0.1 * theta_lin.max(1e-300) {
+                break;
+            }
+        }
+        if !st.is_solved() {
+            return Step::Fail(SqpStatus::QpFailed);
+        }
+        self.take_solution(true);
+        self.log.note(format_args!(
+            "elastic step: nu {:.3e}, linearized infeasibility {theta_lin:.3e} (current {theta1:.3e})",
+            self.nu
+        ));
+        Step::Ready { elastic: true, theta_lin }
+    }
+
+    /// Penalty update and backtracking line search on `φ = f + ν θ`, with a second-order
+    /// correction of the full step. Returns the accepted point in `w.xt`, `w.ft`, `w.ct`.
+    pub(crate) fn line_search<N: Nlp + ?Sized>(
+        &mut self,
+        nlp: &mut N,
+        elastic: bool,
+        theta_lin: f64,
+        trials: &mut u32,
+        qp_iters: &mut u32,
+    ) -> Search {
+        let ls = self.settings.line_search.clone();
+        let (theta1, _) = violation(&self.w.c, &self.w.cl, &self.w.cu);
+        self.tmp_n.fill(0.0);
+        self.asm.qp.P.sym_upper_mul_add(&self.w.d, &mut self.tmp_n);
+        let dpd: f64 = self.tmp_n.iter().zip(&self.w.d).map(|(a, b)| a * b).sum();
+        let gd: f64 = self.w.g.iter().zip(&self.w.d).map(|(a, b)| a * b).sum();
+        let lin_red = (theta1 - theta_lin).max(0.0);
+        let pen = &self.settings.penalty;
+        if lin_red > 0.0 {
+            let nu_req = (gd + 0.5 * dpd.max(0.0)) / ((1.0 - pen.rho) * lin_red);
+            if self.nu < nu_req {
+                self.nu = (1.5 * nu_req).min(pen.max);
+            }
+        }
+        let nu = self.nu;
+        let pred = -(gd + 0.5 * dpd) + nu * lin_red;
+        let phi0 = self.w.f + nu * theta1;
+        let tiny = 10.0 * f64::EPSILON * phi0.abs().max(1.0);
+        let mut alpha = 1.0;
+        let mut nonfinite = true;
+        let mut first = true;
+        loop {
+            if alpha < ls.min_step {
+                return Search::Failed { nonfinite };
+            }
+            let w = &mut self.w;
+            for j in 0..self.n {
+                w.xt[j] = (w.x[j] + alpha * w.d[j]).clamp(w.xl[j], w.xu[j]);
+            }
+            *trials += 1;
+            match self.ev.functions(nlp, &w.xt, &mut w.ct) {
+                Ok(ft) => {
+                    nonfinite = false;
+                    w.ft = ft;
+                    let (theta_t, _) = violation(&w.ct, &w.cl, &w.cu);
+                    let phi_t = ft + nu * theta_t;
+                    if pred <= tiny || phi_t <= phi0 - ls.armijo * alpha * pred + tiny {
+                        return Search::Accepted { alpha, soc: false };
+                    }
+                    if first
+                        && ls.second_order_correction
+                        && !elastic
+                        && self.m > 0
+                        && theta_t > theta1
+                        && self.try_soc(nlp, phi0 - ls.armijo * pred + tiny, nu, trials, qp_iters)
+                    {
+                        return Search::Accepted { alpha: 1.0, soc: true };
+                    }
+                }
+                Err(e) => self.log.note(format_args!("trial point rejected: {e}")),
+            }
+            first = false;
+            alpha *= ls.backtrack;
+        }
+    }
+
+    /// Second-order correction: same QP matrices, constraint bounds shifted by the violation at
+    /// `x + d`. On success the corrected point is in `w.xt`.
+    fn try_soc<N: Nlp + ?Sized>(
+        &mut self,
+        nlp: &mut N,
+        phi_target: f64,
+        nu: f64,
+        trials: &mut u32,
+        qp_iters: &mut u32,
+    ) -> bool {
+        let t = Instant::now();
+        self.asm.jac_mul(&self.w.jac, &self.w.d, &mut self.w.jd);
+        self.asm.set_soc_bounds(&self.w.ct, &self.w.jd, &self.w.cl, &self.w.cu);
+        let upd = self.qp.as_mut().map(|q| q.update_vectors(&self.asm.qp));
+        self.timing.qp_assembly += t.elapsed().as_secs_f64();
+        if !matches!(upd, Some(Ok(()))) {
+            return false;
+        }
+        if !self.run_qp(false, qp_iters).is_solved() {
+            return false;
+        }
+        let Some(qp) = self.qp.as_ref() else { return false };
+        let w = &mut self.w;
+        let dsoc = qp.solution().x;
+        for j in 0..self.n {
+            w.xt[j] = (w.x[j] + dsoc[j]).clamp(w.xl[j], w.xu[j]);
+        }
+        *trials += 1;
+        let Ok(ft) = self.ev.functions(nlp, &w.xt, &mut w.ct) else { return false };
+        w.ft = ft;
+        let (theta_t, _) = violation(&w.ct, &w.cl, &w.cu);
+        if ft + nu * theta_t <= phi_target {
+            for j in 0..self.n {
+                w.d[j] = w.xt[j] - w.x[j];
+            }
+            return true;
+        }
+        false
+    }
+}
