@@ -21,6 +21,15 @@ pub enum Error {
     /// An actuation map is not defined at this configuration.
     #[error(transparent)]
     Actuation(#[from] crate::algorithms::ActuationError),
+    /// A problem definition is inconsistent.
+    #[error(transparent)]
+    Nlp(#[from] crate::nlp::NlpError),
+    /// QP setup or update failed.
+    #[error(transparent)]
+    Qp(#[from] crate::qp::QpError),
+    /// Bad input to the SQP solver.
+    #[error(transparent)]
+    Sqp(#[from] crate::sqp::SqpError),
     /// A vector or matrix argument has the wrong size.
     #[error("wrong size for {what}: expected {expected}, got {got}")]
     Dimension {
