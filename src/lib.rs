@@ -22,6 +22,7 @@ pub mod io;
 pub mod model;
 pub mod nlp;
 pub mod numdiff;
+pub mod ocp;
 pub mod qp;
 pub mod spatial;
 pub mod sqp;

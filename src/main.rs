@@ -8,11 +8,17 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
+use hybrid_trajopt::io::plots::write_plots;
+use hybrid_trajopt::io::problem_file::{ProblemFile, VariantKind};
 use hybrid_trajopt::io::{
     assembly_report, dynamics_report, limits_table, limits_table_markdown, model_report,
     sweep_report, StatesFile,
 };
-use hybrid_trajopt::model::{LimitsFile, Model, ModelOptions};
+use hybrid_trajopt::model::{LimitsFile, Model, ModelOptions, TreeLimitSet};
+use hybrid_trajopt::ocp::{
+    compare_variants, problem_settings, solve_problem, LiftProblem, OcpResult, ProblemOptions,
+    SolveOptions, Summary, Trajectory,
+};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
@@ -55,8 +61,142 @@ impl ModelArgs {
     }
 }
 
+/// Which problem to solve and how.
+#[derive(Args)]
+struct SolveArgs {
+    /// Problem file (TOML).
+    problem: PathBuf,
+    /// Directory that `${RH5V2_DIR}` in the problem file stands for (default: the environment
+    /// variable RH5V2_DIR, else ../shared/models/rh5v2).
+    #[arg(long)]
+    model_dir: Option<PathBuf>,
+    /// Solve this variant instead of the file's: `full` or `tree`.
+    #[arg(long)]
+    variant: Option<String>,
+    /// Tree limit set instead of the file's: `lower`, `middle` or `upper`.
+    #[arg(long)]
+    tree_limits: Option<String>,
+    /// Number of intervals instead of the file's (same duration).
+    #[arg(long)]
+    intervals: Option<usize>,
+    /// Start from a previous solution (trajectory.json).
+    #[arg(long)]
+    warm_start: Option<PathBuf>,
+    /// SQP iteration limit instead of the file's.
+    #[arg(long)]
+    max_iter: Option<usize>,
+    /// QP backend instead of the file's: `clarabel` or `osqp`.
+    #[arg(long)]
+    backend: Option<String>,
+    /// No iteration log.
+    #[arg(long)]
+    quiet: bool,
+}
+
+impl SolveArgs {
+    fn options(&self) -> Result<ProblemOptions> {
+        let variant = match self.variant.as_deref() {
+            None => None,
+            Some("full") => Some(VariantKind::Full),
+            Some("tree") => Some(VariantKind::Tree),
+            Some(other) => bail!("--variant: expected `full` or `tree`, got `{other}`"),
+        };
+        let tree_limits = match self.tree_limits.as_deref() {
+            None => None,
+            Some("lower") => Some(TreeLimitSet::Lower),
+            Some("middle") => Some(TreeLimitSet::Middle),
+            Some("upper") => Some(TreeLimitSet::Upper),
+            Some(other) => bail!("--tree-limits: expected lower, middle or upper, got `{other}`"),
+        };
+        Ok(ProblemOptions {
+            variant,
+            tree_limits,
+            model_dir: self.model_dir.clone(),
+            intervals: self.intervals,
+        })
+    }
+
+    fn load(&self) -> Result<(ProblemFile, LiftProblem)> {
+        let file = ProblemFile::from_file(&self.problem)?;
+        let problem = LiftProblem::from_file(&file, &self.options()?)?;
+        Ok((file, problem))
+    }
+
+    fn solve_options(&self, problem: &LiftProblem) -> Result<SolveOptions> {
+        let mut settings = problem_settings(problem)?;
+        if let Some(m) = self.max_iter {
+            settings.max_iter = m;
+        }
+        if let Some(b) = &self.backend {
+            settings.backend = serde_json::from_value(serde_json::Value::String(b.clone()))
+                .with_context(|| format!("--backend: unknown backend `{b}`"))?;
+        }
+        let warm_start = match &self.warm_start {
+            Some(p) => {
+                let text = std::fs::read_to_string(p)
+                    .with_context(|| format!("cannot read {}", p.display()))?;
+                Some(
+                    serde_json::from_str::<Trajectory>(&text)
+                        .with_context(|| format!("{} is not a trajectory.json", p.display()))?,
+                )
+            }
+            None => None,
+        };
+        Ok(SolveOptions { settings: Some(settings), warm_start, log: !self.quiet })
+    }
+}
+
+fn write_outputs(dir: &std::path::Path, problem: &LiftProblem, r: &OcpResult) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    std::fs::write(dir.join("trajectory.json"), serde_json::to_string(&r.trajectory)?)?;
+    std::fs::write(dir.join("summary.json"), serde_json::to_string_pretty(&r.summary)?)?;
+    write_plots(dir, problem, &r.trajectory)?;
+    Ok(())
+}
+
+fn print_summary(s: &Summary) {
+    eprintln!(
+        "\n{} ({}): {} after {} iterations, {:.2} s; objective {:.6e}",
+        s.problem, s.variant, s.status, s.iterations, s.wall_time_s, s.objective
+    );
+    let cv: Vec<String> =
+        s.constraint_violation.iter().map(|(k, v)| format!("{k} {v:.2e}")).collect();
+    eprintln!("  max constraint violation: {}", cv.join(", "));
+    for (f, e) in &s.tracking_error {
+        eprintln!("  final tracking error {f}: {:.3} mm", e * 1000.0);
+    }
+    for a in &s.actuators {
+        let r = |x: Option<f64>| x.map_or("-".to_string(), |x| format!("{:.3}", x));
+        eprintln!(
+            "  {:<16} max |u|/limit {:>6}  max |v|/limit {:>6}",
+            a.name,
+            r(a.effort_ratio),
+            r(a.speed_ratio)
+        );
+    }
+    eprintln!("  loop residual max: {:.2e} m", s.loop_residual_max);
+}
+
 #[derive(Subcommand)]
 enum Command {
+    /// Solve a lift problem file and write trajectory.json, summary.json and SVG plots.
+    Solve {
+        #[command(flatten)]
+        args: SolveArgs,
+        /// Output directory (default out/<problem>-<variant>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Solve the full model and the tree abstraction (lower, middle, upper limit sets), map the
+    /// tree plans into actuator space and print and write the comparison (compare.json,
+    /// compare.md).
+    Compare {
+        #[command(flatten)]
+        args: SolveArgs,
+        /// Output directory (default out/<problem>-compare).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Print the model's structure as JSON; optionally assemble the loops, sweep a joint, or
     /// print the Table II-style limits table.
     Model {
@@ -101,6 +241,44 @@ fn main() {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
+        Command::Compare { args, out } => {
+            let file = ProblemFile::from_file(&args.problem)?;
+            let base = args.options()?;
+            let dir = out.unwrap_or_else(|| PathBuf::from(format!("out/{}-compare", file.name)));
+            std::fs::create_dir_all(&dir)?;
+            let make =
+                |p: &LiftProblem| -> std::result::Result<SolveOptions, hybrid_trajopt::Error> {
+                    args.solve_options(p).map_err(|e| {
+                        hybrid_trajopt::Error::Io(hybrid_trajopt::io::IoError::Format {
+                            path: args.problem.display().to_string(),
+                            reason: format!("{e:#}"),
+                        })
+                    })
+                };
+            let c = compare_variants(&file, &base, &make)?;
+            std::fs::write(dir.join("compare.json"), serde_json::to_string_pretty(&c)?)?;
+            let md = c.markdown();
+            std::fs::write(dir.join("compare.md"), &md)?;
+            println!("{md}");
+            eprintln!("wrote {}/compare.{{json,md}}", dir.display());
+        }
+        Command::Solve { args, out } => {
+            let (_, problem) = args.load()?;
+            let options = args.solve_options(&problem)?;
+            let variant = match problem.variant {
+                VariantKind::Full => "full".to_string(),
+                VariantKind::Tree => format!("tree-{:?}", problem.tree_limits).to_lowercase(),
+            };
+            let dir =
+                out.unwrap_or_else(|| PathBuf::from(format!("out/{}-{variant}", problem.name)));
+            let result = solve_problem(problem.clone(), options)?;
+            write_outputs(&dir, &problem, &result)?;
+            print_summary(&result.summary);
+            eprintln!("  wrote {}/{{trajectory.json, summary.json, *.svg}}", dir.display());
+            if !result.sqp.status.is_success() {
+                std::process::exit(2);
+            }
+        }
         Command::Model { model, assemble, sweep, actuator_limits, table } => {
             let m = model.load()?;
             let limits = match &actuator_limits {

@@ -4,6 +4,7 @@
 //! [`dynamics_report`] (the JSON of `sqp-solve dynamics`).
 
 mod actuation_report;
+pub mod plots;
 pub mod problem_file;
 mod reports;
 mod states;

@@ -153,7 +153,13 @@ fn one() -> f64 {
 
 impl Default for ControlCost {
     fn default() -> Self {
-        Self { weight: 0.0, linear_scale: 1.0, motor_scale: 1.0, tree_scale: 1.0, scales: BTreeMap::new() }
+        Self {
+            weight: 0.0,
+            linear_scale: 1.0,
+            motor_scale: 1.0,
+            tree_scale: 1.0,
+            scales: BTreeMap::new(),
+        }
     }
 }
 
@@ -227,6 +233,7 @@ pub struct LimitsSection {
 }
 
 impl Default for LimitsSection {
+    #[allow(clippy::approx_constant)] // 3.14 rad/s is the task's figure, not π
     fn default() -> Self {
         Self {
             stroke: true,
@@ -282,8 +289,8 @@ impl ProblemFile {
         let p = path.display().to_string();
         let text = std::fs::read_to_string(path)
             .map_err(|e| IoError::File { path: p.clone(), reason: e.to_string() })?;
-        let mut file: ProblemFile =
-            toml::from_str(&text).map_err(|e| IoError::Format { path: p.clone(), reason: e.to_string() })?;
+        let mut file: ProblemFile = toml::from_str(&text)
+            .map_err(|e| IoError::Format { path: p.clone(), reason: e.to_string() })?;
         file.path = path.to_path_buf();
         file.dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         file.check().map_err(|reason| IoError::Format { path: p, reason })?;
@@ -309,7 +316,10 @@ impl ProblemFile {
             finite(&format!("[[cost.frame]] `{}` running", f.frame), f.running)?;
             finite(&format!("[[cost.frame]] `{}` terminal", f.frame), f.terminal)?;
             if f.target.iter().any(|x| !x.is_finite()) {
-                return Err(format!("[[cost.frame]] `{}` target {:?} is not finite", f.frame, f.target));
+                return Err(format!(
+                    "[[cost.frame]] `{}` target {:?} is not finite",
+                    f.frame, f.target
+                ));
             }
         }
         let c = &self.cost;
@@ -324,10 +334,8 @@ impl ProblemFile {
     /// Resolves a path of the file: `${VAR}` expansion, then relative to the file's directory.
     /// `model_dir` replaces `${RH5V2_DIR}` when given.
     pub fn resolve_path(&self, raw: &str, model_dir: Option<&Path>) -> Result<PathBuf, IoError> {
-        let expanded = expand_vars(raw, model_dir).map_err(|reason| IoError::Format {
-            path: self.path.display().to_string(),
-            reason,
-        })?;
+        let expanded = expand_vars(raw, model_dir)
+            .map_err(|reason| IoError::Format { path: self.path.display().to_string(), reason })?;
         let p = PathBuf::from(&expanded);
         let p = if p.is_absolute() || expanded.starts_with("${") { p } else { self.dir.join(p) };
         Ok(p)
@@ -397,7 +405,10 @@ mod tests {
     #[test]
     fn variables_expand_and_unknown_ones_are_errors() {
         let d = Path::new("/models/rh5");
-        assert_eq!(expand_vars("${RH5V2_DIR}/RH5v2.urdf", Some(d)).unwrap(), "/models/rh5/RH5v2.urdf");
+        assert_eq!(
+            expand_vars("${RH5V2_DIR}/RH5v2.urdf", Some(d)).unwrap(),
+            "/models/rh5/RH5v2.urdf"
+        );
         let e = expand_vars("${NO_SUCH_VARIABLE_XYZ}/a.urdf", None).unwrap_err();
         assert!(e.contains("NO_SUCH_VARIABLE_XYZ"), "{e}");
     }

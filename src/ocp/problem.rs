@@ -147,13 +147,17 @@ impl LiftProblem {
                 .filter(|n| glob_match(pattern, n))
                 .collect();
             if hits.is_empty() {
-                return Err(io_err(file, format!("[model] lock: `{pattern}` matches no movable joint")));
+                return Err(io_err(
+                    file,
+                    format!("[model] lock: `{pattern}` matches no movable joint"),
+                ));
             }
             for h in hits {
                 locked.entry(h.to_string()).or_insert(0.0);
             }
         }
-        let description = loops.as_ref().map(crate::model::LoopDescription::from_file).transpose()?;
+        let description =
+            loops.as_ref().map(crate::model::LoopDescription::from_file).transpose()?;
         let model_options = ModelOptions {
             locked,
             payloads: file.model.payloads.clone(),
@@ -161,7 +165,8 @@ impl LiftProblem {
             keep_loops: true,
         };
         let full = Model::build(tree, description, model_options)?;
-        let limits_path = file.model.limits.as_ref().map(|l| file.resolve_path(l, md)).transpose()?;
+        let limits_path =
+            file.model.limits.as_ref().map(|l| file.resolve_path(l, md)).transpose()?;
         let actuator_limits = match &limits_path {
             Some(p) => Some(LimitsFile::from_file(p)?.resolve(&full, &p.display().to_string())?),
             None => None,
@@ -225,7 +230,10 @@ impl LiftProblem {
                 (VariantKind::Full, JointKind::Prismatic) => ctl.linear_scale,
                 (VariantKind::Full, JointKind::Revolute) => ctl.motor_scale,
             };
-            control_scale.push(pattern_value(&ctl.scales, &joint.name, "[cost.control] scales")?.unwrap_or(default));
+            control_scale.push(
+                pattern_value(&ctl.scales, &joint.name, "[cost.control] scales")?
+                    .unwrap_or(default),
+            );
         }
         check_patterns(file, &ctl.scales, &model, model.active_joints(), "[cost.control] scales")?;
         let ind = model.independent_joints();
@@ -234,7 +242,9 @@ impl LiftProblem {
         let mut posture_factor = Vec::with_capacity(ind.len());
         for &j in ind {
             let name = &model.joints()[j].name;
-            posture_factor.push(pattern_value(&posture.factors, name, "[cost.posture] factors")?.unwrap_or(1.0));
+            posture_factor.push(
+                pattern_value(&posture.factors, name, "[cost.posture] factors")?.unwrap_or(1.0),
+            );
         }
         let posture_reference = ind.iter().map(|&j| q0[j]).collect();
 
@@ -247,7 +257,7 @@ impl LiftProblem {
             actuator_limits.as_ref(),
             position_limits.as_ref(),
         )?;
-        let mut locked_joints = model.options().locked.clone();
+        let locked_joints = model.options().locked.clone();
         let source = ModelSource {
             urdf: abs(&urdf),
             loops: match variant {
@@ -285,7 +295,11 @@ impl LiftProblem {
 
 /// The value for `name` in a `{name or pattern: value}` map: an exact key first, then the only
 /// matching pattern (two patterns with different values is an error).
-fn pattern_value(map: &BTreeMap<String, f64>, name: &str, what: &str) -> Result<Option<f64>, Error> {
+fn pattern_value(
+    map: &BTreeMap<String, f64>,
+    name: &str,
+    what: &str,
+) -> Result<Option<f64>, Error> {
     if let Some(v) = map.get(name) {
         return Ok(Some(*v));
     }
@@ -317,10 +331,14 @@ fn check_patterns(
             return Err(io_err(file, format!("{what}: `{p}` = {v} must be a finite number >= 0")));
         }
         if !joints.iter().any(|&j| glob_match(p, &model.joints()[j].name)) {
-            let names: Vec<&str> = joints.iter().map(|&j| model.joints()[j].name.as_str()).collect();
+            let names: Vec<&str> =
+                joints.iter().map(|&j| model.joints()[j].name.as_str()).collect();
             return Err(io_err(
                 file,
-                format!("{what}: `{p}` matches none of the joints it applies to ({})", names.join(", ")),
+                format!(
+                    "{what}: `{p}` matches none of the joints it applies to ({})",
+                    names.join(", ")
+                ),
             ));
         }
     }
@@ -414,7 +432,12 @@ fn make_bounds(
                         Some(row) => {
                             let t = row.implied_torque.unwrap_or([sec.tree_default_torque; 2]);
                             let s = row.implied_speed.unwrap_or([sec.tree_default_speed; 2]);
-                            let tl = crate::model::TreeJointLimit { joint: fj, range: None, torque: t, speed: s };
+                            let tl = crate::model::TreeJointLimit {
+                                joint: fj,
+                                range: None,
+                                torque: t,
+                                speed: s,
+                            };
                             tl.capacity(set)
                         }
                         None => (sec.tree_default_torque, sec.tree_default_speed),

@@ -116,7 +116,8 @@ impl QpHessian {
         };
         let convex = if needs_check && n > 0 {
             let m = ClCsc::new(n, n, p.colptr.clone(), p.rowval.clone(), vec![1.0; p.nnz()]);
-            let opts = QDLDLSettings { logical: true, regularize_enable: false, ..Default::default() };
+            let opts =
+                QDLDLSettings { logical: true, regularize_enable: false, ..Default::default() };
             let ldl = QDLDLFactorisation::new(&m, Some(opts)).map_err(|e| SqpError::Pattern {
                 what: "Hessian (LDL analysis)",
                 detail: e.to_string(),

@@ -294,7 +294,11 @@ impl SqpSettings {
             ("penalty.elastic_increase", self.penalty.elastic_increase),
         ] {
             if !(v.is_finite() && v > 1.0) {
-                return Err(SettingsError::BadValue { field: f, value: v, expected: "finite and > 1" });
+                return Err(SettingsError::BadValue {
+                    field: f,
+                    value: v,
+                    expected: "finite and > 1",
+                });
             }
         }
         if !(r.delta_floor.is_finite() && r.delta_floor >= 0.0) {
@@ -356,9 +360,10 @@ mod tests {
         assert!(matches!(s.validate(), Err(SettingsError::BadValue { field: "tol_dual", .. })));
         let mut s = SqpSettings::default();
         s.line_search.backtrack = 1.5;
-        assert!(
-            matches!(s.validate(), Err(SettingsError::BadValue { field: "line_search.backtrack", .. }))
-        );
+        assert!(matches!(
+            s.validate(),
+            Err(SettingsError::BadValue { field: "line_search.backtrack", .. })
+        ));
         let s = SqpSettings { backend: QpBackend::Osqp, ..SqpSettings::default() };
         assert_eq!(s.validate().is_ok(), cfg!(feature = "osqp"));
     }

@@ -366,14 +366,19 @@ impl Solver {
             }
             let is_acceptable = |b: &Option<Best>| {
                 b.as_ref().is_some_and(|b| {
-                    b.meas.within(s.acceptable_tol_primal, s.acceptable_tol_dual, s.acceptable_tol_compl)
+                    b.meas.within(
+                        s.acceptable_tol_primal,
+                        s.acceptable_tol_dual,
+                        s.acceptable_tol_compl,
+                    )
                 })
             };
 
             // Step.
             let mut qp_iters = 0u32;
             let mut trials = 0u32;
-            let (elastic, theta_lin) = match self.compute_step(nlp, 2 * ls_failures, &mut qp_iters) {
+            let (elastic, theta_lin) = match self.compute_step(nlp, 2 * ls_failures, &mut qp_iters)
+            {
                 Step::Ready { elastic, theta_lin } => (elastic, theta_lin),
                 Step::Fail(SqpStatus::QpFailed) if is_acceptable(&best) => {
                     break SqpStatus::AcceptableSolved

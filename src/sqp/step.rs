@@ -120,7 +120,8 @@ impl Solver {
         }
         self.timing.hessian += t.elapsed().as_secs_f64() - (self.ev.time - ev0);
         if !ok {
-            self.log.note(format_args!("no Hessian shift up to delta_max made it positive definite"));
+            self.log
+                .note(format_args!("no Hessian shift up to delta_max made it positive definite"));
             return Step::Fail(SqpStatus::NumericalError);
         }
         let t = Instant::now();
@@ -189,7 +190,11 @@ impl Solver {
         let (theta1, _) = violation(&self.w.c, &self.w.cl, &self.w.cu);
         let mut st = self.run_qp(true, qp_iters);
         if !st.is_solved() {
-            return Step::Fail(if st == QpStatus::MaxTime { SqpStatus::MaxTime } else { SqpStatus::QpFailed });
+            return Step::Fail(if st == QpStatus::MaxTime {
+                SqpStatus::MaxTime
+            } else {
+                SqpStatus::QpFailed
+            });
         }
         let slack = |s: &Self| match s.elastic.as_ref() {
             Some(e) => e.solver.as_ref().map_or(0.0, |q| e.slack_sum(q.solution().x)),

@@ -1,0 +1,36 @@
+//! The lift optimal control problem with explicit loop closures, and its transcription.
+//!
+//! The entry point here is [`LiftProblem::from_file`] (resolve a TOML problem file against its
+//! model), then [`EulerTranscription::new`] (the sparse NLP) and [`crate::sqp`] to solve it;
+//! [`solve_problem`] does all three.
+//!
+//! # Transcription (semi-implicit Euler multiple shooting)
+//! With N intervals of length dt and knots k = 0..N, the variables are `q_k, v_k` (k = 1..N;
+//! `q_0, v_0` are the assembled start), and `a_k, u_k, λ_k` (k = 0..N−1): accelerations,
+//! actuator efforts and loop-closure forces. The constraints are, for k = 0..N−1:
+//!
+//! ```text
+//!   RNEA(q_k, v_k, a_k) − Sᵀ u_k − J_c(q_k)ᵀ λ_k = 0       (inverse dynamics, payloads included)
+//!   v_{k+1} − v_k − dt a_k = 0,   q_{k+1} − q_k − dt v_{k+1} = 0
+//!   φ(q_{k+1}) = 0                                           (position-level loop closure)
+//! ```
+//!
+//! plus simple bounds on the actuated joints' positions and velocities and on `u` (actuator
+//! space: stroke, speed, force). The tree abstraction has no loops and `u = τ` on its joints, with
+//! joint-space limits. The objective is `Σ_k dt ℓ(x_k, u_k) + ℓ_N(x_N)`, every term
+//! `weight · ½ ‖r‖²` (frame tracking, control, posture, velocity regularization).
+
+pub mod compare;
+pub mod guess;
+pub mod layout;
+pub mod problem;
+pub mod solution;
+pub mod solve;
+pub mod transcription;
+
+pub use compare::{compare_variants, Comparison, ComparisonRow};
+pub use layout::Layout;
+pub use problem::{Bounds, FrameTarget, LiftProblem, ModelSource, ProblemOptions};
+pub use solution::{ActuatorUsage, ImposedLimits, Summary, Trajectory};
+pub use solve::{problem_settings, solve_problem, OcpResult, SolveOptions};
+pub use transcription::EulerTranscription;

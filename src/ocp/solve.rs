@@ -1,0 +1,92 @@
+//! One call from a resolved problem to a trajectory: transcribe, solve, evaluate.
+//!
+//! The entry point here is [`solve_problem`].
+
+use super::guess;
+use super::problem::LiftProblem;
+use super::solution::{Summary, Trajectory};
+use super::transcription::EulerTranscription;
+use crate::sqp::{Solver, SqpResult, SqpSettings};
+use crate::Error;
+
+/// Options of [`solve_problem`].
+#[derive(Default)]
+pub struct SolveOptions {
+    /// SQP settings; default: the problem file's `[solver]` table over [`SqpSettings::default`].
+    pub settings: Option<SqpSettings>,
+    /// Start from this trajectory (matched by joint name, resampled in time) instead of the
+    /// default guess.
+    pub warm_start: Option<Trajectory>,
+    /// Print the SQP iteration log to stderr.
+    pub log: bool,
+}
+
+/// A solved lift problem.
+pub struct OcpResult {
+    /// The trajectory (also when the solve did not converge: the best iterate).
+    pub trajectory: Trajectory,
+    /// Checks and statistics.
+    pub summary: Summary,
+    /// The SQP result (status, multipliers, iteration statistics).
+    pub sqp: SqpResult,
+}
+
+/// The SQP settings of a problem: its `[solver]` table over the defaults.
+pub fn problem_settings(problem: &LiftProblem) -> Result<SqpSettings, Error> {
+    match &problem.solver {
+        None => Ok(SqpSettings::default()),
+        Some(table) => {
+            let text = toml::to_string(table).map_err(|e| crate::io::IoError::Format {
+                path: "[solver]".into(),
+                reason: e.to_string(),
+            })?;
+            toml::from_str(&text).map_err(|e| {
+                crate::io::IoError::Format { path: "[solver] table".into(), reason: e.to_string() }
+                    .into()
+            })
+        }
+    }
+}
+
+/// Transcribes and solves `problem`. A solve that does not converge is not an error: the result
+/// carries the best iterate and the status says how the solve ended.
+pub fn solve_problem(problem: LiftProblem, options: SolveOptions) -> Result<OcpResult, Error> {
+    let mut settings = match options.settings {
+        Some(s) => s,
+        None => problem_settings(&problem)?,
+    };
+    if options.log {
+        settings.print_level = settings.print_level.max(1);
+    }
+    let layout = super::Layout::new(&problem.model, problem.intervals);
+    let x0 = match &options.warm_start {
+        Some(t) => Some(guess::from_trajectory(&problem, &layout, t)?),
+        None => None,
+    };
+    let mut nlp = EulerTranscription::new(problem, x0)?;
+    let start = std::time::Instant::now();
+    let mut solver = Solver::new(&nlp, settings)?;
+    let sqp = solver.solve(&mut nlp)?;
+    let wall = start.elapsed().as_secs_f64();
+    let problem = nlp.problem();
+    let trajectory = Trajectory::from_solution(problem, &sqp.x, sqp.objective)?;
+    let stats = serde_json::json!({
+        "timing_s": {
+            "total": sqp.timing.total,
+            "evaluation": sqp.timing.evaluation,
+            "hessian": sqp.timing.hessian,
+            "qp_assembly": sqp.timing.qp_assembly,
+            "qp_setup": sqp.timing.qp_setup,
+            "qp_solve": sqp.timing.qp_solve,
+        },
+        "qp_solves": sqp.counts.qp_solves,
+        "qp_iterations": sqp.stats.iter().map(|s| s.qp_iterations as usize).sum::<usize>(),
+        "inf_pr": sqp.inf_pr,
+        "inf_du": sqp.inf_du,
+        "variables": nlp.layout().num_variables(),
+        "constraints": nlp.layout().num_constraints(),
+    });
+    let summary =
+        Summary::new(problem, &trajectory, sqp.status.name(), sqp.iterations, wall, stats)?;
+    Ok(OcpResult { trajectory, summary, sqp })
+}

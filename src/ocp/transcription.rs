@@ -1,0 +1,579 @@
+//! Semi-implicit Euler multiple shooting of the lift problem, as a sparse [`Nlp`].
+//!
+//! The entry point here is [`EulerTranscription::new`]. Every knot keeps its own
+//! [`crate::model::Data`]; values and derivatives are evaluated knot by knot in parallel (rayon)
+//! and scattered into the fixed patterns stage by stage (see [`super::layout`]). The objective is
+//! a weighted least-squares sum, so the SQP solver uses its Gauss-Newton Hessian `Jᵣᵀ W Jᵣ`.
+
+use super::layout::{BlockPatterns, Layout};
+use super::problem::LiftProblem;
+use crate::algorithms::{
+    compute_joint_jacobians, compute_loop_jacobian, compute_loop_jacobian_transpose_derivative,
+    compute_rnea_derivatives, forward_kinematics, frame_jacobian, frame_placement, rnea,
+    ReferenceFrame,
+};
+use crate::model::Data;
+use crate::nlp::{EvalError, LeastSquaresPattern, Nlp, SparsityPattern};
+use nalgebra::{DMatrix, DVector, Vector3};
+use rayon::prelude::*;
+
+/// Per-knot workspace and results.
+#[derive(Clone, Debug)]
+struct Knot {
+    data: Data,
+    /// `RNEA − Sᵀu − J_cᵀλ` (knots k < N).
+    dyn_res: DVector<f64>,
+    /// Positions of the tracked frames.
+    frame_pos: Vec<Vector3<f64>>,
+    /// World-aligned Jacobians (6 × nv) of the tracked frames.
+    frame_jac: Vec<DMatrix<f64>>,
+}
+
+/// The state and controls of one knot, read from the NLP variables.
+struct KnotInput<'a> {
+    q: &'a [f64],
+    v: &'a [f64],
+    /// `(a, u, λ)` for knots k < N.
+    controls: Option<(&'a [f64], &'a [f64], &'a [f64])>,
+}
+
+/// The lift problem transcribed by semi-implicit Euler multiple shooting.
+#[derive(Clone, Debug)]
+pub struct EulerTranscription {
+    problem: LiftProblem,
+    layout: Layout,
+    patterns: BlockPatterns,
+    knots: Vec<Knot>,
+    values_at: Option<Vec<f64>>,
+    derivatives_at: Option<Vec<f64>>,
+    jac_pattern: SparsityPattern,
+    /// Start of each stage's entries in the Jacobian values (N + 1 entries).
+    jac_offsets: Vec<usize>,
+    ls_pattern: LeastSquaresPattern,
+    /// Start of each knot's residual rows (N + 2 entries).
+    ls_rows: Vec<usize>,
+    /// Start of each knot's residual-Jacobian entries (N + 2 entries).
+    ls_offsets: Vec<usize>,
+    /// Joints that move each tracked frame.
+    frame_support: Vec<Vec<usize>>,
+    x0: Vec<f64>,
+}
+
+fn failed(what: &'static str, e: crate::Error) -> EvalError {
+    EvalError::Failed { what, detail: e.to_string() }
+}
+
+impl EulerTranscription {
+    /// Transcribes `problem`, starting from `x0` (see [`super::guess`]) or from the default guess.
+    pub fn new(problem: LiftProblem, x0: Option<Vec<f64>>) -> Result<Self, crate::Error> {
+        let model = &problem.model;
+        let layout = Layout::new(model, problem.intervals);
+        let patterns = BlockPatterns::new(model);
+        let nf = problem.frames.len();
+        let knot = Knot {
+            data: model.create_data(),
+            dyn_res: DVector::zeros(model.nv()),
+            frame_pos: vec![Vector3::zeros(); nf],
+            frame_jac: vec![DMatrix::zeros(6, model.nv()); nf],
+        };
+        let knots = vec![knot; layout.n + 1];
+        let frame_support = problem
+            .frames
+            .iter()
+            .map(|f| {
+                let mut s = Vec::new();
+                let mut k = model.frames()[f.frame].parent;
+                while let Some(j) = k {
+                    s.push(j);
+                    k = model.joints()[j].parent;
+                }
+                s.reverse();
+                s
+            })
+            .collect();
+        let x0 = match x0 {
+            Some(x) => {
+                if x.len() != layout.num_variables() {
+                    return Err(crate::Error::Dimension {
+                        what: "initial point",
+                        expected: layout.num_variables(),
+                        got: x.len(),
+                    });
+                }
+                x
+            }
+            None => super::guess::default_guess(&problem, &layout)?,
+        };
+        let mut t = Self {
+            problem,
+            layout,
+            patterns,
+            knots,
+            values_at: None,
+            derivatives_at: None,
+            jac_pattern: SparsityPattern::new(),
+            jac_offsets: Vec::new(),
+            ls_pattern: LeastSquaresPattern::default(),
+            ls_rows: Vec::new(),
+            ls_offsets: Vec::new(),
+            frame_support,
+            x0,
+        };
+        t.build_jacobian_pattern();
+        t.build_least_squares_pattern();
+        Ok(t)
+    }
+
+    /// The problem.
+    pub fn problem(&self) -> &LiftProblem {
+        &self.problem
+    }
+
+    /// The variable layout.
+    pub fn layout(&self) -> &Layout {
+        &self.layout
+    }
+
+    fn input<'a>(&'a self, x: &'a [f64], k: usize) -> KnotInput<'a> {
+        let l = &self.layout;
+        let (q, v) = if k == 0 {
+            (self.problem.q0.as_slice(), self.problem.v0.as_slice())
+        } else {
+            (&x[l.q(k)..l.q(k) + l.nv], &x[l.v(k)..l.v(k) + l.nv])
+        };
+        let controls = (k < l.n).then(|| {
+            (
+                &x[l.a(k)..l.a(k) + l.nv],
+                &x[l.u(k)..l.u(k) + l.na],
+                &x[l.lambda(k)..l.lambda(k) + l.nc],
+            )
+        });
+        KnotInput { q, v, controls }
+    }
+
+    fn build_jacobian_pattern(&mut self) {
+        let l = self.layout.clone();
+        let pat = &self.patterns;
+        let act = self.problem.model.active_joints().to_vec();
+        let mut p = SparsityPattern::new();
+        let mut offsets = Vec::with_capacity(l.n + 1);
+        for k in 0..l.n {
+            offsets.push(p.len());
+            let r = l.dyn_row(k);
+            if k >= 1 {
+                for &(i, j) in &pat.dq {
+                    p.push(r + i, l.q(k) + j);
+                }
+                for &(i, j) in &pat.ancestor {
+                    p.push(r + i, l.v(k) + j);
+                }
+            }
+            for &(i, j) in &pat.ancestor {
+                p.push(r + i, l.a(k) + j);
+            }
+            for (a, &j) in act.iter().enumerate() {
+                p.push(r + j, l.u(k) + a);
+            }
+            for &(row, j) in &pat.jc {
+                p.push(r + j, l.lambda(k) + row);
+            }
+            let rv = r + l.nv;
+            let rq = r + 2 * l.nv;
+            for i in 0..l.nv {
+                p.push(rv + i, l.v(k + 1) + i);
+                if k >= 1 {
+                    p.push(rv + i, l.v(k) + i);
+                }
+                p.push(rv + i, l.a(k) + i);
+                p.push(rq + i, l.q(k + 1) + i);
+                if k >= 1 {
+                    p.push(rq + i, l.q(k) + i);
+                }
+                p.push(rq + i, l.v(k + 1) + i);
+            }
+            let rc = r + 3 * l.nv;
+            for &(row, j) in &pat.jc {
+                p.push(rc + row, l.q(k + 1) + j);
+            }
+        }
+        offsets.push(p.len());
+        self.jac_pattern = p;
+        self.jac_offsets = offsets;
+    }
+
+    fn residuals_per_knot(&self, k: usize) -> usize {
+        let ni = self.problem.model.independent_joints().len();
+        3 * self.problem.frames.len() + 2 * ni + if k < self.layout.n { self.layout.na } else { 0 }
+    }
+
+    fn build_least_squares_pattern(&mut self) {
+        let l = self.layout.clone();
+        let ind = self.problem.model.independent_joints().to_vec();
+        let mut p = SparsityPattern::new();
+        let mut rows = Vec::with_capacity(l.n + 2);
+        let mut offsets = Vec::with_capacity(l.n + 2);
+        let mut row = 0;
+        for k in 0..=l.n {
+            rows.push(row);
+            offsets.push(p.len());
+            for support in &self.frame_support {
+                for r in 0..3 {
+                    if k >= 1 {
+                        for &j in support {
+                            p.push(row + r, l.q(k) + j);
+                        }
+                    }
+                }
+                row += 3;
+            }
+            for &j in &ind {
+                if k >= 1 {
+                    p.push(row, l.q(k) + j);
+                }
+                row += 1;
+            }
+            for &j in &ind {
+                if k >= 1 {
+                    p.push(row, l.v(k) + j);
+                }
+                row += 1;
+            }
+            if k < l.n {
+                for a in 0..l.na {
+                    p.push(row, l.u(k) + a);
+                    row += 1;
+                }
+            }
+            debug_assert_eq!(row - rows[k], self.residuals_per_knot(k));
+        }
+        rows.push(row);
+        offsets.push(p.len());
+        self.ls_pattern = LeastSquaresPattern { n_residuals: row, jacobian: p };
+        self.ls_rows = rows;
+        self.ls_offsets = offsets;
+    }
+
+    /// Evaluates every knot's values (and derivatives when `derivatives`) at `x`, in parallel.
+    fn evaluate(&mut self, x: &[f64], derivatives: bool) -> Result<(), EvalError> {
+        if derivatives {
+            if self.derivatives_at.as_deref() == Some(x) {
+                return Ok(());
+            }
+        } else if self.values_at.as_deref() == Some(x) || self.derivatives_at.as_deref() == Some(x)
+        {
+            return Ok(());
+        }
+        let mut knots = std::mem::take(&mut self.knots);
+        let this = &*self;
+        let result: Result<(), EvalError> = knots
+            .par_iter_mut()
+            .enumerate()
+            .try_for_each(|(k, knot)| this.evaluate_knot(x, k, knot, derivatives));
+        self.knots = knots;
+        result?;
+        self.values_at = Some(x.to_vec());
+        if derivatives {
+            self.derivatives_at = Some(x.to_vec());
+        }
+        Ok(())
+    }
+
+    fn evaluate_knot(
+        &self,
+        x: &[f64],
+        k: usize,
+        knot: &mut Knot,
+        derivatives: bool,
+    ) -> Result<(), EvalError> {
+        let model = &self.problem.model;
+        let inp = self.input(x, k);
+        let nc = self.layout.nc;
+        let d = &mut knot.data;
+        let what = if derivatives { "derivatives" } else { "constraints" };
+        if let Some((a, _, lambda)) = inp.controls {
+            if derivatives {
+                compute_rnea_derivatives(model, d, inp.q, inp.v, a).map_err(|e| failed(what, e))?;
+                if nc > 0 {
+                    compute_loop_jacobian_transpose_derivative(model, d, inp.q, lambda)
+                        .map_err(|e| failed(what, e))?;
+                }
+            } else {
+                rnea(model, d, inp.q, inp.v, a).map_err(|e| failed(what, e))?;
+            }
+        }
+        if nc > 0 {
+            compute_loop_jacobian(model, d, inp.q).map_err(|e| failed(what, e))?;
+        } else if derivatives {
+            compute_joint_jacobians(model, d, inp.q).map_err(|e| failed(what, e))?;
+        } else {
+            forward_kinematics(model, d, inp.q).map_err(|e| failed(what, e))?;
+        }
+        if let Some((_, u, lambda)) = inp.controls {
+            knot.dyn_res.copy_from(&d.tau);
+            for (i, &j) in model.active_joints().iter().enumerate() {
+                knot.dyn_res[j] -= u[i];
+            }
+            if nc > 0 {
+                let l = DVector::from_column_slice(lambda);
+                knot.dyn_res -= d.loop_jacobian.tr_mul(&l);
+            }
+        }
+        for (f, target) in self.problem.frames.iter().enumerate() {
+            knot.frame_pos[f] = frame_placement(model, d, target.frame).translation;
+            if derivatives {
+                frame_jacobian(
+                    model,
+                    d,
+                    target.frame,
+                    ReferenceFrame::LocalWorldAligned,
+                    &mut knot.frame_jac[f],
+                )
+                .map_err(|e| failed(what, e))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Residuals `r` and weights `w` of the objective `½ Σ w r²`, knot by knot.
+    fn residuals(&self, x: &[f64], r: &mut [f64], w: &mut [f64]) {
+        let p = &self.problem;
+        let ind = p.model.independent_joints();
+        let n = self.layout.n;
+        for k in 0..=n {
+            let inp = self.input(x, k);
+            let running = k < n;
+            let mut row = self.ls_rows[k];
+            for (f, t) in p.frames.iter().enumerate() {
+                let wt = if running { t.running * p.dt } else { t.terminal };
+                let e = self.knots[k].frame_pos[f] - t.target;
+                for c in 0..3 {
+                    r[row] = e[c];
+                    w[row] = wt;
+                    row += 1;
+                }
+            }
+            let (pr, pt) = p.posture_weights;
+            for (i, &j) in ind.iter().enumerate() {
+                r[row] = inp.q[j] - p.posture_reference[i];
+                w[row] = p.posture_factor[i] * if running { pr * p.dt } else { pt };
+                row += 1;
+            }
+            let (vr, vt) = p.velocity_weights;
+            for &j in ind {
+                r[row] = inp.v[j];
+                w[row] = if running { vr * p.dt } else { vt };
+                row += 1;
+            }
+            if let Some((_, u, _)) = inp.controls {
+                for (a, &ua) in u.iter().enumerate() {
+                    r[row] = p.control_scale[a] * ua;
+                    w[row] = p.control_weight * p.dt;
+                    row += 1;
+                }
+            }
+        }
+    }
+
+    /// Writes the residual-Jacobian values in pattern order.
+    fn residual_jacobian(&self, values: &mut [f64]) {
+        let p = &self.problem;
+        let ni = p.model.independent_joints().len();
+        let n = self.layout.n;
+        for k in 0..=n {
+            let mut e = self.ls_offsets[k];
+            if k >= 1 {
+                for (f, support) in self.frame_support.iter().enumerate() {
+                    let jac = &self.knots[k].frame_jac[f];
+                    for r in 0..3 {
+                        for &j in support {
+                            values[e] = jac[(r, j)];
+                            e += 1;
+                        }
+                    }
+                }
+                for _ in 0..2 * ni {
+                    values[e] = 1.0;
+                    e += 1;
+                }
+            }
+            if k < n {
+                for a in 0..self.layout.na {
+                    values[e] = p.control_scale[a];
+                    e += 1;
+                }
+            }
+            debug_assert_eq!(e, self.ls_offsets[k + 1]);
+        }
+    }
+
+    /// Writes one stage's Jacobian values (pattern order of [`Self::build_jacobian_pattern`]).
+    fn stage_jacobian(&self, k: usize, out: &mut [f64]) {
+        let l = &self.layout;
+        let pat = &self.patterns;
+        let dt = self.problem.dt;
+        let d = &self.knots[k].data;
+        let mut e = 0;
+        let mut put = |v: f64| {
+            out[e] = v;
+            e += 1;
+        };
+        if k >= 1 {
+            for &(i, j) in &pat.dq {
+                let mut v = d.dtau_dq[(i, j)];
+                if l.nc > 0 {
+                    v -= d.djtl_dq[(i, j)];
+                }
+                put(v);
+            }
+            for &(i, j) in &pat.ancestor {
+                put(d.dtau_dv[(i, j)]);
+            }
+        }
+        for &(i, j) in &pat.ancestor {
+            put(d.mass_matrix[(i, j)]);
+        }
+        for _ in 0..l.na {
+            put(-1.0);
+        }
+        for &(row, j) in &pat.jc {
+            put(-d.loop_jacobian[(row, j)]);
+        }
+        for _ in 0..l.nv {
+            put(1.0);
+            if k >= 1 {
+                put(-1.0);
+            }
+            put(-dt);
+            put(1.0);
+            if k >= 1 {
+                put(-1.0);
+            }
+            put(-dt);
+        }
+        let next = &self.knots[k + 1].data;
+        for &(row, j) in &pat.jc {
+            put(next.loop_jacobian[(row, j)]);
+        }
+    }
+}
+
+impl Nlp for EulerTranscription {
+    fn num_variables(&self) -> usize {
+        self.layout.num_variables()
+    }
+
+    fn num_constraints(&self) -> usize {
+        self.layout.num_constraints()
+    }
+
+    fn variable_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        let l = &self.layout;
+        let b = &self.problem.bounds;
+        lower.fill(f64::NEG_INFINITY);
+        upper.fill(f64::INFINITY);
+        for k in 0..l.n {
+            for a in 0..l.na {
+                lower[l.u(k) + a] = b.u_lower[a];
+                upper[l.u(k) + a] = b.u_upper[a];
+            }
+            for j in 0..l.nv {
+                lower[l.q(k + 1) + j] = b.q_lower[j];
+                upper[l.q(k + 1) + j] = b.q_upper[j];
+                lower[l.v(k + 1) + j] = b.v_lower[j];
+                upper[l.v(k + 1) + j] = b.v_upper[j];
+            }
+        }
+    }
+
+    fn constraint_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        lower.fill(0.0);
+        upper.fill(0.0);
+    }
+
+    fn initial_point(&self, x: &mut [f64]) {
+        x.copy_from_slice(&self.x0);
+    }
+
+    fn objective(&mut self, x: &[f64]) -> Result<f64, EvalError> {
+        self.evaluate(x, false)?;
+        let m = self.ls_pattern.n_residuals;
+        let mut r = vec![0.0; m];
+        let mut w = vec![0.0; m];
+        self.residuals(x, &mut r, &mut w);
+        Ok(0.5 * r.iter().zip(&w).map(|(r, w)| w * r * r).sum::<f64>())
+    }
+
+    fn gradient(&mut self, x: &[f64], grad: &mut [f64]) -> Result<(), EvalError> {
+        self.evaluate(x, true)?;
+        let m = self.ls_pattern.n_residuals;
+        let mut r = vec![0.0; m];
+        let mut w = vec![0.0; m];
+        self.residuals(x, &mut r, &mut w);
+        let mut jv = vec![0.0; self.ls_pattern.jacobian.len()];
+        self.residual_jacobian(&mut jv);
+        grad.fill(0.0);
+        let jp = &self.ls_pattern.jacobian;
+        for e in 0..jp.len() {
+            let row = jp.rows[e];
+            grad[jp.cols[e]] += w[row] * r[row] * jv[e];
+        }
+        Ok(())
+    }
+
+    fn constraints(&mut self, x: &[f64], g: &mut [f64]) -> Result<(), EvalError> {
+        self.evaluate(x, false)?;
+        let l = self.layout.clone();
+        let dt = self.problem.dt;
+        let this = &*self;
+        g.par_chunks_mut(l.stage_rows).enumerate().for_each(|(k, gk)| {
+            let now = this.input(x, k);
+            let next = this.input(x, k + 1);
+            let (a, _, _) = now.controls.unwrap_or((&[], &[], &[]));
+            gk[..l.nv].copy_from_slice(this.knots[k].dyn_res.as_slice());
+            for i in 0..l.nv {
+                gk[l.nv + i] = next.v[i] - now.v[i] - dt * a[i];
+                gk[2 * l.nv + i] = next.q[i] - now.q[i] - dt * next.v[i];
+            }
+            if l.nc > 0 {
+                gk[3 * l.nv..].copy_from_slice(this.knots[k + 1].data.loop_residual.as_slice());
+            }
+        });
+        Ok(())
+    }
+
+    fn jacobian_pattern(&self) -> SparsityPattern {
+        self.jac_pattern.clone()
+    }
+
+    fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) -> Result<(), EvalError> {
+        self.evaluate(x, true)?;
+        let mut chunks: Vec<&mut [f64]> = Vec::with_capacity(self.layout.n);
+        let mut rest = values;
+        for k in 0..self.layout.n {
+            let len = self.jac_offsets[k + 1] - self.jac_offsets[k];
+            let (head, tail) = rest.split_at_mut(len);
+            chunks.push(head);
+            rest = tail;
+        }
+        let this = &*self;
+        chunks.into_par_iter().enumerate().for_each(|(k, out)| this.stage_jacobian(k, out));
+        Ok(())
+    }
+
+    fn least_squares_pattern(&self) -> Option<LeastSquaresPattern> {
+        Some(self.ls_pattern.clone())
+    }
+
+    fn least_squares_values(
+        &mut self,
+        x: &[f64],
+        weights: &mut [f64],
+        jacobian: &mut [f64],
+    ) -> Result<(), EvalError> {
+        self.evaluate(x, true)?;
+        let mut r = vec![0.0; self.ls_pattern.n_residuals];
+        self.residuals(x, &mut r, weights);
+        self.residual_jacobian(jacobian);
+        Ok(())
+    }
+}
