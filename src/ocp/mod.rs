@@ -22,6 +22,7 @@
 
 pub mod compare;
 pub mod guess;
+pub mod hessian;
 pub mod layout;
 pub mod problem;
 pub mod solution;

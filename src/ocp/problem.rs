@@ -257,6 +257,26 @@ impl LiftProblem {
             actuator_limits.as_ref(),
             position_limits.as_ref(),
         )?;
+        // The start must respect the bounds it will be held to (it is fixed: the NLP cannot move it).
+        let mut violations = Vec::new();
+        for (j, joint) in model.joints().iter().enumerate() {
+            let (lo, hi) = (bounds.q_lower[j], bounds.q_upper[j]);
+            let tol = 1e-9 * (1.0 + q0[j].abs());
+            if q0[j] < lo - tol || q0[j] > hi + tol {
+                violations
+                    .push(format!("{} = {:.6} outside [{lo:.6}, {hi:.6}]", joint.name, q0[j]));
+            }
+        }
+        if !violations.is_empty() {
+            return Err(io_err(
+                file,
+                format!(
+                    "the start configuration violates position limits (actuator strokes or joint \
+                     limits): {}",
+                    violations.join("; ")
+                ),
+            ));
+        }
         let locked_joints = model.options().locked.clone();
         let source = ModelSource {
             urdf: abs(&urdf),

@@ -5,6 +5,7 @@
 //! and scattered into the fixed patterns stage by stage (see [`super::layout`]). The objective is
 //! a weighted least-squares sum, so the SQP solver uses its Gauss-Newton Hessian `Jᵣᵀ W Jᵣ`.
 
+use super::hessian::{knot_curvature_values, HessianPlan};
 use super::layout::{BlockPatterns, Layout};
 use super::problem::LiftProblem;
 use crate::algorithms::{
@@ -13,7 +14,7 @@ use crate::algorithms::{
     ReferenceFrame,
 };
 use crate::model::Data;
-use crate::nlp::{EvalError, LeastSquaresPattern, Nlp, SparsityPattern};
+use crate::nlp::{EvalError, HessianKind, LeastSquaresPattern, Nlp, SparsityPattern};
 use nalgebra::{DMatrix, DVector, Vector3};
 use rayon::prelude::*;
 
@@ -57,6 +58,13 @@ pub struct EulerTranscription {
     /// Joints that move each tracked frame.
     frame_support: Vec<Vec<usize>>,
     x0: Vec<f64>,
+    /// Hessian with projected loop curvature (see [`super::hessian`]); `None`: Gauss-Newton from
+    /// the residuals, formed by the solver.
+    hessian: Option<HessianPlan>,
+    /// The Gauss-Newton part of `hessian` (lower triangle).
+    gn_pattern: SparsityPattern,
+    /// Workspaces of the curvature evaluation, one per knot 1..N.
+    hessian_data: Vec<Data>,
 }
 
 fn failed(what: &'static str, e: crate::Error) -> EvalError {
@@ -118,10 +126,103 @@ impl EulerTranscription {
             ls_offsets: Vec::new(),
             frame_support,
             x0,
+            hessian: None,
+            gn_pattern: SparsityPattern::new(),
+            hessian_data: Vec::new(),
         };
         t.build_jacobian_pattern();
         t.build_least_squares_pattern();
+        if t.layout.nc > 0 {
+            t.set_loop_curvature(true);
+        }
         Ok(t)
+    }
+
+    /// Use the Hessian with projected loop curvature (default when the model has loops), or the
+    /// plain Gauss-Newton Hessian of the residuals.
+    pub fn set_loop_curvature(&mut self, on: bool) {
+        if !on || self.layout.nc == 0 {
+            self.hessian = None;
+            return;
+        }
+        self.gn_pattern = self.gauss_newton_pattern();
+        self.hessian = Some(HessianPlan::new(&self.problem.model, &self.layout, &self.gn_pattern));
+    }
+
+    /// Lower triangle of `Jᵣᵀ W Jᵣ`, knot by knot (order used by [`Self::gauss_newton_values`]).
+    fn gauss_newton_pattern(&self) -> SparsityPattern {
+        let l = &self.layout;
+        let ind = self.problem.model.independent_joints();
+        let mut p = SparsityPattern::new();
+        for k in 0..=l.n {
+            if k >= 1 {
+                for support in &self.frame_support {
+                    for (a, &ja) in support.iter().enumerate() {
+                        for &jb in &support[..=a] {
+                            p.push(l.q(k) + ja.max(jb), l.q(k) + ja.min(jb));
+                        }
+                    }
+                }
+                for &j in ind {
+                    p.push(l.q(k) + j, l.q(k) + j);
+                }
+                for &j in ind {
+                    p.push(l.v(k) + j, l.v(k) + j);
+                }
+            }
+            if k < l.n {
+                for a in 0..l.na {
+                    p.push(l.u(k) + a, l.u(k) + a);
+                }
+            }
+        }
+        p
+    }
+
+    /// Values of [`Self::gauss_newton_pattern`] times `sigma` (knots evaluated with derivatives).
+    fn gauss_newton_values(&self, x: &[f64], sigma: f64, out: &mut [f64]) {
+        let p = &self.problem;
+        let l = &self.layout;
+        let m = self.ls_pattern.n_residuals;
+        let mut r = vec![0.0; m];
+        let mut w = vec![0.0; m];
+        self.residuals(x, &mut r, &mut w);
+        let ni = p.model.independent_joints().len();
+        let mut e = 0;
+        for k in 0..=l.n {
+            let mut row = self.ls_rows[k];
+            if k >= 1 {
+                for (f, support) in self.frame_support.iter().enumerate() {
+                    let jac = &self.knots[k].frame_jac[f];
+                    let wt = w[row];
+                    for (a, &ja) in support.iter().enumerate() {
+                        for &jb in &support[..=a] {
+                            let mut h = 0.0;
+                            for c in 0..3 {
+                                h += jac[(c, ja)] * jac[(c, jb)];
+                            }
+                            out[e] = sigma * wt * h;
+                            e += 1;
+                        }
+                    }
+                    row += 3;
+                }
+                for _ in 0..2 * ni {
+                    out[e] = sigma * w[row];
+                    e += 1;
+                    row += 1;
+                }
+            } else {
+                row += 3 * p.frames.len() + 2 * ni;
+            }
+            if k < l.n {
+                for a in 0..l.na {
+                    out[e] = sigma * w[row] * p.control_scale[a] * p.control_scale[a];
+                    e += 1;
+                    row += 1;
+                }
+            }
+        }
     }
 
     /// The problem.
@@ -557,6 +658,47 @@ impl Nlp for EulerTranscription {
         }
         let this = &*self;
         chunks.into_par_iter().enumerate().for_each(|(k, out)| this.stage_jacobian(k, out));
+        Ok(())
+    }
+
+    fn hessian_pattern(&self) -> Option<(HessianKind, SparsityPattern)> {
+        // Positive semidefinite by construction (projected), so no inertia correction is needed.
+        self.hessian.as_ref().map(|h| (HessianKind::GaussNewton, h.pattern.clone()))
+    }
+
+    fn hessian_values(
+        &mut self,
+        x: &[f64],
+        obj_factor: f64,
+        lambda: &[f64],
+        values: &mut [f64],
+    ) -> Result<(), EvalError> {
+        self.evaluate(x, true)?;
+        let Some(plan) = self.hessian.as_ref() else {
+            return Err(EvalError::NotImplemented("hessian_values"));
+        };
+        let (curv, gn) = values.split_at_mut(plan.gn_offset);
+        let mut chunks: Vec<(usize, &mut [f64])> = Vec::with_capacity(self.layout.n);
+        let mut rest = curv;
+        for k in 1..=self.layout.n {
+            let len = plan.curvature_offsets[k] - plan.curvature_offsets[k - 1];
+            let (head, tail) = rest.split_at_mut(len);
+            chunks.push((k, head));
+            rest = tail;
+        }
+        let mut datas = std::mem::take(&mut self.hessian_data);
+        if datas.len() != self.layout.n {
+            datas = vec![self.problem.model.create_data(); self.layout.n];
+        }
+        let this = &*self;
+        let result: Result<(), EvalError> =
+            chunks.into_par_iter().zip(datas.par_iter_mut()).try_for_each(|((k, out), data)| {
+                knot_curvature_values(&this.problem, plan, &this.layout, data, x, lambda, k, out)
+                    .map_err(|e| failed("hessian", e))
+            });
+        self.hessian_data = datas;
+        result?;
+        self.gauss_newton_values(x, obj_factor, gn);
         Ok(())
     }
 
