@@ -24,9 +24,7 @@ use super::{
     QpStatus, SparseQp, StackedMap,
 };
 use clarabel::algebra::CscMatrix as ClCsc;
-use clarabel::solver::{
-    DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use std::time::Instant;
 
 /// Where a cone row of Clarabel comes from.
@@ -96,16 +94,27 @@ fn fill_b(rows: &[RowSource], qp: &SparseQp, out: &mut [f64]) {
 }
 
 impl ClarabelQp {
-
     fn check_structure(&self, qp: &SparseQp) -> Result<(), QpError> {
         if qp.n() != self.n || qp.m() != self.m {
-            return Err(QpError::Dimension { what: "QP (n + m)", expected: self.n + self.m, got: qp.n() + qp.m() });
+            return Err(QpError::Dimension {
+                what: "QP (n + m)",
+                expected: self.n + self.m,
+                got: qp.n() + qp.m(),
+            });
         }
         if qp.P.nnz() != self.p_nnz {
-            return Err(QpError::PatternChanged { what: "P", expected: self.p_nnz, got: qp.P.nnz() });
+            return Err(QpError::PatternChanged {
+                what: "P",
+                expected: self.p_nnz,
+                got: qp.P.nnz(),
+            });
         }
         if qp.A.nnz() != self.a_nnz {
-            return Err(QpError::PatternChanged { what: "A", expected: self.a_nnz, got: qp.A.nnz() });
+            return Err(QpError::PatternChanged {
+                what: "A",
+                expected: self.a_nnz,
+                got: qp.A.nnz(),
+            });
         }
         if qp.q.len() != self.n || qp.lb.len() != self.n || qp.ub.len() != self.n {
             return Err(QpError::Dimension { what: "q/lb/ub", expected: self.n, got: qp.q.len() });
@@ -145,9 +154,10 @@ pub(crate) fn check_kinds(
 impl QpSolver for ClarabelQp {
     fn setup(qp: &SparseQp, settings: &QpSettings) -> Result<Self, QpError> {
         qp.check()?;
-        settings
-            .validate()
-            .map_err(|f| QpError::Backend { backend: "clarabel", detail: format!("bad setting {f}") })?;
+        settings.validate().map_err(|f| QpError::Backend {
+            backend: "clarabel",
+            detail: format!("bad setting {f}"),
+        })?;
         let t0 = Instant::now();
         let n = qp.n();
         let m = qp.m();
@@ -197,8 +207,12 @@ impl QpSolver for ClarabelQp {
         let mut var_targets: Vec<[(usize, f64); 2]> = vec![[(usize::MAX, 0.0); 2]; n];
         for (r, src) in rows.iter().enumerate() {
             let (slot, sign) = match *src {
-                RowSource::Row { i, upper } => (&mut row_targets[i], if upper { 1.0 } else { -1.0 }),
-                RowSource::Var { j, upper } => (&mut var_targets[j], if upper { 1.0 } else { -1.0 }),
+                RowSource::Row { i, upper } => {
+                    (&mut row_targets[i], if upper { 1.0 } else { -1.0 })
+                }
+                RowSource::Var { j, upper } => {
+                    (&mut var_targets[j], if upper { 1.0 } else { -1.0 })
+                }
             };
             let k = usize::from(slot[0].0 != usize::MAX);
             slot[k] = (r, sign);
@@ -318,7 +332,7 @@ impl QpSolver for ClarabelQp {
     fn solve(&mut self) -> QpStatus {
         self.solver.solve();
         let sol = &self.solver.solution;
-        self.info.iterations = sol.iterations;
+        self.info.iterations = self.solver.info.iterations;
         self.info.solve_time = sol.solve_time;
         self.x.copy_from_slice(&sol.x);
         self.y.fill(0.0);

@@ -59,9 +59,7 @@ impl CscMatrix {
             if r >= nrows || c >= ncols {
                 return Err(QpError::Invalid {
                     what: "triplets",
-                    detail: format!(
-                        "entry {k} at ({r}, {c}) outside a {nrows} x {ncols} matrix"
-                    ),
+                    detail: format!("entry {k} at ({r}, {c}) outside a {nrows} x {ncols} matrix"),
                 });
             }
         }

@@ -11,8 +11,8 @@
 //! Warm start: [`QpSolver::warm_start`] passes `(x, [y; z])` to OSQP before the next solve.
 
 use super::{
-    clarabel::check_kinds, BoundKind, CscMatrix, QpError, QpInfo, QpSettings, QpSolution,
-    QpSolver, QpStatus, SparseQp, StackedMap,
+    clarabel::check_kinds, BoundKind, CscMatrix, QpError, QpInfo, QpSettings, QpSolution, QpSolver,
+    QpStatus, SparseQp, StackedMap,
 };
 use osqp::{CscMatrix as OCsc, Problem, Settings, Status};
 use std::borrow::Cow;
@@ -59,11 +59,14 @@ fn clip(v: f64) -> f64 {
 
 fn osqp_settings(s: &QpSettings) -> Settings {
     let o = &s.osqp;
-    let time = if s.time_limit.is_finite() { Some(Duration::from_secs_f64(s.time_limit)) } else { None };
+    // OSQP 1.0 rejects a zero ("none") time limit: use a very long one instead.
+    let time = Some(Duration::from_secs_f64(s.time_limit.clamp(1e-3, 1e9)));
     Settings::default()
         .verbose(s.verbose)
         .eps_abs(o.eps_abs)
         .eps_rel(o.eps_rel)
+        .eps_prim_inf(o.eps_infeasible)
+        .eps_dual_inf(o.eps_infeasible)
         .max_iter(o.max_iter)
         .polishing(o.polish)
         .adaptive_rho(o.adaptive_rho)
@@ -87,13 +90,25 @@ impl OsqpQp {
 
     fn check_structure(&self, qp: &SparseQp) -> Result<(), QpError> {
         if qp.n() != self.n || qp.m() != self.m {
-            return Err(QpError::Dimension { what: "QP (n + m)", expected: self.n + self.m, got: qp.n() + qp.m() });
+            return Err(QpError::Dimension {
+                what: "QP (n + m)",
+                expected: self.n + self.m,
+                got: qp.n() + qp.m(),
+            });
         }
         if qp.P.nnz() != self.p_nnz {
-            return Err(QpError::PatternChanged { what: "P", expected: self.p_nnz, got: qp.P.nnz() });
+            return Err(QpError::PatternChanged {
+                what: "P",
+                expected: self.p_nnz,
+                got: qp.P.nnz(),
+            });
         }
         if qp.A.nnz() != self.a_nnz {
-            return Err(QpError::PatternChanged { what: "A", expected: self.a_nnz, got: qp.A.nnz() });
+            return Err(QpError::PatternChanged {
+                what: "A",
+                expected: self.a_nnz,
+                got: qp.A.nnz(),
+            });
         }
         if qp.q.len() != self.n || qp.lb.len() != self.n || qp.ub.len() != self.n {
             return Err(QpError::Dimension { what: "q/lb/ub", expected: self.n, got: qp.q.len() });
@@ -109,9 +124,10 @@ impl OsqpQp {
 impl QpSolver for OsqpQp {
     fn setup(qp: &SparseQp, settings: &QpSettings) -> Result<Self, QpError> {
         qp.check()?;
-        settings
-            .validate()
-            .map_err(|f| QpError::Backend { backend: "osqp", detail: format!("bad setting {f}") })?;
+        settings.validate().map_err(|f| QpError::Backend {
+            backend: "osqp",
+            detail: format!("bad setting {f}"),
+        })?;
         let t0 = Instant::now();
         let n = qp.n();
         let m = qp.m();

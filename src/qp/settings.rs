@@ -87,10 +87,15 @@ impl Default for ClarabelOptions {
 pub struct OsqpOptions {
     /// ADMM iteration limit. Default 20000.
     pub max_iter: u32,
-    /// Absolute tolerance. Default `1e-9`.
+    /// Absolute tolerance. Default `1e-7` (polishing then usually recovers the exact solution
+    /// on the detected active set).
     pub eps_abs: f64,
-    /// Relative tolerance. Default `1e-9`.
+    /// Relative tolerance. Default `1e-7`.
     pub eps_rel: f64,
+    /// Primal and dual infeasibility detection tolerance (OSQP's `eps_prim_inf`,
+    /// `eps_dual_inf`). Default `1e-7` (OSQP's own default, 1e-4, declares nearly degenerate
+    /// but feasible SQP subproblems infeasible).
+    pub eps_infeasible: f64,
     /// Polish the solution on the detected active set. Default `true`.
     pub polish: bool,
     /// Adaptive step size `rho`. Default `true`.
@@ -105,8 +110,9 @@ impl Default for OsqpOptions {
     fn default() -> Self {
         Self {
             max_iter: 20000,
-            eps_abs: 1e-9,
-            eps_rel: 1e-9,
+            eps_abs: 1e-7,
+            eps_rel: 1e-7,
+            eps_infeasible: 1e-7,
             polish: true,
             adaptive_rho: true,
             rho: 0.1,
@@ -128,6 +134,7 @@ impl QpSettings {
             ("qp.clarabel.tol_gap_rel", c.tol_gap_rel),
             ("qp.osqp.eps_abs", self.osqp.eps_abs),
             ("qp.osqp.eps_rel", self.osqp.eps_rel),
+            ("qp.osqp.eps_infeasible", self.osqp.eps_infeasible),
             ("qp.osqp.rho", self.osqp.rho),
         ] {
             if !(v.is_finite() && v > 0.0) {

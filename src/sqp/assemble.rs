@@ -82,6 +82,13 @@ impl QpAssembly {
         }
     }
 
+    /// `q += Jᵀ y` from the triplets.
+    pub(crate) fn add_jac_t_to_q(&mut self, jac: &[f64], y: &[f64]) {
+        for ((&r, &c), &v) in self.jac_rows.iter().zip(&self.jac_cols).zip(jac) {
+            self.qp.q[c] += v * y[r];
+        }
+    }
+
     /// `out += Jᵀ y` from the triplets.
     pub(crate) fn jac_t_mul_add(&self, jac: &[f64], y: &[f64], out: &mut [f64]) {
         for ((&r, &c), &v) in self.jac_rows.iter().zip(&self.jac_cols).zip(jac) {

@@ -63,8 +63,7 @@ impl Bfgs {
         }
         for j in 0..n {
             for i in 0..n {
-                self.b[(i, j)] +=
-                    -self.bs[i] * self.bs[j] / sbs + self.r[i] * self.r[j] / sr;
+                self.b[(i, j)] += -self.bs[i] * self.bs[j] / sbs + self.r[i] * self.r[j] / sr;
             }
         }
         self.updated = true;

@@ -121,7 +121,8 @@ impl Evaluator {
         jac: &mut [f64],
     ) {
         let gmax = grad.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        self.obj_scale = if gmax > max_gradient { (max_gradient / gmax).max(min_factor) } else { 1.0 };
+        self.obj_scale =
+            if gmax > max_gradient { (max_gradient / gmax).max(min_factor) } else { 1.0 };
         let mut rowmax = vec![0.0f64; self.con_scale.len()];
         for (v, &r) in jac.iter().zip(&self.jac_rows) {
             rowmax[r] = rowmax[r].max(v.abs());

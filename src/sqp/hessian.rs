@@ -1,17 +1,29 @@
 //! The QP Hessian: where its values come from and how it is made positive definite.
 //!
 //! The entry point here is [`QpHessian`]. At setup it fixes the pattern of the QP's `P` (upper
-//! triangle of the chosen Hessian plus the full diagonal) and the map from the source's entries
-//! into `P`; each iteration writes values through that map ([`QpHessian::evaluate`]) and then
-//! [`QpHessian::convexify`] adds `δ I`:
+//! triangle of the chosen Hessian, the full diagonal and, for an exact Hessian, the pattern of
+//! `JᵀJ`) and the maps from the sources' entries into `P`; each iteration writes values through
+//! those maps ([`QpHessian::evaluate`]) and [`QpHessian::convexify`] then makes `P` positive
+//! definite.
 //!
-//! Clarabel and OSQP solve convex QPs only, so `P` must be positive semidefinite. For an exact
-//! (possibly indefinite) Lagrangian Hessian we test `H + δ I` for positive definiteness with a
-//! sparse `LDLᵀ` factorization (Clarabel's QDLDL; symbolic analysis once, numeric refactorization
-//! per test; positive definite iff every pivot of `D` exceeds `pivot_tol · max(1, max|Hᵢᵢ|)`)
-//! and raise `δ` by IPOPT's schedule (first `δ = 0`; then `δ_first`, or `decrease · δ_last` if the
-//! last iteration needed one; then ×`first_increase`/×`increase` until the test passes). This is
-//! inertia-free convexification of the full Hessian: it also regularizes a singular Hessian.
+//! Clarabel and OSQP solve convex QPs only, so `P` must be positive semidefinite. An exact
+//! (possibly indefinite) Lagrangian Hessian `H` is tested for positive definiteness with a sparse
+//! `LDLᵀ` factorization (Clarabel's QDLDL; symbolic analysis once, numeric refactorization per
+//! test; positive definite iff every pivot exceeds `pivot_tol · max(1, max|Hᵢᵢ|)`). If `H` fails:
+//!
+//! 1. **Augmented-Lagrangian convexification** (no change of the QP solution): with `A` the
+//!    equality rows and the inequality rows active at `x` with a nonzero multiplier, and
+//!    `t_A = (bound − g)_A`, the QP objective gets `½ ρ ‖J_A d − t_A‖²`, i.e. `P += ρ J_AᵀJ_A`
+//!    and `q −= ρ J_Aᵀ t_A`. The term vanishes wherever the rows of `A` hold as equalities, so
+//!    it leaves the QP's solution unchanged when `A` is its active set, and for a large enough
+//!    `ρ` it makes `P` positive definite exactly when the Hessian reduced to the null space of
+//!    `J_A` is (Debreu's lemma). This keeps Newton steps, and their quadratic convergence, on
+//!    nonconvex problems whose second-order conditions hold. `ρ` runs from `rho_first` (or a
+//!    tenth of the last successful `ρ`) by ×10 to `rho_max`.
+//! 2. **Shift** `H + δI` following IPOPT's schedule (first `δ_first`, or `decrease · δ_last` if
+//!    the last iteration needed one; then ×`first_increase` once and ×`increase` until the test
+//!    passes). This handles Hessians that are indefinite on the null space, and singular ones.
+//!
 //! Gauss-Newton and damped BFGS Hessians are PSD by construction and skip the test (unless
 //! [`crate::sqp::InertiaCheck::Always`]); if the QP is unbounded anyway, the solver raises `δ`
 //! with [`QpHessian::force_shift`] and solves again.
@@ -20,7 +32,9 @@ use super::bfgs::Bfgs;
 use super::eval::Evaluator;
 use super::settings::{HessianMode, InertiaCheck, RegularizationSettings};
 use super::SqpError;
-use crate::nlp::{EvalError, GaussNewtonPlan, HessianKind, Nlp, SparsityPattern};
+use crate::nlp::{
+    EvalError, GaussNewtonPlan, HessianKind, LeastSquaresPattern, Nlp, SparsityPattern,
+};
 use crate::qp::CscMatrix;
 use clarabel::algebra::CscMatrix as ClCsc;
 use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettings};
@@ -45,6 +59,18 @@ struct Convexifier {
     ldl: QDLDLFactorisation<f64>,
     all: Vec<usize>,
     work: Vec<f64>,
+    /// Augmented-Lagrangian term (exact Hessians with `augmented_lagrangian`).
+    aug: Option<Augment>,
+}
+
+struct Augment {
+    /// `JᵀW_AJ` (absent without constraints).
+    plan: Option<GaussNewtonPlan>,
+    /// Slot in `P` of each entry of the plan's pattern.
+    map: Vec<usize>,
+    vals: Vec<f64>,
+    /// `JᵀW_AJ + diag(active bounds)` in `P`'s slots.
+    full: Vec<f64>,
 }
 
 pub(crate) struct QpHessian {
@@ -55,6 +81,9 @@ pub(crate) struct QpHessian {
     /// `δ` currently added to `P`.
     pub(crate) delta: f64,
     delta_last: f64,
+    /// `ρ` of the augmented-Lagrangian term in the current `P` (0 = none).
+    pub(crate) rho: f64,
+    rho_last: f64,
 }
 
 impl QpHessian {
@@ -62,9 +91,12 @@ impl QpHessian {
     pub(crate) fn new<N: Nlp + ?Sized>(
         nlp: &N,
         mode: HessianMode,
-        check: InertiaCheck,
+        reg: &RegularizationSettings,
         bfgs_max: usize,
+        jac: &SparsityPattern,
     ) -> Result<(Self, CscMatrix), SqpError> {
+        let check = reg.inertia_check;
+        let m = nlp.num_constraints();
         let n = nlp.num_variables();
         let problem = nlp.hessian_pattern();
         let ls = nlp.least_squares_pattern();
@@ -78,12 +110,31 @@ impl QpHessian {
             CscMatrix::upper_from_triplets(n, &pat.rows, &pat.cols, true)
                 .map_err(|e| SqpError::Pattern { what: "Hessian", detail: e.to_string() })
         };
-        let (source, p, diag) = match mode {
+        let exact = mode == HessianMode::Problem
+            && matches!(problem, Some((HessianKind::Lagrangian, _)))
+            && check != InertiaCheck::Never;
+        let aug_plan = if exact && reg.augmented_lagrangian && m > 0 {
+            let ls = LeastSquaresPattern { n_residuals: m, jacobian: jac.clone() };
+            Some(GaussNewtonPlan::new(&ls, n)?)
+        } else {
+            None
+        };
+        // Pattern of P: the source's entries, then (exact Hessian) those of JᵀJ, plus diagonal.
+        let with_aug = |pat: &SparsityPattern| -> Result<_, SqpError> {
+            let mut all = pat.clone();
+            let extra = aug_plan.as_ref().map(|pl| pl.pattern()).unwrap_or_default();
+            all.rows.extend_from_slice(&extra.rows);
+            all.cols.extend_from_slice(&extra.cols);
+            let (p, mut map, diag) = upper(&all)?;
+            let aug_map = map.split_off(pat.len());
+            Ok((p, map, diag, aug_map))
+        };
+        let (source, p, diag, aug_map) = match mode {
             HessianMode::Problem => {
                 let (kind, pat) = problem.ok_or(SqpError::MissingHessian("hessian_pattern"))?;
                 pat.check("Hessian", n, n)?;
-                let (p, map, diag) = upper(&pat)?;
-                (Source::Problem { kind, map, vals: vec![0.0; pat.len()] }, p, diag)
+                let (p, map, diag, aug_map) = with_aug(&pat)?;
+                (Source::Problem { kind, map, vals: vec![0.0; pat.len()] }, p, diag, aug_map)
             }
             HessianMode::LeastSquares => {
                 let ls = ls.ok_or(SqpError::MissingHessian("least_squares_pattern"))?;
@@ -97,14 +148,14 @@ impl QpHessian {
                     vals: vec![0.0; plan.nnz()],
                     plan,
                 };
-                (src, p, diag)
+                (src, p, diag, Vec::new())
             }
             HessianMode::Bfgs | HessianMode::Auto => {
                 if n > bfgs_max {
                     return Err(SqpError::BfgsTooLarge { n, max: bfgs_max });
                 }
                 let (p, _, diag) = upper(&SparsityPattern::dense_lower(n))?;
-                (Source::Bfgs(Bfgs::new(n)), p, diag)
+                (Source::Bfgs(Bfgs::new(n)), p, diag, Vec::new())
             }
         };
         let needs_check = match check {
@@ -116,16 +167,24 @@ impl QpHessian {
         };
         let convex = if needs_check && n > 0 {
             let m = ClCsc::new(n, n, p.colptr.clone(), p.rowval.clone(), vec![1.0; p.nnz()]);
-            let opts = QDLDLSettings { logical: true, regularize_enable: false, ..Default::default() };
+            let opts =
+                QDLDLSettings { logical: true, regularize_enable: false, ..Default::default() };
             let ldl = QDLDLFactorisation::new(&m, Some(opts)).map_err(|e| SqpError::Pattern {
                 what: "Hessian (LDL analysis)",
                 detail: e.to_string(),
             })?;
-            Some(Convexifier { ldl, all: (0..p.nnz()).collect(), work: vec![0.0; p.nnz()] })
+            let aug = (exact && reg.augmented_lagrangian).then(|| Augment {
+                vals: vec![0.0; aug_plan.as_ref().map_or(0, |pl| pl.nnz())],
+                full: vec![0.0; p.nnz()],
+                map: aug_map,
+                plan: aug_plan,
+            });
+            Some(Convexifier { ldl, all: (0..p.nnz()).collect(), work: vec![0.0; p.nnz()], aug })
         } else {
             None
         };
-        Ok((Self { source, diag, convex, delta: 0.0, delta_last: 0.0 }, p))
+        let h = Self { source, diag, convex, delta: 0.0, delta_last: 0.0, rho: 0.0, rho_last: 0.0 };
+        Ok((h, p))
     }
 
     /// Short name of the source for logs.
@@ -148,6 +207,7 @@ impl QpHessian {
         p: &mut CscMatrix,
     ) -> Result<(), EvalError> {
         self.delta = 0.0;
+        self.rho = 0.0;
         match &mut self.source {
             Source::Problem { map, vals, .. } => {
                 ev.hessian(nlp, x, lam, vals)?;
@@ -163,63 +223,112 @@ impl QpHessian {
         Ok(())
     }
 
-    /// Adds `δ I` to `p` with `δ` from the schedule in the module documentation. Returns `false`
-    /// if no `δ <= delta_max` makes the test pass.
-    pub(crate) fn convexify(&mut self, p: &mut CscMatrix, reg: &RegularizationSettings) -> bool {
+    /// Makes `p` (holding the source's values) positive definite as described in the module
+    /// documentation. `jac` are the current Jacobian values, `active[i]` is 1 for the rows of
+    /// `A` and `active_bounds[j]` 1 for the active bounds (0 otherwise). Returns `false` if no
+    /// `δ <= delta_max` makes the test pass. Afterwards [`QpHessian::rho`] says whether the
+    /// augmented term was used (then the caller must add `−ρ J_Aᵀ t_A` to `q`, and
+    /// `−ρ t_j` for active bounds).
+    pub(crate) fn convexify(
+        &mut self,
+        p: &mut CscMatrix,
+        reg: &RegularizationSettings,
+        jac: &[f64],
+        active: &[f64],
+        active_bounds: &[f64],
+    ) -> bool {
         let floor = reg.delta_floor;
         let Some(cv) = self.convex.as_mut() else {
-            self.apply(p, floor);
+            apply(p, &self.diag, &mut self.delta, floor, 0.0, None);
             return true;
         };
         let scale = self.diag.iter().fold(1.0f64, |a, &d| a.max(p.nzval[d].abs()));
-        let mut test = |delta: f64| -> bool {
-            cv.work.copy_from_slice(&p.nzval);
-            for &d in &self.diag {
-                cv.work[d] += delta;
+        let diag = &self.diag;
+        let (ldl, all, work) = (&mut cv.ldl, &cv.all, &mut cv.work);
+        let mut test = |p: &CscMatrix, rho: f64, delta: f64, aug: Option<&[f64]>| -> bool {
+            work.copy_from_slice(&p.nzval);
+            if let Some(g) = aug {
+                for (w, &v) in work.iter_mut().zip(g) {
+                    *w += rho * v;
+                }
             }
-            cv.ldl.update_values(&cv.all, &cv.work);
-            if cv.ldl.refactor().is_err() {
+            for &d in diag {
+                work[d] += delta;
+            }
+            ldl.update_values(all, work);
+            if ldl.refactor().is_err() {
                 return false;
             }
             let tol = reg.pivot_tol * scale;
-            cv.ldl.D.iter().all(|&v| v.is_finite() && v > tol)
+            ldl.D.iter().all(|&v| v.is_finite() && v > tol)
         };
-        let chosen = if test(floor) {
-            Some(0.0)
-        } else {
-            let mut delta = if self.delta_last == 0.0 {
-                reg.delta_first
+        if test(p, 0.0, floor, None) {
+            self.delta_last = 0.0;
+            self.rho = 0.0;
+            apply(p, diag, &mut self.delta, floor, 0.0, None);
+            return true;
+        }
+        // 1. Augmented-Lagrangian term on the active rows and bounds.
+        let any_active = active.iter().any(|&a| a > 0.0) || active_bounds.iter().any(|&a| a > 0.0);
+        let mut rho_fb = 0.0;
+        if let (Some(aug), true) = (cv.aug.as_mut(), any_active) {
+            aug.full.fill(0.0);
+            if let Some(plan) = aug.plan.as_mut() {
+                plan.values(1.0, active, jac, &mut aug.vals);
+                for (&slot, &v) in aug.map.iter().zip(&aug.vals) {
+                    aug.full[slot] += v;
+                }
+            }
+            for (&d, &a) in diag.iter().zip(active_bounds) {
+                aug.full[d] += a;
+            }
+            let mut rho = if self.rho_last > 0.0 {
+                (0.1 * self.rho_last).max(reg.rho_first)
             } else {
-                (reg.decrease * self.delta_last).max(reg.delta_min)
+                reg.rho_first
             };
-            loop {
-                if test(floor + delta) {
-                    break Some(delta);
+            while rho <= reg.rho_max {
+                if test(p, rho, floor, Some(&aug.full)) {
+                    self.rho_last = rho;
+                    self.delta_last = 0.0;
+                    self.rho = rho;
+                    apply(p, diag, &mut self.delta, floor, rho, Some(&aug.full));
+                    return true;
                 }
-                delta *= if self.delta_last == 0.0 { reg.first_increase } else { reg.increase };
-                if delta > reg.delta_max {
-                    break None;
-                }
+                rho *= 10.0;
             }
+            // The Hessian is indefinite on the null space of J_A. Keep a moderate ρ on the
+            // active bounds only (those directions stay fixed in the QP), so that δ need not
+            // correct their curvature; the shift itself must then convexify the rest.
+            if active_bounds.iter().any(|&a| a > 0.0) {
+                aug.full.fill(0.0);
+                for (&d, &a) in diag.iter().zip(active_bounds) {
+                    aug.full[d] = a;
+                }
+                rho_fb = (100.0 * scale).min(reg.rho_max);
+            }
+        }
+        let aug_fb = cv.aug.as_ref().map(|a| a.full.as_slice()).filter(|_| rho_fb > 0.0);
+        // 2. Shift.
+        let mut delta = if self.delta_last == 0.0 {
+            reg.delta_first
+        } else {
+            (reg.decrease * self.delta_last).max(reg.delta_min)
         };
-        match chosen {
-            Some(delta) => {
+        let mut first = self.delta_last == 0.0;
+        loop {
+            if test(p, rho_fb, floor + delta, aug_fb) {
                 self.delta_last = delta;
-                self.apply(p, floor + delta);
-                true
+                self.rho = if aug_fb.is_some() { rho_fb } else { 0.0 };
+                apply(p, diag, &mut self.delta, floor + delta, rho_fb, aug_fb);
+                return true;
             }
-            None => false,
-        }
-    }
-
-    fn apply(&mut self, p: &mut CscMatrix, delta: f64) {
-        let add = delta - self.delta;
-        if add != 0.0 {
-            for &d in &self.diag {
-                p.nzval[d] += add;
+            delta *= if first { reg.first_increase } else { reg.increase };
+            first = false;
+            if delta > reg.delta_max {
+                return false;
             }
         }
-        self.delta = delta;
     }
 
     /// Raises the shift to at least `max(10 δ, delta_first)`; `false` beyond `delta_max`.
@@ -229,7 +338,7 @@ impl QpHessian {
             return false;
         }
         self.delta_last = self.delta_last.max(target);
-        self.apply(p, target);
+        apply(p, &self.diag, &mut self.delta, target, 0.0, None);
         true
     }
 
@@ -251,4 +360,27 @@ impl QpHessian {
     pub(crate) fn is_bfgs(&self) -> bool {
         matches!(self.source, Source::Bfgs(_))
     }
+}
+
+/// Adds `rho * aug` and moves the diagonal shift from `*current` to `delta`.
+fn apply(
+    p: &mut CscMatrix,
+    diag: &[usize],
+    current: &mut f64,
+    delta: f64,
+    rho: f64,
+    aug: Option<&[f64]>,
+) {
+    if let Some(g) = aug {
+        for (v, &a) in p.nzval.iter_mut().zip(g) {
+            *v += rho * a;
+        }
+    }
+    let add = delta - *current;
+    if add != 0.0 {
+        for &d in diag {
+            p.nzval[d] += add;
+        }
+    }
+    *current = delta;
 }

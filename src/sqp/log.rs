@@ -141,7 +141,13 @@ impl IterationLog {
             w,
             "time {:.4} s: evaluation {:.4}, hessian {:.4}, qp assembly {:.4}, qp setup {:.4}, \
              qp solve {:.4}  ({} QP solves)",
-            t.total, t.evaluation, t.hessian, t.qp_assembly, t.qp_setup, t.qp_solve, r.counts.qp_solves
+            t.total,
+            t.evaluation,
+            t.hessian,
+            t.qp_assembly,
+            t.qp_setup,
+            t.qp_solve,
+            r.counts.qp_solves
         );
         let _ = w.flush();
     }

@@ -100,6 +100,13 @@ pub struct RegularizationSettings {
     /// Smallest pivot of `LDLᵀ(H + δI)` accepted as positive, relative to `max(1, max |Hᵢᵢ|)`.
     /// Default `1e-12`.
     pub pivot_tol: f64,
+    /// Try the augmented-Lagrangian term `ρ J_AᵀJ_A` before a shift (exact Hessians).
+    /// Default `true`.
+    pub augmented_lagrangian: bool,
+    /// First `ρ` of the augmented-Lagrangian term. Default 1.
+    pub rho_first: f64,
+    /// Largest `ρ` tried before falling back to a shift. Default `1e8`.
+    pub rho_max: f64,
     /// First `δ` tried when `H` is not positive definite and no `δ` was needed before.
     /// Default `1e-4`.
     pub delta_first: f64,
@@ -107,10 +114,10 @@ pub struct RegularizationSettings {
     pub delta_min: f64,
     /// Largest `δ`; beyond it the iteration fails. Default `1e20`.
     pub delta_max: f64,
-    /// Growth of `δ` after a failed test. Default 8.
+    /// Growth of `δ` after each later failed test. Default 8.
     pub increase: f64,
-    /// Growth of `δ` after a failed test when no `δ` was needed in the last iteration.
-    /// Default 100.
+    /// Growth of `δ` after the first failed test when no `δ` was needed in the last
+    /// iteration. Default 100.
     pub first_increase: f64,
     /// Factor applied to the last successful `δ` for the first try of the next iteration.
     /// Default 1/3.
@@ -124,6 +131,9 @@ impl Default for RegularizationSettings {
         Self {
             inertia_check: InertiaCheck::Auto,
             pivot_tol: 1e-12,
+            augmented_lagrangian: true,
+            rho_first: 1.0,
+            rho_max: 1e8,
             delta_first: 1e-4,
             delta_min: 1e-20,
             delta_max: 1e20,
@@ -169,6 +179,13 @@ pub struct SqpSettings {
     pub hessian: HessianMode,
     /// Largest problem for dense BFGS. Default 2000.
     pub bfgs_max_variables: usize,
+    /// Starting points closer than `min(bound_push · max(1, |bound|), bound_frac · (x_u − x_l))`
+    /// to a bound (or outside) are moved that far inside, as IPOPT does (a start exactly on a
+    /// bound can hide descent directions whose first derivative vanishes there). 0 = only
+    /// project onto the bounds. Default `1e-2`.
+    pub bound_push: f64,
+    /// See [`SqpSettings::bound_push`]. Default `1e-2`.
+    pub bound_frac: f64,
     /// Gradient-based scaling of objective and constraints at the starting point. Default
     /// `true`.
     pub scaling: bool,
@@ -204,6 +221,8 @@ impl Default for SqpSettings {
             qp: QpSettings::default(),
             hessian: HessianMode::Auto,
             bfgs_max_variables: 2000,
+            bound_push: 1e-2,
+            bound_frac: 1e-2,
             scaling: true,
             scaling_max_gradient: 100.0,
             scaling_min_factor: 1e-8,
@@ -269,11 +288,22 @@ impl SqpSettings {
             ("penalty.max", self.penalty.max),
             ("regularization.pivot_tol", self.regularization.pivot_tol),
             ("regularization.delta_first", self.regularization.delta_first),
+            ("regularization.rho_first", self.regularization.rho_first),
+            ("regularization.rho_max", self.regularization.rho_max),
             ("regularization.delta_min", self.regularization.delta_min),
             ("regularization.delta_max", self.regularization.delta_max),
             ("line_search.min_step", self.line_search.min_step),
         ] {
             positive(f, v)?;
+        }
+        for (f, v) in [("bound_push", self.bound_push), ("bound_frac", self.bound_frac)] {
+            if !(0.0..0.5).contains(&v) {
+                return Err(SettingsError::BadValue {
+                    field: f,
+                    value: v,
+                    expected: "in [0, 0.5)",
+                });
+            }
         }
         if self.max_time.is_nan() || self.max_time <= 0.0 {
             return Err(SettingsError::BadValue {
@@ -294,7 +324,11 @@ impl SqpSettings {
             ("penalty.elastic_increase", self.penalty.elastic_increase),
         ] {
             if !(v.is_finite() && v > 1.0) {
-                return Err(SettingsError::BadValue { field: f, value: v, expected: "finite and > 1" });
+                return Err(SettingsError::BadValue {
+                    field: f,
+                    value: v,
+                    expected: "finite and > 1",
+                });
             }
         }
         if !(r.delta_floor.is_finite() && r.delta_floor >= 0.0) {
@@ -356,9 +390,10 @@ mod tests {
         assert!(matches!(s.validate(), Err(SettingsError::BadValue { field: "tol_dual", .. })));
         let mut s = SqpSettings::default();
         s.line_search.backtrack = 1.5;
-        assert!(
-            matches!(s.validate(), Err(SettingsError::BadValue { field: "line_search.backtrack", .. }))
-        );
+        assert!(matches!(
+            s.validate(),
+            Err(SettingsError::BadValue { field: "line_search.backtrack", .. })
+        ));
         let s = SqpSettings { backend: QpBackend::Osqp, ..SqpSettings::default() };
         assert_eq!(s.validate().is_ok(), cfg!(feature = "osqp"));
     }

@@ -47,6 +47,14 @@ pub(crate) struct Work {
     pub(crate) jd: Vec<f64>,
     pub(crate) glag: Vec<f64>,
     pub(crate) glag_old: Vec<f64>,
+    /// Rows of the augmented-Lagrangian term (1) or not (0).
+    pub(crate) active: Vec<f64>,
+    /// Their targets `t = bound − g`.
+    pub(crate) target: Vec<f64>,
+    /// Active variable bounds (1) or not (0).
+    pub(crate) active_bounds: Vec<f64>,
+    /// Their targets `t = bound − x`.
+    pub(crate) bound_target: Vec<f64>,
 }
 
 impl Work {
@@ -77,6 +85,10 @@ impl Work {
             jd: vm(),
             glag: vn(),
             glag_old: vn(),
+            active: vm(),
+            target: vm(),
+            active_bounds: vn(),
+            bound_target: vn(),
         }
     }
 }
@@ -118,6 +130,7 @@ pub struct Solver {
     pub(crate) ev: Evaluator,
     pub(crate) w: Work,
     pub(crate) tmp_n: Vec<f64>,
+    pub(crate) tmp_m: Vec<f64>,
     pub(crate) zero_n: Vec<f64>,
     pub(crate) nu: f64,
     pub(crate) timing: Timing,
@@ -148,8 +161,9 @@ impl Solver {
         let (hess, p) = QpHessian::new(
             nlp,
             settings.hessian,
-            settings.regularization.inertia_check,
+            &settings.regularization,
             settings.bfgs_max_variables,
+            &jp,
         )?;
         let asm = QpAssembly::new(m, p, &jp)?;
         let out: Option<Box<dyn Write + Send>> =
@@ -165,6 +179,7 @@ impl Solver {
             ev: Evaluator::new(n, m, jp.rows.clone()),
             w: Work::new(n, m, jp.len()),
             tmp_n: vec![0.0; n],
+            tmp_m: vec![0.0; m],
             zero_n: vec![0.0; n],
             nu: settings.penalty.initial,
             timing: Timing::default(),
@@ -245,8 +260,16 @@ impl Solver {
             self.elastic = None;
             self.finite_kinds = kinds;
         }
+        let (kp, kf) = (self.settings.bound_push, self.settings.bound_frac);
         for j in 0..n {
-            w.x[j] = x0[j].clamp(w.xl[j], w.xu[j]);
+            let (l, u) = (w.xl[j], w.xu[j]);
+            let width =
+                if is_finite_bound(l) && is_finite_bound(u) { u - l } else { f64::INFINITY };
+            let lo =
+                if is_finite_bound(l) { l + (kp * l.abs().max(1.0)).min(kf * width) } else { l };
+            let hi =
+                if is_finite_bound(u) { u - (kp * u.abs().max(1.0)).min(kf * width) } else { u };
+            w.x[j] = if lo <= hi { x0[j].clamp(lo, hi) } else { x0[j].clamp(l, u) };
         }
         w.lam.fill(0.0);
         w.z.fill(0.0);
@@ -366,14 +389,19 @@ impl Solver {
             }
             let is_acceptable = |b: &Option<Best>| {
                 b.as_ref().is_some_and(|b| {
-                    b.meas.within(s.acceptable_tol_primal, s.acceptable_tol_dual, s.acceptable_tol_compl)
+                    b.meas.within(
+                        s.acceptable_tol_primal,
+                        s.acceptable_tol_dual,
+                        s.acceptable_tol_compl,
+                    )
                 })
             };
 
             // Step.
             let mut qp_iters = 0u32;
             let mut trials = 0u32;
-            let (elastic, theta_lin) = match self.compute_step(nlp, 2 * ls_failures, &mut qp_iters) {
+            let (elastic, theta_lin) = match self.compute_step(nlp, 2 * ls_failures, &mut qp_iters)
+            {
                 Step::Ready { elastic, theta_lin } => (elastic, theta_lin),
                 Step::Fail(SqpStatus::QpFailed) if is_acceptable(&best) => {
                     break SqpStatus::AcceptableSolved
@@ -419,7 +447,7 @@ impl Solver {
                 soc,
                 trials,
             };
-            if self.accept(nlp).is_err() {
+            if self.accept(nlp, elastic).is_err() {
                 break SqpStatus::NumericalError;
             }
             iter += 1;
@@ -428,19 +456,28 @@ impl Solver {
     }
 
     /// Moves to the accepted trial point and evaluates derivatives there.
-    fn accept<N: Nlp + ?Sized>(&mut self, nlp: &mut N) -> Result<(), ()> {
+    ///
+    /// After an elastic step the constraint multipliers are reset to zero: the elastic QP's
+    /// multipliers are `±ν` on violated rows (the subgradient of the penalty), poor estimates
+    /// whose curvature terms would dominate the next Hessian (IPOPT likewise resets them after
+    /// restoration).
+    fn accept<N: Nlp + ?Sized>(&mut self, nlp: &mut N, elastic: bool) -> Result<(), ()> {
         let bfgs = self.hess.is_bfgs();
         let w = &mut self.w;
+        if elastic {
+            w.lam.fill(0.0);
+        } else {
+            w.lam.copy_from_slice(&w.lam_qp);
+        }
+        w.z.copy_from_slice(&w.z_qp);
         if bfgs {
             w.glag_old.copy_from_slice(&w.g);
-            self.asm.jac_t_mul_add(&w.jac, &w.lam_qp, &mut w.glag_old);
+            self.asm.jac_t_mul_add(&w.jac, &w.lam, &mut w.glag_old);
         }
         std::mem::swap(&mut w.x_old, &mut w.x);
         std::mem::swap(&mut w.x, &mut w.xt);
         std::mem::swap(&mut w.c, &mut w.ct);
         w.f = w.ft;
-        w.lam.copy_from_slice(&w.lam_qp);
-        w.z.copy_from_slice(&w.z_qp);
         if let Err(e) = self.ev.derivatives(nlp, &w.x, &mut w.g, &mut w.jac) {
             self.log.note(format_args!("derivative evaluation failed: {e}"));
             return Err(());

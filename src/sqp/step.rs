@@ -12,7 +12,7 @@ use super::kkt::{sanitize, violation};
 use super::solver::Solver;
 use super::status::SqpStatus;
 use crate::nlp::Nlp;
-use crate::qp::{create_solver, QpStatus};
+use crate::qp::{create_solver, is_finite_bound, QpStatus};
 use std::time::Instant;
 
 /// Result of [`Solver::compute_step`].
@@ -80,6 +80,13 @@ impl Solver {
         st
     }
 
+    fn qp_solution_finite(&self) -> bool {
+        self.qp.as_ref().is_some_and(|q| {
+            let s = q.solution();
+            s.x.iter().chain(s.y).chain(s.z).all(|v| v.is_finite())
+        })
+    }
+
     fn take_solution(&mut self, elastic: bool) {
         let n = self.n;
         let m = self.m;
@@ -98,6 +105,42 @@ impl Solver {
         sanitize(&mut self.w.z_qp, &self.w.xl, &self.w.xu);
     }
 
+    /// Rows of the augmented-Lagrangian convexification: equalities, and inequalities that are
+    /// active at `x` with a nonzero multiplier of the right sign; `target = bound − g`. Same for
+    /// the variable bounds.
+    fn active_set(&mut self) {
+        let w = &mut self.w;
+        let tol = self.settings.tol_primal.max(1e-8);
+        for i in 0..self.m {
+            let (l, u, c, lam) = (w.cl[i], w.cu[i], w.c[i], w.lam[i]);
+            let (a, t) = if l == u {
+                (1.0, u - c)
+            } else if lam > 0.0 && is_finite_bound(u) && (u - c).abs() <= tol * u.abs().max(1.0) {
+                (1.0, u - c)
+            } else if lam < 0.0 && is_finite_bound(l) && (c - l).abs() <= tol * l.abs().max(1.0) {
+                (1.0, l - c)
+            } else {
+                (0.0, 0.0)
+            };
+            w.active[i] = a;
+            w.target[i] = t;
+        }
+        for j in 0..self.n {
+            let (l, u, x, z) = (w.xl[j], w.xu[j], w.x[j], w.z[j]);
+            let (a, t) = if l == u {
+                (1.0, u - x)
+            } else if z > 0.0 && is_finite_bound(u) && (u - x).abs() <= tol * u.abs().max(1.0) {
+                (1.0, u - x)
+            } else if z < 0.0 && is_finite_bound(l) && (x - l).abs() <= tol * l.abs().max(1.0) {
+                (1.0, l - x)
+            } else {
+                (0.0, 0.0)
+            };
+            w.active_bounds[j] = a;
+            w.bound_target[j] = t;
+        }
+    }
+
     /// Computes the step at the current iterate (Hessian, QP, fallbacks).
     pub(crate) fn compute_step<N: Nlp + ?Sized>(
         &mut self,
@@ -113,20 +156,34 @@ impl Solver {
             self.log.note(format_args!("Hessian evaluation failed: {e}"));
             return Step::Fail(SqpStatus::NumericalError);
         }
+        self.active_set();
         let reg = &self.settings.regularization;
-        let mut ok = self.hess.convexify(&mut self.asm.qp.P, reg);
+        let w = &self.w;
+        let mut ok =
+            self.hess.convexify(&mut self.asm.qp.P, reg, &w.jac, &w.active, &w.active_bounds);
         for _ in 0..extra_shifts {
             ok = ok && self.hess.force_shift(&mut self.asm.qp.P, reg);
         }
         self.timing.hessian += t.elapsed().as_secs_f64() - (self.ev.time - ev0);
         if !ok {
-            self.log.note(format_args!("no Hessian shift up to delta_max made it positive definite"));
+            self.log
+                .note(format_args!("no Hessian shift up to delta_max made it positive definite"));
             return Step::Fail(SqpStatus::NumericalError);
         }
         let t = Instant::now();
         let w = &self.w;
         self.asm.set_jacobian(&w.jac);
         self.asm.set_vectors(&w.g, &w.c, &w.cl, &w.cu, &w.x, &w.xl, &w.xu);
+        if self.hess.rho > 0.0 {
+            // q −= ρ J_Aᵀ t_A (augmented-Lagrangian term, see hessian.rs).
+            for (t, (&a, &ti)) in self.tmp_m.iter_mut().zip(w.active.iter().zip(&w.target)) {
+                *t = -self.hess.rho * a * ti;
+            }
+            self.asm.add_jac_t_to_q(&w.jac, &self.tmp_m);
+            for (j, q) in self.asm.qp.q.iter_mut().enumerate() {
+                *q -= self.hess.rho * w.active_bounds[j] * w.bound_target[j];
+            }
+        }
         self.timing.qp_assembly += t.elapsed().as_secs_f64();
 
         let mut shifts = 0;
@@ -144,6 +201,12 @@ impl Solver {
                 }
                 QpStatus::PrimalInfeasible => break,
                 QpStatus::MaxTime => return Step::Fail(SqpStatus::MaxTime),
+                // An iteration-limited QP solution is still a usable (inexact) step: the line
+                // search judges it. This matters for ADMM on degenerate QPs.
+                QpStatus::MaxIterations if self.qp_solution_finite() => {
+                    self.take_solution(false);
+                    return Step::Ready { elastic: false, theta_lin: 0.0 };
+                }
                 QpStatus::DualInfeasible if shifts < 6 => shifts += 1,
                 _ if failures < 1 => failures += 1,
                 _ => break,
@@ -188,8 +251,15 @@ impl Solver {
         }
         let (theta1, _) = violation(&self.w.c, &self.w.cl, &self.w.cu);
         let mut st = self.run_qp(true, qp_iters);
+        if st == QpStatus::MaxIterations {
+            st = QpStatus::AlmostSolved; // inexact but usable, as for the main QP
+        }
         if !st.is_solved() {
-            return Step::Fail(if st == QpStatus::MaxTime { SqpStatus::MaxTime } else { SqpStatus::QpFailed });
+            return Step::Fail(if st == QpStatus::MaxTime {
+                SqpStatus::MaxTime
+            } else {
+                SqpStatus::QpFailed
+            });
         }
         let slack = |s: &Self| match s.elastic.as_ref() {
             Some(e) => e.solver.as_ref().map_or(0.0, |q| e.slack_sum(q.solution().x)),
@@ -250,6 +320,13 @@ impl Solver {
         let gd: f64 = self.w.g.iter().zip(&self.w.d).map(|(a, b)| a * b).sum();
         let lin_red = (theta1 - theta_lin).max(0.0);
         let pen = &self.settings.penalty;
+        if !elastic {
+            // Exactness of the l1 penalty needs ν > ‖λ‖∞ (λ of the QP, i.e. of the new iterate).
+            let lam_max = self.w.lam_qp.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            if self.nu < 1.1 * lam_max {
+                self.nu = (1.5 * lam_max).min(pen.max);
+            }
+        }
         if lin_red > 0.0 {
             let nu_req = (gd + 0.5 * dpd.max(0.0)) / ((1.0 - pen.rho) * lin_red);
             if self.nu < nu_req {
@@ -278,7 +355,10 @@ impl Solver {
                     w.ft = ft;
                     let (theta_t, _) = violation(&w.ct, &w.cl, &w.cu);
                     let phi_t = ft + nu * theta_t;
-                    if pred <= tiny || phi_t <= phi0 - ls.armijo * alpha * pred + tiny {
+                    // With no predicted decrease (d ≈ 0 near a solution) only ask for no
+                    // increase.
+                    let target = phi0 - ls.armijo * alpha * pred.max(0.0) + tiny;
+                    if phi_t <= target {
                         return Search::Accepted { alpha, soc: false };
                     }
                     if first
