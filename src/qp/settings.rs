@@ -74,7 +74,7 @@ impl Default for ClarabelOptions {
             tol_feas: 1e-10,
             tol_gap_abs: 1e-10,
             tol_gap_rel: 1e-10,
-            equilibrate: true,
+            equilibrate: false,
             linear_solver: ClarabelLinearSolver::Auto,
             max_threads: 0,
         }

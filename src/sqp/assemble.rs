@@ -7,6 +7,11 @@
 //!   s.t.   g_l − g(x) ≤ J(x) d ≤ g_u − g(x),     x_l − x ≤ d ≤ x_u − x.
 //! ```
 //!
+//! The step is also boxed, `|d_j| ≤ step_bound · max(1, |x_j|)` (a safeguard, not a trust
+//! region: it is inactive near a solution, but a nearly inconsistent linearization then makes
+//! the QP infeasible, hence elastic, instead of producing a huge step). With it every variable
+//! has finite QP bounds, so the bound structure the backends fix at setup never changes.
+//!
 //! `A = J` gets its pattern from the problem's Jacobian triplets once (with a value map, so
 //! [`QpAssembly::set_jacobian`] is one `O(nnz)` scatter); `P` is written by
 //! [`super::hessian::QpHessian`]. The elastic QP ([`ElasticQp`]) adds slacks `v, w ≥ 0` per row,
@@ -53,6 +58,7 @@ impl QpAssembly {
         x: &[f64],
         xl: &[f64],
         xu: &[f64],
+        step_bound: f64,
     ) {
         self.qp.q.copy_from_slice(grad);
         for i in 0..c.len() {
@@ -60,8 +66,14 @@ impl QpAssembly {
             self.qp.u[i] = cu[i] - c[i];
         }
         for j in 0..x.len() {
-            self.qp.lb[j] = (xl[j] - x[j]).min(0.0);
-            self.qp.ub[j] = (xu[j] - x[j]).max(0.0);
+            if xl[j] == xu[j] {
+                self.qp.lb[j] = 0.0;
+                self.qp.ub[j] = 0.0;
+                continue;
+            }
+            let box_ = step_bound * x[j].abs().max(1.0);
+            self.qp.lb[j] = (xl[j] - x[j]).min(0.0).max(-box_);
+            self.qp.ub[j] = (xu[j] - x[j]).max(0.0).min(box_);
         }
     }
 

@@ -259,7 +259,8 @@ impl QpHessian {
             if ldl.refactor().is_err() {
                 return false;
             }
-            let tol = reg.pivot_tol * scale;
+            // Pivots are compared with the magnitude of the matrix actually factored.
+            let tol = reg.pivot_tol * diag.iter().fold(scale, |a, &d| a.max(work[d].abs()));
             ldl.D.iter().all(|&v| v.is_finite() && v > tol)
         };
         if test(p, 0.0, floor, None) {

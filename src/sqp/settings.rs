@@ -98,7 +98,7 @@ pub struct RegularizationSettings {
     /// When to test `H` for positive definiteness. Default `auto`.
     pub inertia_check: InertiaCheck,
     /// Smallest pivot of `LDLᵀ(H + δI)` accepted as positive, relative to `max(1, max |Hᵢᵢ|)`.
-    /// Default `1e-12`.
+    /// Default `1e-10`.
     pub pivot_tol: f64,
     /// Try the augmented-Lagrangian term `ρ J_AᵀJ_A` before a shift (exact Hessians).
     /// Default `true`.
@@ -130,7 +130,7 @@ impl Default for RegularizationSettings {
     fn default() -> Self {
         Self {
             inertia_check: InertiaCheck::Auto,
-            pivot_tol: 1e-12,
+            pivot_tol: 1e-10,
             augmented_lagrangian: true,
             rho_first: 1.0,
             rho_max: 1e8,
@@ -179,6 +179,9 @@ pub struct SqpSettings {
     pub hessian: HessianMode,
     /// Largest problem for dense BFGS. Default 2000.
     pub bfgs_max_variables: usize,
+    /// QP steps are boxed: `|d_j| ≤ step_bound · max(1, |x_j|)` (see [`crate::sqp`]).
+    /// Default `1e3`; must stay below `1e19` (larger values count as infinite bounds).
+    pub step_bound: f64,
     /// Starting points closer than `min(bound_push · max(1, |bound|), bound_frac · (x_u − x_l))`
     /// to a bound (or outside) are moved that far inside, as IPOPT does (a start exactly on a
     /// bound can hide descent directions whose first derivative vanishes there). 0 = only
@@ -193,8 +196,10 @@ pub struct SqpSettings {
     pub scaling_max_gradient: f64,
     /// Smallest scaling factor. Default `1e-8`.
     pub scaling_min_factor: f64,
-    /// Local infeasibility is declared when, in the elastic mode, the step cannot reduce the
-    /// linearized l1 infeasibility `θ` by more than this fraction of `max(1, θ)`. Default `1e-9`.
+    /// Local infeasibility is declared when, in the elastic mode, even a penalty that dominates
+    /// the objective reduces the linearized l1 violation `θ` by at most this fraction of
+    /// `max(1, θ)` per unit of the relative step box (a first-order stationarity test of the
+    /// violation). Default `1e-6`.
     pub tol_infeasibility: f64,
     /// Line search.
     pub line_search: LineSearchSettings,
@@ -221,12 +226,13 @@ impl Default for SqpSettings {
             qp: QpSettings::default(),
             hessian: HessianMode::Auto,
             bfgs_max_variables: 2000,
+            step_bound: 1e3,
             bound_push: 1e-2,
             bound_frac: 1e-2,
             scaling: true,
             scaling_max_gradient: 100.0,
             scaling_min_factor: 1e-8,
-            tol_infeasibility: 1e-9,
+            tol_infeasibility: 1e-6,
             line_search: LineSearchSettings::default(),
             penalty: PenaltySettings::default(),
             regularization: RegularizationSettings::default(),
@@ -295,6 +301,13 @@ impl SqpSettings {
             ("line_search.min_step", self.line_search.min_step),
         ] {
             positive(f, v)?;
+        }
+        if !(self.step_bound > 0.0 && self.step_bound < 1e19) {
+            return Err(SettingsError::BadValue {
+                field: "step_bound",
+                value: self.step_bound,
+                expected: "in (0, 1e19)",
+            });
         }
         for (f, v) in [("bound_push", self.bound_push), ("bound_frac", self.bound_frac)] {
             if !(0.0..0.5).contains(&v) {

@@ -18,6 +18,9 @@ use std::io::Write;
 use std::ops::ControlFlow;
 use std::time::Instant;
 
+/// Smallest relative step box (see the step-box comment in `iterate`).
+const MIN_RADIUS: f64 = 1e-4;
+
 /// Progress callback: called with every iteration's statistics; `ControlFlow::Break(())`
 /// stops the solve with [`SqpStatus::UserStop`].
 pub type ProgressCallback = Box<dyn FnMut(&IterationStats) -> ControlFlow<()> + Send>;
@@ -47,6 +50,8 @@ pub(crate) struct Work {
     pub(crate) jd: Vec<f64>,
     pub(crate) glag: Vec<f64>,
     pub(crate) glag_old: Vec<f64>,
+    /// Multipliers of the last elastic step (zero after a normal step).
+    pub(crate) lam_el: Vec<f64>,
     /// Rows of the augmented-Lagrangian term (1) or not (0).
     pub(crate) active: Vec<f64>,
     /// Their targets `t = bound − g`.
@@ -85,6 +90,7 @@ impl Work {
             jd: vm(),
             glag: vn(),
             glag_old: vn(),
+            lam_el: vm(),
             active: vm(),
             target: vm(),
             active_bounds: vn(),
@@ -133,6 +139,8 @@ pub struct Solver {
     pub(crate) tmp_m: Vec<f64>,
     pub(crate) zero_n: Vec<f64>,
     pub(crate) nu: f64,
+    /// Current relative step box `r` (`|d_j| ≤ r max(1, |x_j|)`), at most `step_bound`.
+    pub(crate) radius: f64,
     pub(crate) timing: Timing,
     pub(crate) log: IterationLog,
     callback: Option<ProgressCallback>,
@@ -182,6 +190,7 @@ impl Solver {
             tmp_m: vec![0.0; m],
             zero_n: vec![0.0; n],
             nu: settings.penalty.initial,
+            radius: settings.step_bound,
             timing: Timing::default(),
             log,
             callback: None,
@@ -272,8 +281,10 @@ impl Solver {
             w.x[j] = if lo <= hi { x0[j].clamp(lo, hi) } else { x0[j].clamp(l, u) };
         }
         w.lam.fill(0.0);
+        w.lam_el.fill(0.0);
         w.z.fill(0.0);
         self.nu = self.settings.penalty.initial;
+        self.radius = self.settings.step_bound;
         self.hess.bfgs_reset();
         self.log.header(n, m, self.settings.backend.name(), self.hess.describe());
 
@@ -330,7 +341,6 @@ impl Solver {
         let mut acceptable = 0usize;
         let mut iter = 0usize;
         let mut info = StepInfo::default();
-        let mut ls_failures = 0u32;
         let status = loop {
             let meas = self.current_measures();
             let row = IterationStats {
@@ -397,46 +407,76 @@ impl Solver {
                 })
             };
 
-            // Step.
+            // Step, with retries after a failed line search: first (if infeasible) the
+            // elastic QP, then larger Hessian shifts.
             let mut qp_iters = 0u32;
             let mut trials = 0u32;
-            let (elastic, theta_lin) = match self.compute_step(nlp, 2 * ls_failures, &mut qp_iters)
-            {
-                Step::Ready { elastic, theta_lin } => (elastic, theta_lin),
-                Step::Fail(SqpStatus::QpFailed) if is_acceptable(&best) => {
-                    break SqpStatus::AcceptableSolved
+            let mut ls_failures = 0u32;
+            let mut force_elastic = false;
+            let outcome = loop {
+                let step = self.compute_step(nlp, 2 * ls_failures, force_elastic, &mut qp_iters);
+                let (elastic, theta_lin, theta_inf) = match step {
+                    Step::Ready { elastic, theta_lin, theta_inf } => {
+                        (elastic, theta_lin, theta_inf)
+                    }
+                    Step::Fail(SqpStatus::QpFailed) if is_acceptable(&best) => {
+                        break Err(SqpStatus::AcceptableSolved)
+                    }
+                    Step::Fail(st) => break Err(st),
+                };
+                let (theta1, theta_max) = violation(&self.w.c, &self.w.cl, &self.w.cu);
+                // Local infeasibility: the linearization cannot reduce the violation, measured
+                // per unit of the (relative) step box so that a small box does not fake it.
+                if elastic
+                    && theta_max > tp
+                    && (theta1 - theta_inf) / self.radius.min(1.0)
+                        <= s.tol_infeasibility * theta1.max(1.0)
+                {
+                    break Err(SqpStatus::LocallyInfeasible);
                 }
-                Step::Fail(st) => break st,
-            };
-            let (theta1, theta_max) = violation(&self.w.c, &self.w.cl, &self.w.cu);
-            if elastic
-                && theta_max > tp
-                && theta1 - theta_lin <= s.tol_infeasibility * theta1.max(1.0)
-            {
-                break SqpStatus::LocallyInfeasible;
-            }
-            let (alpha, soc) =
                 match self.line_search(nlp, elastic, theta_lin, &mut trials, &mut qp_iters) {
-                    Search::Accepted { alpha, soc } => (alpha, soc),
-                    Search::Failed { nonfinite: true } => break SqpStatus::NumericalError,
+                    Search::Accepted { alpha, soc } => break Ok((elastic, alpha, soc)),
+                    Search::Failed { nonfinite: true } => break Err(SqpStatus::NumericalError),
                     Search::Failed { .. } if elastic && theta_max > tp => {
-                        break SqpStatus::LocallyInfeasible
+                        break Err(SqpStatus::LocallyInfeasible)
+                    }
+                    Search::Failed { .. } if !elastic && theta_max > tp && self.m > 0 => {
+                        self.log
+                            .note(format_args!("line search failed; retry with the elastic QP"));
+                        force_elastic = true;
                     }
                     Search::Failed { .. } => {
                         ls_failures += 1;
                         self.hess.bfgs_reset();
                         self.log.note(format_args!("line search failed; retry {ls_failures}"));
                         if ls_failures > 3 {
-                            break if is_acceptable(&best) {
+                            break Err(if is_acceptable(&best) {
                                 SqpStatus::AcceptableSolved
                             } else {
                                 SqpStatus::LineSearchFailed
-                            };
+                            });
                         }
-                        continue;
                     }
-                };
-            ls_failures = 0;
+                }
+            };
+            let (elastic, alpha, soc) = match outcome {
+                Ok(v) => v,
+                Err(st) => break st,
+            };
+            // Step box: after a shortened step the next QP may move at most twice as far (in
+            // relative terms) as this step did, so that a linearization that is poor far away
+            // makes the next QP infeasible (elastic) rather than produce another huge step;
+            // after a full step the box doubles, up to `step_bound`. It never shrinks below
+            // MIN_RADIUS, so that progress (and infeasibility detection) cannot stall on it.
+            let rel = (0..self.n).fold(0.0f64, |a, j| {
+                a.max((self.w.xt[j] - self.w.x[j]).abs() / self.w.x[j].abs().max(1.0))
+            });
+            self.radius = if alpha < 1.0 {
+                (2.0 * rel).max(MIN_RADIUS)
+            } else {
+                (2.0 * self.radius.max(rel)).min(s.step_bound)
+            }
+            .min(s.step_bound);
             info = StepInfo {
                 step_norm: self.w.d.iter().fold(0.0f64, |a, v| a.max(v.abs())),
                 alpha,
@@ -452,6 +492,24 @@ impl Solver {
             }
             iter += 1;
         };
+        // A locally infeasible solve returns where the violation is stationary (the last
+        // iterate), not the iterate with the best KKT score.
+        let best = if status == SqpStatus::LocallyInfeasible {
+            let meas = self.current_measures();
+            let w = &self.w;
+            Some(Best {
+                x: w.x.clone(),
+                lam: w.lam.clone(),
+                z: w.z.clone(),
+                c: w.c.clone(),
+                f: w.f,
+                meas,
+                iter,
+                score: meas.score(tp, td, tc),
+            })
+        } else {
+            best
+        };
         self.finish(status, best, stats, iter)
     }
 
@@ -466,8 +524,10 @@ impl Solver {
         let w = &mut self.w;
         if elastic {
             w.lam.fill(0.0);
+            w.lam_el.copy_from_slice(&w.lam_qp);
         } else {
             w.lam.copy_from_slice(&w.lam_qp);
+            w.lam_el.fill(0.0);
         }
         w.z.copy_from_slice(&w.z_qp);
         if bfgs {

@@ -120,7 +120,9 @@ pub struct EvalCounts {
 /// The result of a solve: always the best iterate found, whatever the status.
 ///
 /// "Best" is the accepted iterate with the smallest
-/// `max(inf_pr / tol_primal, inf_du / tol_dual, inf_co / tol_compl)`; on success it is the last.
+/// `max(inf_pr / tol_primal, inf_du / tol_dual, inf_co / tol_compl)`; on success it is the last,
+/// and for [`SqpStatus::LocallyInfeasible`] it is the last iterate (where the violation is
+/// stationary).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SqpResult {
     /// How the solve ended.

@@ -17,8 +17,10 @@ use std::time::Instant;
 
 /// Result of [`Solver::compute_step`].
 pub(crate) enum Step {
-    /// `w.d`, `w.lam_qp`, `w.z_qp` hold the step and the new multipliers.
-    Ready { elastic: bool, theta_lin: f64 },
+    /// `w.d`, `w.lam_qp`, `w.z_qp` hold the step and the new multipliers; `theta_lin` is the
+    /// step's linearized l1 violation, `theta_inf` the smallest one the linearization allows
+    /// (elastic mode; equal to `theta_lin` otherwise).
+    Ready { elastic: bool, theta_lin: f64, theta_inf: f64 },
     /// The iteration cannot continue.
     Fail(SqpStatus),
 }
@@ -141,20 +143,26 @@ impl Solver {
         }
     }
 
-    /// Computes the step at the current iterate (Hessian, QP, fallbacks).
-    pub(crate) fn compute_step<N: Nlp + ?Sized>(
+    /// Hessian values (at multipliers `w.lam`, or the last elastic step's `w.lam_el`),
+    /// convexification and the QP's vectors at the current iterate.
+    fn prepare_qp<N: Nlp + ?Sized>(
         &mut self,
         nlp: &mut N,
         extra_shifts: u32,
-        qp_iters: &mut u32,
-    ) -> Step {
-        // Hessian values and convexification.
+        elastic_lam: bool,
+    ) -> Result<(), SqpStatus> {
         let t = Instant::now();
         let ev0 = self.ev.time;
         let w = &mut self.w;
-        if let Err(e) = self.hess.evaluate(nlp, &mut self.ev, &w.x, &w.lam, &mut self.asm.qp.P) {
+        if let Err(e) = self.hess.evaluate(
+            nlp,
+            &mut self.ev,
+            &w.x,
+            if elastic_lam { &w.lam_el } else { &w.lam },
+            &mut self.asm.qp.P,
+        ) {
             self.log.note(format_args!("Hessian evaluation failed: {e}"));
-            return Step::Fail(SqpStatus::NumericalError);
+            return Err(SqpStatus::NumericalError);
         }
         self.active_set();
         let reg = &self.settings.regularization;
@@ -168,12 +176,13 @@ impl Solver {
         if !ok {
             self.log
                 .note(format_args!("no Hessian shift up to delta_max made it positive definite"));
-            return Step::Fail(SqpStatus::NumericalError);
+            return Err(SqpStatus::NumericalError);
         }
         let t = Instant::now();
         let w = &self.w;
         self.asm.set_jacobian(&w.jac);
-        self.asm.set_vectors(&w.g, &w.c, &w.cl, &w.cu, &w.x, &w.xl, &w.xu);
+        let sb = self.radius;
+        self.asm.set_vectors(&w.g, &w.c, &w.cl, &w.cu, &w.x, &w.xl, &w.xu, sb);
         if self.hess.rho > 0.0 {
             // q −= ρ J_Aᵀ t_A (augmented-Lagrangian term, see hessian.rs).
             for (t, (&a, &ti)) in self.tmp_m.iter_mut().zip(w.active.iter().zip(&w.target)) {
@@ -186,6 +195,23 @@ impl Solver {
         }
         self.timing.qp_assembly += t.elapsed().as_secs_f64();
 
+        Ok(())
+    }
+
+    /// Computes the step at the current iterate (Hessian, QP, fallbacks).
+    pub(crate) fn compute_step<N: Nlp + ?Sized>(
+        &mut self,
+        nlp: &mut N,
+        extra_shifts: u32,
+        force_elastic: bool,
+        qp_iters: &mut u32,
+    ) -> Step {
+        if let Err(st) = self.prepare_qp(nlp, extra_shifts, false) {
+            return Step::Fail(st);
+        }
+        if force_elastic && self.m > 0 {
+            return self.elastic_step(nlp, extra_shifts, qp_iters);
+        }
         let mut shifts = 0;
         let mut failures = 0;
         loop {
@@ -197,7 +223,7 @@ impl Solver {
             match st {
                 s if s.is_solved() => {
                     self.take_solution(false);
-                    return Step::Ready { elastic: false, theta_lin: 0.0 };
+                    return Step::Ready { elastic: false, theta_lin: 0.0, theta_inf: 0.0 };
                 }
                 QpStatus::PrimalInfeasible => break,
                 QpStatus::MaxTime => return Step::Fail(SqpStatus::MaxTime),
@@ -205,7 +231,7 @@ impl Solver {
                 // search judges it. This matters for ADMM on degenerate QPs.
                 QpStatus::MaxIterations if self.qp_solution_finite() => {
                     self.take_solution(false);
-                    return Step::Ready { elastic: false, theta_lin: 0.0 };
+                    return Step::Ready { elastic: false, theta_lin: 0.0, theta_inf: 0.0 };
                 }
                 QpStatus::DualInfeasible if shifts < 6 => shifts += 1,
                 _ if failures < 1 => failures += 1,
@@ -219,10 +245,23 @@ impl Solver {
         if self.m == 0 {
             return Step::Fail(SqpStatus::QpFailed);
         }
-        self.elastic_step(qp_iters)
+        self.elastic_step(nlp, extra_shifts, qp_iters)
     }
 
-    fn elastic_step(&mut self, qp_iters: &mut u32) -> Step {
+    /// The elastic step. After an elastic step the Hessian is rebuilt with that step's
+    /// multipliers (`±ν` on violated rows): the elastic QP models the l1 penalty function, whose
+    /// curvature includes the constraints' (`w.lam` is zero then, see `Solver::accept`).
+    fn elastic_step<N: Nlp + ?Sized>(
+        &mut self,
+        nlp: &mut N,
+        extra_shifts: u32,
+        qp_iters: &mut u32,
+    ) -> Step {
+        if self.w.lam_el.iter().any(|&v| v != 0.0) {
+            if let Err(st) = self.prepare_qp(nlp, extra_shifts, true) {
+                return Step::Fail(st);
+            }
+        }
         let t = Instant::now();
         if self.elastic.is_none() {
             self.elastic = Some(ElasticQp::new(&self.asm.qp));
@@ -250,56 +289,77 @@ impl Solver {
             }
         }
         let (theta1, _) = violation(&self.w.c, &self.w.cl, &self.w.cu);
-        let mut st = self.run_qp(true, qp_iters);
-        if st == QpStatus::MaxIterations {
-            st = QpStatus::AlmostSolved; // inexact but usable, as for the main QP
-        }
-        if !st.is_solved() {
-            return Step::Fail(if st == QpStatus::MaxTime {
+        let fail = |st: QpStatus| {
+            if st == QpStatus::MaxTime {
                 SqpStatus::MaxTime
             } else {
                 SqpStatus::QpFailed
-            });
+            }
+        };
+        // An iteration-limited solution is inexact but usable, as for the main QP.
+        let usable = |st: QpStatus| st.is_solved() || st == QpStatus::MaxIterations;
+        let st = self.run_qp(true, qp_iters);
+        if !usable(st) {
+            self.log.note(format_args!("elastic QP status {st:?}"));
+            return Step::Fail(fail(st));
         }
         let slack = |s: &Self| match s.elastic.as_ref() {
             Some(e) => e.solver.as_ref().map_or(0.0, |q| e.slack_sum(q.solution().x)),
             None => 0.0,
         };
         let mut theta_lin = slack(self);
-        // Steering: raise ν while that still reduces the linearized infeasibility.
-        let pen = self.settings.penalty.clone();
-        let mut raises = 0;
-        while theta_lin > self.settings.tol_primal && self.nu < pen.max && raises < 6 {
-            let nu_new = (self.nu * pen.elastic_increase).min(pen.max);
-            let Some(el) = self.elastic.as_mut() else { break };
-            el.set_penalty(nu_new);
-            let upd = el.solver.as_mut().map(|s| s.update_vectors(&el.qp));
-            if !matches!(upd, Some(Ok(()))) {
-                break;
-            }
-            let st_new = self.run_qp(true, qp_iters);
-            raises += 1;
-            self.nu = nu_new;
-            if !st_new.is_solved() {
-                st = st_new;
-                break;
-            }
-            let t_new = slack(self);
-            let gain = theta_lin - t_new;
-            theta_lin = t_new;
-            if gain <= 0.1 * theta_lin.max(1e-300) {
-                break;
-            }
-        }
-        if !st.is_solved() {
-            return Step::Fail(SqpStatus::QpFailed);
-        }
         self.take_solution(true);
+        let pen = self.settings.penalty.clone();
+        if theta_lin <= self.settings.tol_primal || self.nu >= pen.max {
+            self.log
+                .note(format_args!("elastic step: nu {:.3e}, linearized {theta_lin:.6e}", self.nu));
+            return Step::Ready { elastic: true, theta_lin, theta_inf: theta_lin };
+        }
+        // Reference: the linearized violation with a penalty large enough to dominate the
+        // objective model, `θ_∞` (the best the linearization allows within the step box).
+        let gmax = self.w.g.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+        let nu_inf = (1e3 * self.nu.max(gmax)).min(pen.max);
+        let theta_inf = match self.solve_elastic_with(nu_inf, qp_iters) {
+            Some(t) => t.min(theta_lin),
+            None => theta_lin,
+        };
+        // Steering: raise ν until the step achieves a tenth of the achievable reduction.
+        let target = theta1 - 0.1 * (theta1 - theta_inf).max(0.0);
+        let mut nu = self.nu;
+        while theta_lin > target && nu < nu_inf {
+            nu = (nu * pen.elastic_increase).min(nu_inf);
+            match self.solve_elastic_with(nu, qp_iters) {
+                Some(t) => {
+                    theta_lin = t;
+                    self.nu = nu;
+                    self.take_solution(true);
+                }
+                None => break,
+            }
+        }
         self.log.note(format_args!(
-            "elastic step: nu {:.3e}, linearized infeasibility {theta_lin:.3e} (current {theta1:.3e})",
-            self.nu
+            "elastic step: nu {:.3e}, linearized {theta_lin:.6e}, best {theta_inf:.6e} ({:.2e} below current), current \
+             {theta1:.6e}",
+            self.nu,
+            theta1 - theta_inf
         ));
-        Step::Ready { elastic: true, theta_lin }
+        Step::Ready { elastic: true, theta_lin, theta_inf }
+    }
+
+    /// Re-solves the elastic QP with penalty `nu`; its linearized violation if usable.
+    fn solve_elastic_with(&mut self, nu: f64, qp_iters: &mut u32) -> Option<f64> {
+        let el = self.elastic.as_mut()?;
+        el.set_penalty(nu);
+        let upd = el.solver.as_mut().map(|s| s.update_vectors(&el.qp));
+        if !matches!(upd, Some(Ok(()))) {
+            return None;
+        }
+        let st = self.run_qp(true, qp_iters);
+        if !(st.is_solved() || st == QpStatus::MaxIterations) {
+            return None;
+        }
+        let e = self.elastic.as_ref()?;
+        e.solver.as_ref().map(|q| e.slack_sum(q.solution().x))
     }
 
     /// Penalty update and backtracking line search on `φ = f + ν θ`, with a second-order
