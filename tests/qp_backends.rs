@@ -2,6 +2,8 @@
 //! sign convention), agreement between backends, infeasibility and unboundedness detection, and
 //! in-place value updates matching a fresh setup.
 
+#![allow(clippy::needless_range_loop)]
+
 use hybrid_trajopt::qp::{
     create_solver, CscMatrix, QpBackend, QpSettings, QpSolver, QpStatus, SparseQp,
 };

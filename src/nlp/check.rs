@@ -82,11 +82,10 @@ pub fn check_derivatives<N: Nlp + ?Sized>(
             let mut hv = vec![0.0; hp.len()];
             nlp.hessian_values(x, obj_factor, lambda, &mut hv)?;
             let mut h = DMatrix::zeros(n, n);
-            for k in 0..hp.len() {
-                let (i, j) = (hp.rows[k], hp.cols[k]);
-                h[(i, j)] += hv[k];
+            for ((&i, &j), &v) in hp.rows.iter().zip(&hp.cols).zip(&hv) {
+                h[(i, j)] += v;
                 if i != j {
-                    h[(j, i)] += hv[k];
+                    h[(j, i)] += v;
                 }
             }
             let pat = nlp.jacobian_pattern();

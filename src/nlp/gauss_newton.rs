@@ -93,6 +93,7 @@ impl GaussNewtonPlan {
     /// Writes `factor · Jᵣᵀ diag(weights) Jᵣ` (upper triangle, order of
     /// [`GaussNewtonPlan::pattern`]) into `out`, with `jac_values` in the order of the residual
     /// pattern.
+    #[allow(clippy::needless_range_loop)]
     pub fn values(&mut self, factor: f64, weights: &[f64], jac_values: &[f64], out: &mut [f64]) {
         self.jac.scatter(&self.jac_map, jac_values);
         let jac = &self.jac;
@@ -142,8 +143,7 @@ mod tests {
             jd[r][c] += vals[k];
         }
         let p = plan.pattern();
-        for k in 0..p.len() {
-            let (i, j) = (p.rows[k], p.cols[k]);
+        for (k, (&i, &j)) in p.rows.iter().zip(&p.cols).enumerate() {
             assert!(i <= j);
             let expect: f64 = (0..4).map(|r| 2.0 * w[r] * jd[r][i] * jd[r][j]).sum();
             assert!((out[k] - expect).abs() < 1e-14, "({i},{j}): {} vs {expect}", out[k]);

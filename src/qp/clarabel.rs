@@ -152,6 +152,7 @@ pub(crate) fn check_kinds(
 }
 
 impl QpSolver for ClarabelQp {
+    #[allow(clippy::needless_range_loop)]
     fn setup(qp: &SparseQp, settings: &QpSettings) -> Result<Self, QpError> {
         qp.check()?;
         settings.validate().map_err(|f| QpError::Backend {

@@ -37,10 +37,10 @@
 
 #![allow(non_snake_case)]
 
-mod clarabel;
+pub mod clarabel;
 mod csc;
 #[cfg(feature = "osqp")]
-mod osqp;
+pub mod osqp;
 mod settings;
 
 pub use clarabel::ClarabelQp;

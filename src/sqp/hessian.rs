@@ -45,7 +45,7 @@ pub(crate) enum Source {
     Problem { kind: HessianKind, map: Vec<usize>, vals: Vec<f64> },
     /// Gauss-Newton from the problem's least-squares residuals.
     LeastSquares {
-        plan: GaussNewtonPlan,
+        plan: Box<GaussNewtonPlan>,
         map: Vec<usize>,
         weights: Vec<f64>,
         jac: Vec<f64>,
@@ -146,7 +146,7 @@ impl QpHessian {
                     weights: vec![0.0; ls.n_residuals],
                     jac: vec![0.0; ls.jacobian.len()],
                     vals: vec![0.0; plan.nnz()],
-                    plan,
+                    plan: Box::new(plan),
                 };
                 (src, p, diag, Vec::new())
             }

@@ -234,6 +234,7 @@ impl Solver {
 
     /// Solves from `x0` (projected onto the variable bounds). Errors are bad input only (sizes,
     /// bounds, non-finite `x0`); how the solve ended is the result's status.
+    #[allow(clippy::needless_range_loop)]
     pub fn solve_from<N: Nlp + ?Sized>(
         &mut self,
         nlp: &mut N,

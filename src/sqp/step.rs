@@ -115,9 +115,8 @@ impl Solver {
         let tol = self.settings.tol_primal.max(1e-8);
         for i in 0..self.m {
             let (l, u, c, lam) = (w.cl[i], w.cu[i], w.c[i], w.lam[i]);
-            let (a, t) = if l == u {
-                (1.0, u - c)
-            } else if lam > 0.0 && is_finite_bound(u) && (u - c).abs() <= tol * u.abs().max(1.0) {
+            let upper = lam > 0.0 && is_finite_bound(u) && (u - c).abs() <= tol * u.abs().max(1.0);
+            let (a, t) = if l == u || upper {
                 (1.0, u - c)
             } else if lam < 0.0 && is_finite_bound(l) && (c - l).abs() <= tol * l.abs().max(1.0) {
                 (1.0, l - c)
@@ -129,9 +128,8 @@ impl Solver {
         }
         for j in 0..self.n {
             let (l, u, x, z) = (w.xl[j], w.xu[j], w.x[j], w.z[j]);
-            let (a, t) = if l == u {
-                (1.0, u - x)
-            } else if z > 0.0 && is_finite_bound(u) && (u - x).abs() <= tol * u.abs().max(1.0) {
+            let upper = z > 0.0 && is_finite_bound(u) && (u - x).abs() <= tol * u.abs().max(1.0);
+            let (a, t) = if l == u || upper {
                 (1.0, u - x)
             } else if z < 0.0 && is_finite_bound(l) && (x - l).abs() <= tol * l.abs().max(1.0) {
                 (1.0, l - x)
@@ -440,6 +438,7 @@ impl Solver {
 
     /// Second-order correction: same QP matrices, constraint bounds shifted by the violation at
     /// `x + d`. On success the corrected point is in `w.xt`.
+    #[allow(clippy::needless_range_loop)]
     fn try_soc<N: Nlp + ?Sized>(
         &mut self,
         nlp: &mut N,

@@ -165,7 +165,7 @@ impl Scalar for Hd {
         let a = self.a;
         let nf = f64::from(n);
         let g1 = if n == 0 { 0.0 } else { nf * a.powi(n - 1) };
-        let g2 = if n <= 1 && n >= 0 { 0.0 } else { nf * (nf - 1.0) * a.powi(n - 2) };
+        let g2 = if (0..=1).contains(&n) { 0.0 } else { nf * (nf - 1.0) * a.powi(n - 2) };
         self.chain(a.powi(n), g1, g2)
     }
     fn powf(self, p: f64) -> Self {
