@@ -151,6 +151,18 @@ pub(crate) fn check_kinds(
     Ok(())
 }
 
+impl ClarabelQp {
+    /// Prints Clarabel's own timer tree of the last setup and solve to stdout (setup:
+    /// equilibration, KKT initialization with the symbolic factorization; solve: numeric
+    /// factorizations (`kkt update`), triangular solves (`kkt solve`), cone scaling). For
+    /// benchmarks.
+    pub fn print_timers(&self) {
+        if let Some(t) = self.solver.timers.as_ref() {
+            t.print();
+        }
+    }
+}
+
 impl QpSolver for ClarabelQp {
     #[allow(clippy::needless_range_loop)]
     fn setup(qp: &SparseQp, settings: &QpSettings) -> Result<Self, QpError> {

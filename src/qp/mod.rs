@@ -33,7 +33,10 @@
 //! # Backends
 //! - [`ClarabelQp`] (default): interior point; its symbolic KKT factorization is reused through
 //!   Clarabel's data-updating API. No warm start (Clarabel computes its own initial point).
-//! - `OsqpQp` (cargo feature `osqp`): ADMM with polishing, warm-started.
+//! - `OsqpQp` (cargo feature `osqp`): ADMM with polishing, warm-started. Its C build needs
+//!   `cmake`, and osqp-sys clones QDLDL from a git host at build time; on machines that reach
+//!   only package registries run `scripts/fetch_qdldl.sh` first (it takes the same sources from
+//!   the `qdldl` package on PyPI; `.cargo/config.toml` points the build at them).
 
 #![allow(non_snake_case)]
 

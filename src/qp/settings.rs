@@ -59,7 +59,8 @@ pub struct ClarabelOptions {
     /// Relative duality gap tolerance. Default `1e-10`.
     pub tol_gap_rel: f64,
     /// Ruiz equilibration at setup. The scaling computed from the first values is reapplied to
-    /// every update (that is how Clarabel's data updates work). Default `true`.
+    /// every update (that is how Clarabel's data updates work), which is poor when the values
+    /// change a lot between SQP iterations; the SQP scales the NLP itself. Default `false`.
     pub equilibrate: bool,
     /// Linear solver. Default `auto`.
     pub linear_solver: ClarabelLinearSolver,

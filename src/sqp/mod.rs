@@ -40,24 +40,38 @@
 //! for. The price is the penalty parameter, which is updated by the rule above and never
 //! decreased.
 //!
-//! **Elastic mode.** When the QP is infeasible (inconsistent linearization), the step comes from
-//! the elastic QP: slacks `v, w ≥ 0` per constraint row, `g_l − g ≤ J d + v − w ≤ g_u − g`, cost
-//! `+ ν Σ(v + w)` (S-l1QP). Its pattern is built on first use and kept. `ν` grows by
-//! `penalty.elastic_increase` while that reduces the linearized violation `θ_lin`. If the
-//! elastic step cannot reduce `θ_lin` below `θ(x)` by more than `tol_infeasibility · max(1, θ)`
+//! **Elastic mode.** When the QP is infeasible (inconsistent linearization), or when a line
+//! search fails at an infeasible point, the step comes from the elastic QP: slacks `v, w ≥ 0`
+//! per constraint row, `g_l − g ≤ J d + v − w ≤ g_u − g`, cost `+ ν Σ(v + w)` (S-l1QP). Its
+//! pattern is built on first use and kept. A second solve with a penalty that dominates the
+//! objective model gives `θ_∞`, the smallest linearized violation reachable; `ν` is raised
+//! (×`penalty.elastic_increase`) until the step achieves a tenth of that reduction (steering).
+//! If `θ(x) − θ_∞`, per unit of the relative step box, is below `tol_infeasibility · max(1, θ)`
 //! while `x` violates the constraints, `x` is a stationary point of the violation and the solve
-//! ends with [`SqpStatus::LocallyInfeasible`].
+//! ends with [`SqpStatus::LocallyInfeasible`]. After an elastic step the multipliers are reset to
+//! zero for the next normal QP (the elastic ones, `±ν`, are poor estimates), and the next elastic
+//! QP uses a Hessian built with the elastic multipliers (the curvature of the penalty function).
+//!
+//! **Step box.** Every QP step is boxed, `|d_j| ≤ r · max(1, |x_j|)`, with `r = step_bound`
+//! (1e3) after full steps and `r = 2 × (relative length of the accepted step)` after a shortened
+//! one (doubling again after full steps). Near a solution it is inactive; far from one it turns a
+//! nearly inconsistent linearization (huge QP step) into an infeasible QP, i.e. an elastic step.
 //!
 //! **Regularization.** Clarabel and OSQP need `P ⪰ 0`. An exact Hessian is tested by a sparse
-//! `LDLᵀ` factorization of `H + δI` (QDLDL, symbolic analysis once) and `δ` follows IPOPT's
-//! schedule (`δ = 0` first, then `1e-4` or a third of the last `δ`, then ×100 / ×8) until every
-//! pivot is positive; this handles indefinite and singular Hessians alike. Gauss-Newton and BFGS
-//! Hessians are PSD and skip the test; an unbounded QP (singular `H`) triggers a larger `δ` and a
-//! re-solve. A failed line search triggers a retry with `δ` ×100 (BFGS: reset to the identity).
+//! `LDLᵀ` factorization (QDLDL, symbolic analysis once). If it is not positive definite, first
+//! the augmented-Lagrangian term `ρ J_AᵀJ_A` on the equalities and active inequalities and bounds
+//! is added (it does not change the QP's solution when those rows are its active set, and keeps
+//! Newton steps on nonconvex problems whose reduced Hessian is positive definite), then a shift
+//! `δ I` with IPOPT's schedule (`1e-4` or a third of the last `δ`, ×100 once, then ×8); this
+//! also handles singular Hessians. Gauss-Newton and BFGS Hessians are PSD and skip the test; an
+//! unbounded QP (singular `H`) triggers a larger `δ`. See [`RegularizationSettings`].
 //!
 //! **Scaling.** At the starting point the objective and each constraint are scaled by
 //! `min(1, 100 / ‖gradient‖∞)` (IPOPT's gradient-based scaling); variables are not scaled.
-//! Clarabel additionally equilibrates each QP with the Ruiz scaling computed at its setup.
+//! Clarabel's own equilibration is off by default: its data updates reapply the scaling computed
+//! from the first QP, which degrades when the Hessian changes by orders of magnitude between
+//! iterations (seen on HS1). The starting point is moved `bound_push` inside its bounds (IPOPT's
+//! rule), because a start exactly on a bound can hide descent directions (HS33).
 //!
 //! **Termination** is on the scaled KKT residuals ([`IterationStats`]): primal infeasibility
 //! `≤ tol_primal` (1e-8), dual infeasibility `‖∇f + Jᵀλ + z‖∞ / s_d ≤ tol_dual` (1e-6) and
