@@ -1,6 +1,8 @@
 //! Hessian modes (Gauss-Newton from residuals, the problem's own Gauss-Newton, damped BFGS), the
 //! iteration log, and re-solving with one solver (patterns fixed once).
 
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use common::hs::{problem, HsNlp};
@@ -130,8 +132,8 @@ fn gauss_newton_from_residuals_and_from_the_problem_agree() {
         let mut nlp = ExpFit::new(as_problem);
         let r = solve(&mut nlp, SqpSettings::default()).unwrap();
         assert_eq!(r.status, SqpStatus::Solved, "problem GN: {as_problem}");
-        for k in 0..3 {
-            assert!((r.x[k] - TRUE[k]).abs() < 1e-6, "{:?} vs {TRUE:?}", r.x);
+        for (xk, tk) in r.x.iter().zip(TRUE) {
+            assert!((xk - tk).abs() < 1e-6, "{:?} vs {TRUE:?}", r.x);
         }
         // Zero residual at the solution: Gauss-Newton converges fast.
         assert!(r.iterations <= 15, "{} iterations", r.iterations);
