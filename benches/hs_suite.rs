@@ -38,16 +38,8 @@ fn main() {
         reference.casadi_version, reference.ipopt_version
     );
     println!(
-        "{:<10} {:<8} {:<18} {:>18} {:>5} {:>10} | {:>18} {:>5}  {}",
-        "problem",
-        "backend",
-        "status",
-        "objective",
-        "iter",
-        "time[s]",
-        "IPOPT objective",
-        "iter",
-        "vs IPOPT"
+        "{:<10} {:<8} {:<18} {:>18} {:>5} {:>10} | {:>18} {:>5}  vs IPOPT",
+        "problem", "backend", "status", "objective", "iter", "time[s]", "IPOPT objective", "iter",
     );
     let mut rows = Vec::new();
     for backend in &backends {

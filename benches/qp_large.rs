@@ -14,6 +14,8 @@
 //! first factorization), the solve (iterations, time) and a second solve after an in-place value
 //! update (symbolic analysis reused), plus Clarabel's own timer tree.
 
+#![allow(clippy::needless_range_loop)]
+
 use hybrid_trajopt::qp::{
     ClarabelLinearSolver, ClarabelQp, CscMatrix, QpSettings, QpSolver, SparseQp,
 };
