@@ -151,7 +151,20 @@ pub(crate) fn check_kinds(
     Ok(())
 }
 
+impl ClarabelQp {
+    /// Prints Clarabel's own timer tree of the last setup and solve to stdout (setup:
+    /// equilibration, KKT initialization with the symbolic factorization; solve: numeric
+    /// factorizations (`kkt update`), triangular solves (`kkt solve`), cone scaling). For
+    /// benchmarks.
+    pub fn print_timers(&self) {
+        if let Some(t) = self.solver.timers.as_ref() {
+            t.print();
+        }
+    }
+}
+
 impl QpSolver for ClarabelQp {
+    #[allow(clippy::needless_range_loop)]
     fn setup(qp: &SparseQp, settings: &QpSettings) -> Result<Self, QpError> {
         qp.check()?;
         settings.validate().map_err(|f| QpError::Backend {
@@ -332,7 +345,7 @@ impl QpSolver for ClarabelQp {
     fn solve(&mut self) -> QpStatus {
         self.solver.solve();
         let sol = &self.solver.solution;
-        self.info.iterations = sol.iterations;
+        self.info.iterations = self.solver.info.iterations;
         self.info.solve_time = sol.solve_time;
         self.x.copy_from_slice(&sol.x);
         self.y.fill(0.0);

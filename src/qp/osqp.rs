@@ -59,12 +59,14 @@ fn clip(v: f64) -> f64 {
 
 fn osqp_settings(s: &QpSettings) -> Settings {
     let o = &s.osqp;
-    let time =
-        if s.time_limit.is_finite() { Some(Duration::from_secs_f64(s.time_limit)) } else { None };
+    // OSQP 1.0 rejects a zero ("none") time limit: use a very long one instead.
+    let time = Some(Duration::from_secs_f64(s.time_limit.clamp(1e-3, 1e9)));
     Settings::default()
         .verbose(s.verbose)
         .eps_abs(o.eps_abs)
         .eps_rel(o.eps_rel)
+        .eps_prim_inf(o.eps_infeasible)
+        .eps_dual_inf(o.eps_infeasible)
         .max_iter(o.max_iter)
         .polishing(o.polish)
         .adaptive_rho(o.adaptive_rho)

@@ -98,8 +98,15 @@ pub struct RegularizationSettings {
     /// When to test `H` for positive definiteness. Default `auto`.
     pub inertia_check: InertiaCheck,
     /// Smallest pivot of `LDLᵀ(H + δI)` accepted as positive, relative to `max(1, max |Hᵢᵢ|)`.
-    /// Default `1e-12`.
+    /// Default `1e-10`.
     pub pivot_tol: f64,
+    /// Try the augmented-Lagrangian term `ρ J_AᵀJ_A` before a shift (exact Hessians).
+    /// Default `true`.
+    pub augmented_lagrangian: bool,
+    /// First `ρ` of the augmented-Lagrangian term. Default 1.
+    pub rho_first: f64,
+    /// Largest `ρ` tried before falling back to a shift. Default `1e8`.
+    pub rho_max: f64,
     /// First `δ` tried when `H` is not positive definite and no `δ` was needed before.
     /// Default `1e-4`.
     pub delta_first: f64,
@@ -107,10 +114,10 @@ pub struct RegularizationSettings {
     pub delta_min: f64,
     /// Largest `δ`; beyond it the iteration fails. Default `1e20`.
     pub delta_max: f64,
-    /// Growth of `δ` after a failed test. Default 8.
+    /// Growth of `δ` after each later failed test. Default 8.
     pub increase: f64,
-    /// Growth of `δ` after a failed test when no `δ` was needed in the last iteration.
-    /// Default 100.
+    /// Growth of `δ` after the first failed test when no `δ` was needed in the last
+    /// iteration. Default 100.
     pub first_increase: f64,
     /// Factor applied to the last successful `δ` for the first try of the next iteration.
     /// Default 1/3.
@@ -123,7 +130,10 @@ impl Default for RegularizationSettings {
     fn default() -> Self {
         Self {
             inertia_check: InertiaCheck::Auto,
-            pivot_tol: 1e-12,
+            pivot_tol: 1e-10,
+            augmented_lagrangian: true,
+            rho_first: 1.0,
+            rho_max: 1e8,
             delta_first: 1e-4,
             delta_min: 1e-20,
             delta_max: 1e20,
@@ -169,6 +179,16 @@ pub struct SqpSettings {
     pub hessian: HessianMode,
     /// Largest problem for dense BFGS. Default 2000.
     pub bfgs_max_variables: usize,
+    /// QP steps are boxed: `|d_j| ≤ step_bound · max(1, |x_j|)` (see [`crate::sqp`]).
+    /// Default `1e3`; must stay below `1e19` (larger values count as infinite bounds).
+    pub step_bound: f64,
+    /// Starting points closer than `min(bound_push · max(1, |bound|), bound_frac · (x_u − x_l))`
+    /// to a bound (or outside) are moved that far inside, as IPOPT does (a start exactly on a
+    /// bound can hide descent directions whose first derivative vanishes there). 0 = only
+    /// project onto the bounds. Default `1e-2`.
+    pub bound_push: f64,
+    /// See [`SqpSettings::bound_push`]. Default `1e-2`.
+    pub bound_frac: f64,
     /// Gradient-based scaling of objective and constraints at the starting point. Default
     /// `true`.
     pub scaling: bool,
@@ -176,8 +196,10 @@ pub struct SqpSettings {
     pub scaling_max_gradient: f64,
     /// Smallest scaling factor. Default `1e-8`.
     pub scaling_min_factor: f64,
-    /// Local infeasibility is declared when, in the elastic mode, the step cannot reduce the
-    /// linearized l1 infeasibility `θ` by more than this fraction of `max(1, θ)`. Default `1e-9`.
+    /// Local infeasibility is declared when, in the elastic mode, even a penalty that dominates
+    /// the objective reduces the linearized l1 violation `θ` by at most this fraction of
+    /// `max(1, θ)` per unit of the relative step box (a first-order stationarity test of the
+    /// violation). Default `1e-6`.
     pub tol_infeasibility: f64,
     /// Line search.
     pub line_search: LineSearchSettings,
@@ -204,10 +226,13 @@ impl Default for SqpSettings {
             qp: QpSettings::default(),
             hessian: HessianMode::Auto,
             bfgs_max_variables: 2000,
+            step_bound: 1e3,
+            bound_push: 1e-2,
+            bound_frac: 1e-2,
             scaling: true,
             scaling_max_gradient: 100.0,
             scaling_min_factor: 1e-8,
-            tol_infeasibility: 1e-9,
+            tol_infeasibility: 1e-6,
             line_search: LineSearchSettings::default(),
             penalty: PenaltySettings::default(),
             regularization: RegularizationSettings::default(),
@@ -269,11 +294,29 @@ impl SqpSettings {
             ("penalty.max", self.penalty.max),
             ("regularization.pivot_tol", self.regularization.pivot_tol),
             ("regularization.delta_first", self.regularization.delta_first),
+            ("regularization.rho_first", self.regularization.rho_first),
+            ("regularization.rho_max", self.regularization.rho_max),
             ("regularization.delta_min", self.regularization.delta_min),
             ("regularization.delta_max", self.regularization.delta_max),
             ("line_search.min_step", self.line_search.min_step),
         ] {
             positive(f, v)?;
+        }
+        if !(self.step_bound > 0.0 && self.step_bound < 1e19) {
+            return Err(SettingsError::BadValue {
+                field: "step_bound",
+                value: self.step_bound,
+                expected: "in (0, 1e19)",
+            });
+        }
+        for (f, v) in [("bound_push", self.bound_push), ("bound_frac", self.bound_frac)] {
+            if !(0.0..0.5).contains(&v) {
+                return Err(SettingsError::BadValue {
+                    field: f,
+                    value: v,
+                    expected: "in [0, 0.5)",
+                });
+            }
         }
         if self.max_time.is_nan() || self.max_time <= 0.0 {
             return Err(SettingsError::BadValue {

@@ -18,6 +18,9 @@ use std::io::Write;
 use std::ops::ControlFlow;
 use std::time::Instant;
 
+/// Smallest relative step box (see the step-box comment in `iterate`).
+const MIN_RADIUS: f64 = 1e-4;
+
 /// Progress callback: called with every iteration's statistics; `ControlFlow::Break(())`
 /// stops the solve with [`SqpStatus::UserStop`].
 pub type ProgressCallback = Box<dyn FnMut(&IterationStats) -> ControlFlow<()> + Send>;
@@ -47,6 +50,16 @@ pub(crate) struct Work {
     pub(crate) jd: Vec<f64>,
     pub(crate) glag: Vec<f64>,
     pub(crate) glag_old: Vec<f64>,
+    /// Multipliers of the last elastic step (zero after a normal step).
+    pub(crate) lam_el: Vec<f64>,
+    /// Rows of the augmented-Lagrangian term (1) or not (0).
+    pub(crate) active: Vec<f64>,
+    /// Their targets `t = bound − g`.
+    pub(crate) target: Vec<f64>,
+    /// Active variable bounds (1) or not (0).
+    pub(crate) active_bounds: Vec<f64>,
+    /// Their targets `t = bound − x`.
+    pub(crate) bound_target: Vec<f64>,
 }
 
 impl Work {
@@ -77,6 +90,11 @@ impl Work {
             jd: vm(),
             glag: vn(),
             glag_old: vn(),
+            lam_el: vm(),
+            active: vm(),
+            target: vm(),
+            active_bounds: vn(),
+            bound_target: vn(),
         }
     }
 }
@@ -118,8 +136,11 @@ pub struct Solver {
     pub(crate) ev: Evaluator,
     pub(crate) w: Work,
     pub(crate) tmp_n: Vec<f64>,
+    pub(crate) tmp_m: Vec<f64>,
     pub(crate) zero_n: Vec<f64>,
     pub(crate) nu: f64,
+    /// Current relative step box `r` (`|d_j| ≤ r max(1, |x_j|)`), at most `step_bound`.
+    pub(crate) radius: f64,
     pub(crate) timing: Timing,
     pub(crate) log: IterationLog,
     callback: Option<ProgressCallback>,
@@ -148,8 +169,9 @@ impl Solver {
         let (hess, p) = QpHessian::new(
             nlp,
             settings.hessian,
-            settings.regularization.inertia_check,
+            &settings.regularization,
             settings.bfgs_max_variables,
+            &jp,
         )?;
         let asm = QpAssembly::new(m, p, &jp)?;
         let out: Option<Box<dyn Write + Send>> =
@@ -165,8 +187,10 @@ impl Solver {
             ev: Evaluator::new(n, m, jp.rows.clone()),
             w: Work::new(n, m, jp.len()),
             tmp_n: vec![0.0; n],
+            tmp_m: vec![0.0; m],
             zero_n: vec![0.0; n],
             nu: settings.penalty.initial,
+            radius: settings.step_bound,
             timing: Timing::default(),
             log,
             callback: None,
@@ -210,6 +234,7 @@ impl Solver {
 
     /// Solves from `x0` (projected onto the variable bounds). Errors are bad input only (sizes,
     /// bounds, non-finite `x0`); how the solve ended is the result's status.
+    #[allow(clippy::needless_range_loop)]
     pub fn solve_from<N: Nlp + ?Sized>(
         &mut self,
         nlp: &mut N,
@@ -245,12 +270,22 @@ impl Solver {
             self.elastic = None;
             self.finite_kinds = kinds;
         }
+        let (kp, kf) = (self.settings.bound_push, self.settings.bound_frac);
         for j in 0..n {
-            w.x[j] = x0[j].clamp(w.xl[j], w.xu[j]);
+            let (l, u) = (w.xl[j], w.xu[j]);
+            let width =
+                if is_finite_bound(l) && is_finite_bound(u) { u - l } else { f64::INFINITY };
+            let lo =
+                if is_finite_bound(l) { l + (kp * l.abs().max(1.0)).min(kf * width) } else { l };
+            let hi =
+                if is_finite_bound(u) { u - (kp * u.abs().max(1.0)).min(kf * width) } else { u };
+            w.x[j] = if lo <= hi { x0[j].clamp(lo, hi) } else { x0[j].clamp(l, u) };
         }
         w.lam.fill(0.0);
+        w.lam_el.fill(0.0);
         w.z.fill(0.0);
         self.nu = self.settings.penalty.initial;
+        self.radius = self.settings.step_bound;
         self.hess.bfgs_reset();
         self.log.header(n, m, self.settings.backend.name(), self.hess.describe());
 
@@ -307,7 +342,6 @@ impl Solver {
         let mut acceptable = 0usize;
         let mut iter = 0usize;
         let mut info = StepInfo::default();
-        let mut ls_failures = 0u32;
         let status = loop {
             let meas = self.current_measures();
             let row = IterationStats {
@@ -374,46 +408,76 @@ impl Solver {
                 })
             };
 
-            // Step.
+            // Step, with retries after a failed line search: first (if infeasible) the
+            // elastic QP, then larger Hessian shifts.
             let mut qp_iters = 0u32;
             let mut trials = 0u32;
-            let (elastic, theta_lin) = match self.compute_step(nlp, 2 * ls_failures, &mut qp_iters)
-            {
-                Step::Ready { elastic, theta_lin } => (elastic, theta_lin),
-                Step::Fail(SqpStatus::QpFailed) if is_acceptable(&best) => {
-                    break SqpStatus::AcceptableSolved
+            let mut ls_failures = 0u32;
+            let mut force_elastic = false;
+            let outcome = loop {
+                let step = self.compute_step(nlp, 2 * ls_failures, force_elastic, &mut qp_iters);
+                let (elastic, theta_lin, theta_inf) = match step {
+                    Step::Ready { elastic, theta_lin, theta_inf } => {
+                        (elastic, theta_lin, theta_inf)
+                    }
+                    Step::Fail(SqpStatus::QpFailed) if is_acceptable(&best) => {
+                        break Err(SqpStatus::AcceptableSolved)
+                    }
+                    Step::Fail(st) => break Err(st),
+                };
+                let (theta1, theta_max) = violation(&self.w.c, &self.w.cl, &self.w.cu);
+                // Local infeasibility: the linearization cannot reduce the violation, measured
+                // per unit of the (relative) step box so that a small box does not fake it.
+                if elastic
+                    && theta_max > tp
+                    && (theta1 - theta_inf) / self.radius.min(1.0)
+                        <= s.tol_infeasibility * theta1.max(1.0)
+                {
+                    break Err(SqpStatus::LocallyInfeasible);
                 }
-                Step::Fail(st) => break st,
-            };
-            let (theta1, theta_max) = violation(&self.w.c, &self.w.cl, &self.w.cu);
-            if elastic
-                && theta_max > tp
-                && theta1 - theta_lin <= s.tol_infeasibility * theta1.max(1.0)
-            {
-                break SqpStatus::LocallyInfeasible;
-            }
-            let (alpha, soc) =
                 match self.line_search(nlp, elastic, theta_lin, &mut trials, &mut qp_iters) {
-                    Search::Accepted { alpha, soc } => (alpha, soc),
-                    Search::Failed { nonfinite: true } => break SqpStatus::NumericalError,
+                    Search::Accepted { alpha, soc } => break Ok((elastic, alpha, soc)),
+                    Search::Failed { nonfinite: true } => break Err(SqpStatus::NumericalError),
                     Search::Failed { .. } if elastic && theta_max > tp => {
-                        break SqpStatus::LocallyInfeasible
+                        break Err(SqpStatus::LocallyInfeasible)
+                    }
+                    Search::Failed { .. } if !elastic && theta_max > tp && self.m > 0 => {
+                        self.log
+                            .note(format_args!("line search failed; retry with the elastic QP"));
+                        force_elastic = true;
                     }
                     Search::Failed { .. } => {
                         ls_failures += 1;
                         self.hess.bfgs_reset();
                         self.log.note(format_args!("line search failed; retry {ls_failures}"));
                         if ls_failures > 3 {
-                            break if is_acceptable(&best) {
+                            break Err(if is_acceptable(&best) {
                                 SqpStatus::AcceptableSolved
                             } else {
                                 SqpStatus::LineSearchFailed
-                            };
+                            });
                         }
-                        continue;
                     }
-                };
-            ls_failures = 0;
+                }
+            };
+            let (elastic, alpha, soc) = match outcome {
+                Ok(v) => v,
+                Err(st) => break st,
+            };
+            // Step box: after a shortened step the next QP may move at most twice as far (in
+            // relative terms) as this step did, so that a linearization that is poor far away
+            // makes the next QP infeasible (elastic) rather than produce another huge step;
+            // after a full step the box doubles, up to `step_bound`. It never shrinks below
+            // MIN_RADIUS, so that progress (and infeasibility detection) cannot stall on it.
+            let rel = (0..self.n).fold(0.0f64, |a, j| {
+                a.max((self.w.xt[j] - self.w.x[j]).abs() / self.w.x[j].abs().max(1.0))
+            });
+            self.radius = if alpha < 1.0 {
+                (2.0 * rel).max(MIN_RADIUS)
+            } else {
+                (2.0 * self.radius.max(rel)).min(s.step_bound)
+            }
+            .min(s.step_bound);
             info = StepInfo {
                 step_norm: self.w.d.iter().fold(0.0f64, |a, v| a.max(v.abs())),
                 alpha,
@@ -424,28 +488,57 @@ impl Solver {
                 soc,
                 trials,
             };
-            if self.accept(nlp).is_err() {
+            if self.accept(nlp, elastic).is_err() {
                 break SqpStatus::NumericalError;
             }
             iter += 1;
+        };
+        // A locally infeasible solve returns where the violation is stationary (the last
+        // iterate), not the iterate with the best KKT score.
+        let best = if status == SqpStatus::LocallyInfeasible {
+            let meas = self.current_measures();
+            let w = &self.w;
+            Some(Best {
+                x: w.x.clone(),
+                lam: w.lam.clone(),
+                z: w.z.clone(),
+                c: w.c.clone(),
+                f: w.f,
+                meas,
+                iter,
+                score: meas.score(tp, td, tc),
+            })
+        } else {
+            best
         };
         self.finish(status, best, stats, iter)
     }
 
     /// Moves to the accepted trial point and evaluates derivatives there.
-    fn accept<N: Nlp + ?Sized>(&mut self, nlp: &mut N) -> Result<(), ()> {
+    ///
+    /// After an elastic step the constraint multipliers are reset to zero: the elastic QP's
+    /// multipliers are `±ν` on violated rows (the subgradient of the penalty), poor estimates
+    /// whose curvature terms would dominate the next Hessian (IPOPT likewise resets them after
+    /// restoration).
+    fn accept<N: Nlp + ?Sized>(&mut self, nlp: &mut N, elastic: bool) -> Result<(), ()> {
         let bfgs = self.hess.is_bfgs();
         let w = &mut self.w;
+        if elastic {
+            w.lam.fill(0.0);
+            w.lam_el.copy_from_slice(&w.lam_qp);
+        } else {
+            w.lam.copy_from_slice(&w.lam_qp);
+            w.lam_el.fill(0.0);
+        }
+        w.z.copy_from_slice(&w.z_qp);
         if bfgs {
             w.glag_old.copy_from_slice(&w.g);
-            self.asm.jac_t_mul_add(&w.jac, &w.lam_qp, &mut w.glag_old);
+            self.asm.jac_t_mul_add(&w.jac, &w.lam, &mut w.glag_old);
         }
         std::mem::swap(&mut w.x_old, &mut w.x);
         std::mem::swap(&mut w.x, &mut w.xt);
         std::mem::swap(&mut w.c, &mut w.ct);
         w.f = w.ft;
-        w.lam.copy_from_slice(&w.lam_qp);
-        w.z.copy_from_slice(&w.z_qp);
         if let Err(e) = self.ev.derivatives(nlp, &w.x, &mut w.g, &mut w.jac) {
             self.log.note(format_args!("derivative evaluation failed: {e}"));
             return Err(());

@@ -12,13 +12,15 @@ use super::kkt::{sanitize, violation};
 use super::solver::Solver;
 use super::status::SqpStatus;
 use crate::nlp::Nlp;
-use crate::qp::{create_solver, QpStatus};
+use crate::qp::{create_solver, is_finite_bound, QpStatus};
 use std::time::Instant;
 
 /// Result of [`Solver::compute_step`].
 pub(crate) enum Step {
-    /// `w.d`, `w.lam_qp`, `w.z_qp` hold the step and the new multipliers.
-    Ready { elastic: bool, theta_lin: f64 },
+    /// `w.d`, `w.lam_qp`, `w.z_qp` hold the step and the new multipliers; `theta_lin` is the
+    /// step's linearized l1 violation, `theta_inf` the smallest one the linearization allows
+    /// (elastic mode; equal to `theta_lin` otherwise).
+    Ready { elastic: bool, theta_lin: f64, theta_inf: f64 },
     /// The iteration cannot continue.
     Fail(SqpStatus),
 }
@@ -80,6 +82,13 @@ impl Solver {
         st
     }
 
+    fn qp_solution_finite(&self) -> bool {
+        self.qp.as_ref().is_some_and(|q| {
+            let s = q.solution();
+            s.x.iter().chain(s.y).chain(s.z).all(|v| v.is_finite())
+        })
+    }
+
     fn take_solution(&mut self, elastic: bool) {
         let n = self.n;
         let m = self.m;
@@ -98,23 +107,66 @@ impl Solver {
         sanitize(&mut self.w.z_qp, &self.w.xl, &self.w.xu);
     }
 
-    /// Computes the step at the current iterate (Hessian, QP, fallbacks).
-    pub(crate) fn compute_step<N: Nlp + ?Sized>(
+    /// Rows of the augmented-Lagrangian convexification: equalities, and inequalities that are
+    /// active at `x` with a nonzero multiplier of the right sign; `target = bound − g`. Same for
+    /// the variable bounds.
+    fn active_set(&mut self) {
+        let w = &mut self.w;
+        let tol = self.settings.tol_primal.max(1e-8);
+        for i in 0..self.m {
+            let (l, u, c, lam) = (w.cl[i], w.cu[i], w.c[i], w.lam[i]);
+            let upper = lam > 0.0 && is_finite_bound(u) && (u - c).abs() <= tol * u.abs().max(1.0);
+            let (a, t) = if l == u || upper {
+                (1.0, u - c)
+            } else if lam < 0.0 && is_finite_bound(l) && (c - l).abs() <= tol * l.abs().max(1.0) {
+                (1.0, l - c)
+            } else {
+                (0.0, 0.0)
+            };
+            w.active[i] = a;
+            w.target[i] = t;
+        }
+        for j in 0..self.n {
+            let (l, u, x, z) = (w.xl[j], w.xu[j], w.x[j], w.z[j]);
+            let upper = z > 0.0 && is_finite_bound(u) && (u - x).abs() <= tol * u.abs().max(1.0);
+            let (a, t) = if l == u || upper {
+                (1.0, u - x)
+            } else if z < 0.0 && is_finite_bound(l) && (x - l).abs() <= tol * l.abs().max(1.0) {
+                (1.0, l - x)
+            } else {
+                (0.0, 0.0)
+            };
+            w.active_bounds[j] = a;
+            w.bound_target[j] = t;
+        }
+    }
+
+    /// Hessian values (at multipliers `w.lam`, or the last elastic step's `w.lam_el`),
+    /// convexification and the QP's vectors at the current iterate.
+    fn prepare_qp<N: Nlp + ?Sized>(
         &mut self,
         nlp: &mut N,
         extra_shifts: u32,
-        qp_iters: &mut u32,
-    ) -> Step {
-        // Hessian values and convexification.
+        elastic_lam: bool,
+    ) -> Result<(), SqpStatus> {
         let t = Instant::now();
         let ev0 = self.ev.time;
         let w = &mut self.w;
-        if let Err(e) = self.hess.evaluate(nlp, &mut self.ev, &w.x, &w.lam, &mut self.asm.qp.P) {
+        if let Err(e) = self.hess.evaluate(
+            nlp,
+            &mut self.ev,
+            &w.x,
+            if elastic_lam { &w.lam_el } else { &w.lam },
+            &mut self.asm.qp.P,
+        ) {
             self.log.note(format_args!("Hessian evaluation failed: {e}"));
-            return Step::Fail(SqpStatus::NumericalError);
+            return Err(SqpStatus::NumericalError);
         }
+        self.active_set();
         let reg = &self.settings.regularization;
-        let mut ok = self.hess.convexify(&mut self.asm.qp.P, reg);
+        let w = &self.w;
+        let mut ok =
+            self.hess.convexify(&mut self.asm.qp.P, reg, &w.jac, &w.active, &w.active_bounds);
         for _ in 0..extra_shifts {
             ok = ok && self.hess.force_shift(&mut self.asm.qp.P, reg);
         }
@@ -122,14 +174,42 @@ impl Solver {
         if !ok {
             self.log
                 .note(format_args!("no Hessian shift up to delta_max made it positive definite"));
-            return Step::Fail(SqpStatus::NumericalError);
+            return Err(SqpStatus::NumericalError);
         }
         let t = Instant::now();
         let w = &self.w;
         self.asm.set_jacobian(&w.jac);
-        self.asm.set_vectors(&w.g, &w.c, &w.cl, &w.cu, &w.x, &w.xl, &w.xu);
+        let sb = self.radius;
+        self.asm.set_vectors(&w.g, &w.c, &w.cl, &w.cu, &w.x, &w.xl, &w.xu, sb);
+        if self.hess.rho > 0.0 {
+            // q −= ρ J_Aᵀ t_A (augmented-Lagrangian term, see hessian.rs).
+            for (t, (&a, &ti)) in self.tmp_m.iter_mut().zip(w.active.iter().zip(&w.target)) {
+                *t = -self.hess.rho * a * ti;
+            }
+            self.asm.add_jac_t_to_q(&w.jac, &self.tmp_m);
+            for (j, q) in self.asm.qp.q.iter_mut().enumerate() {
+                *q -= self.hess.rho * w.active_bounds[j] * w.bound_target[j];
+            }
+        }
         self.timing.qp_assembly += t.elapsed().as_secs_f64();
 
+        Ok(())
+    }
+
+    /// Computes the step at the current iterate (Hessian, QP, fallbacks).
+    pub(crate) fn compute_step<N: Nlp + ?Sized>(
+        &mut self,
+        nlp: &mut N,
+        extra_shifts: u32,
+        force_elastic: bool,
+        qp_iters: &mut u32,
+    ) -> Step {
+        if let Err(st) = self.prepare_qp(nlp, extra_shifts, false) {
+            return Step::Fail(st);
+        }
+        if force_elastic && self.m > 0 {
+            return self.elastic_step(nlp, extra_shifts, qp_iters);
+        }
         let mut shifts = 0;
         let mut failures = 0;
         loop {
@@ -141,10 +221,16 @@ impl Solver {
             match st {
                 s if s.is_solved() => {
                     self.take_solution(false);
-                    return Step::Ready { elastic: false, theta_lin: 0.0 };
+                    return Step::Ready { elastic: false, theta_lin: 0.0, theta_inf: 0.0 };
                 }
                 QpStatus::PrimalInfeasible => break,
                 QpStatus::MaxTime => return Step::Fail(SqpStatus::MaxTime),
+                // An iteration-limited QP solution is still a usable (inexact) step: the line
+                // search judges it. This matters for ADMM on degenerate QPs.
+                QpStatus::MaxIterations if self.qp_solution_finite() => {
+                    self.take_solution(false);
+                    return Step::Ready { elastic: false, theta_lin: 0.0, theta_inf: 0.0 };
+                }
                 QpStatus::DualInfeasible if shifts < 6 => shifts += 1,
                 _ if failures < 1 => failures += 1,
                 _ => break,
@@ -157,10 +243,23 @@ impl Solver {
         if self.m == 0 {
             return Step::Fail(SqpStatus::QpFailed);
         }
-        self.elastic_step(qp_iters)
+        self.elastic_step(nlp, extra_shifts, qp_iters)
     }
 
-    fn elastic_step(&mut self, qp_iters: &mut u32) -> Step {
+    /// The elastic step. After an elastic step the Hessian is rebuilt with that step's
+    /// multipliers (`±ν` on violated rows): the elastic QP models the l1 penalty function, whose
+    /// curvature includes the constraints' (`w.lam` is zero then, see `Solver::accept`).
+    fn elastic_step<N: Nlp + ?Sized>(
+        &mut self,
+        nlp: &mut N,
+        extra_shifts: u32,
+        qp_iters: &mut u32,
+    ) -> Step {
+        if self.w.lam_el.iter().any(|&v| v != 0.0) {
+            if let Err(st) = self.prepare_qp(nlp, extra_shifts, true) {
+                return Step::Fail(st);
+            }
+        }
         let t = Instant::now();
         if self.elastic.is_none() {
             self.elastic = Some(ElasticQp::new(&self.asm.qp));
@@ -188,53 +287,77 @@ impl Solver {
             }
         }
         let (theta1, _) = violation(&self.w.c, &self.w.cl, &self.w.cu);
-        let mut st = self.run_qp(true, qp_iters);
-        if !st.is_solved() {
-            return Step::Fail(if st == QpStatus::MaxTime {
+        let fail = |st: QpStatus| {
+            if st == QpStatus::MaxTime {
                 SqpStatus::MaxTime
             } else {
                 SqpStatus::QpFailed
-            });
+            }
+        };
+        // An iteration-limited solution is inexact but usable, as for the main QP.
+        let usable = |st: QpStatus| st.is_solved() || st == QpStatus::MaxIterations;
+        let st = self.run_qp(true, qp_iters);
+        if !usable(st) {
+            self.log.note(format_args!("elastic QP status {st:?}"));
+            return Step::Fail(fail(st));
         }
         let slack = |s: &Self| match s.elastic.as_ref() {
             Some(e) => e.solver.as_ref().map_or(0.0, |q| e.slack_sum(q.solution().x)),
             None => 0.0,
         };
         let mut theta_lin = slack(self);
-        // Steering: raise ν while that still reduces the linearized infeasibility.
-        let pen = self.settings.penalty.clone();
-        let mut raises = 0;
-        while theta_lin > self.settings.tol_primal && self.nu < pen.max && raises < 6 {
-            let nu_new = (self.nu * pen.elastic_increase).min(pen.max);
-            let Some(el) = self.elastic.as_mut() else { break };
-            el.set_penalty(nu_new);
-            let upd = el.solver.as_mut().map(|s| s.update_vectors(&el.qp));
-            if !matches!(upd, Some(Ok(()))) {
-                break;
-            }
-            let st_new = self.run_qp(true, qp_iters);
-            raises += 1;
-            self.nu = nu_new;
-            if !st_new.is_solved() {
-                st = st_new;
-                break;
-            }
-            let t_new = slack(self);
-            let gain = theta_lin - t_new;
-            theta_lin = t_new;
-            if gain <= 0.1 * theta_lin.max(1e-300) {
-                break;
-            }
-        }
-        if !st.is_solved() {
-            return Step::Fail(SqpStatus::QpFailed);
-        }
         self.take_solution(true);
+        let pen = self.settings.penalty.clone();
+        if theta_lin <= self.settings.tol_primal || self.nu >= pen.max {
+            self.log
+                .note(format_args!("elastic step: nu {:.3e}, linearized {theta_lin:.6e}", self.nu));
+            return Step::Ready { elastic: true, theta_lin, theta_inf: theta_lin };
+        }
+        // Reference: the linearized violation with a penalty large enough to dominate the
+        // objective model, `θ_∞` (the best the linearization allows within the step box).
+        let gmax = self.w.g.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+        let nu_inf = (1e3 * self.nu.max(gmax)).min(pen.max);
+        let theta_inf = match self.solve_elastic_with(nu_inf, qp_iters) {
+            Some(t) => t.min(theta_lin),
+            None => theta_lin,
+        };
+        // Steering: raise ν until the step achieves a tenth of the achievable reduction.
+        let target = theta1 - 0.1 * (theta1 - theta_inf).max(0.0);
+        let mut nu = self.nu;
+        while theta_lin > target && nu < nu_inf {
+            nu = (nu * pen.elastic_increase).min(nu_inf);
+            match self.solve_elastic_with(nu, qp_iters) {
+                Some(t) => {
+                    theta_lin = t;
+                    self.nu = nu;
+                    self.take_solution(true);
+                }
+                None => break,
+            }
+        }
         self.log.note(format_args!(
-            "elastic step: nu {:.3e}, linearized infeasibility {theta_lin:.3e} (current {theta1:.3e})",
-            self.nu
+            "elastic step: nu {:.3e}, linearized {theta_lin:.6e}, best {theta_inf:.6e} ({:.2e} below current), current \
+             {theta1:.6e}",
+            self.nu,
+            theta1 - theta_inf
         ));
-        Step::Ready { elastic: true, theta_lin }
+        Step::Ready { elastic: true, theta_lin, theta_inf }
+    }
+
+    /// Re-solves the elastic QP with penalty `nu`; its linearized violation if usable.
+    fn solve_elastic_with(&mut self, nu: f64, qp_iters: &mut u32) -> Option<f64> {
+        let el = self.elastic.as_mut()?;
+        el.set_penalty(nu);
+        let upd = el.solver.as_mut().map(|s| s.update_vectors(&el.qp));
+        if !matches!(upd, Some(Ok(()))) {
+            return None;
+        }
+        let st = self.run_qp(true, qp_iters);
+        if !(st.is_solved() || st == QpStatus::MaxIterations) {
+            return None;
+        }
+        let e = self.elastic.as_ref()?;
+        e.solver.as_ref().map(|q| e.slack_sum(q.solution().x))
     }
 
     /// Penalty update and backtracking line search on `φ = f + ν θ`, with a second-order
@@ -255,6 +378,13 @@ impl Solver {
         let gd: f64 = self.w.g.iter().zip(&self.w.d).map(|(a, b)| a * b).sum();
         let lin_red = (theta1 - theta_lin).max(0.0);
         let pen = &self.settings.penalty;
+        if !elastic {
+            // Exactness of the l1 penalty needs ν > ‖λ‖∞ (λ of the QP, i.e. of the new iterate).
+            let lam_max = self.w.lam_qp.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            if self.nu < 1.1 * lam_max {
+                self.nu = (1.5 * lam_max).min(pen.max);
+            }
+        }
         if lin_red > 0.0 {
             let nu_req = (gd + 0.5 * dpd.max(0.0)) / ((1.0 - pen.rho) * lin_red);
             if self.nu < nu_req {
@@ -283,7 +413,10 @@ impl Solver {
                     w.ft = ft;
                     let (theta_t, _) = violation(&w.ct, &w.cl, &w.cu);
                     let phi_t = ft + nu * theta_t;
-                    if pred <= tiny || phi_t <= phi0 - ls.armijo * alpha * pred + tiny {
+                    // With no predicted decrease (d ≈ 0 near a solution) only ask for no
+                    // increase.
+                    let target = phi0 - ls.armijo * alpha * pred.max(0.0) + tiny;
+                    if phi_t <= target {
                         return Search::Accepted { alpha, soc: false };
                     }
                     if first
@@ -305,6 +438,7 @@ impl Solver {
 
     /// Second-order correction: same QP matrices, constraint bounds shifted by the violation at
     /// `x + d`. On success the corrected point is in `w.xt`.
+    #[allow(clippy::needless_range_loop)]
     fn try_soc<N: Nlp + ?Sized>(
         &mut self,
         nlp: &mut N,
