@@ -12,7 +12,9 @@
 //! Printed: pattern assembly (triplets → CSC with value maps), value assembly (one `O(nnz)`
 //! scatter), backend setup (Clarabel: KKT assembly + symbolic factorization; OSQP: scaling +
 //! first factorization), the solve (iterations, time) and a second solve after an in-place value
-//! update (symbolic analysis reused), plus Clarabel's own timer tree.
+//! update (symbolic analysis reused), plus Clarabel's own timer tree. OSQP runs with
+//! `eps = 1e-5` and at most 4000 iterations (see below). `QP_LARGE_SKIP_CLARABEL=1` runs OSQP
+//! only.
 
 #![allow(clippy::needless_range_loop)]
 
@@ -255,6 +257,9 @@ fn main() {
         solvers.push(("clarabel (qdldl)", ClarabelLinearSolver::Qdldl));
         solvers.push(("clarabel (faer)", ClarabelLinearSolver::Faer));
     }
+    if std::env::var("QP_LARGE_SKIP_CLARABEL").is_ok() {
+        solvers.clear();
+    }
     for (name, ls) in solvers {
         let mut settings = QpSettings::default();
         settings.clarabel.linear_solver = ls;
@@ -296,7 +301,12 @@ fn main() {
     #[cfg(feature = "osqp")]
     {
         use hybrid_trajopt::qp::OsqpQp;
-        let settings = QpSettings::default();
+        // ADMM to the SQP default tolerance (1e-7) needs tens of thousands of iterations on
+        // this QP; the bench uses a typical ADMM accuracy and a bounded iteration count.
+        let mut settings = QpSettings::default();
+        settings.osqp.eps_abs = 1e-5;
+        settings.osqp.eps_rel = 1e-5;
+        settings.osqp.max_iter = 4000;
         let t = Instant::now();
         match OsqpQp::setup(&qp, &settings) {
             Ok(mut s) => {
@@ -305,8 +315,8 @@ fn main() {
                 let st = s.solve();
                 let t_solve = t.elapsed().as_secs_f64();
                 println!(
-                    "osqp (eps_abs = eps_rel = {:e}, polish {}):",
-                    settings.osqp.eps_abs, settings.osqp.polish
+                    "osqp (eps_abs = eps_rel = {:e}, max_iter {}, polish {}):",
+                    settings.osqp.eps_abs, settings.osqp.max_iter, settings.osqp.polish
                 );
                 report("first solve", &s, t_setup, t_solve, st);
                 let t_update = perturb(&mut qp, &pb, &pm, &am, &mut Rng(7));
