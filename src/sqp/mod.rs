@@ -145,6 +145,7 @@ mod settings;
 mod solver;
 mod status;
 mod step;
+mod work;
 
 pub use settings::{
     HessianMode, InertiaCheck, LineSearchSettings, PenaltySettings, RegularizationSettings,
