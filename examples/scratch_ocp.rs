@@ -25,7 +25,7 @@ fn main() {
             *xi += 1e-2 * ((i as f64 * 0.37).sin());
         }
         let lam: Vec<f64> = (0..nlp.num_constraints()).map(|i| (i as f64 * 0.11).cos()).collect();
-        let c = hybrid_trajopt::nlp::check_derivatives(&mut nlp, &x, 1.0, &lam).unwrap();
+        let c = hybrid_trajopt::nlp::check_derivatives(&mut nlp, &x, 0.0, &lam).unwrap();
         println!("{:?}", c);
         return;
     }

@@ -21,6 +21,7 @@
 //! `weight · ½ ‖r‖²` (frame tracking, control, posture, velocity regularization).
 
 pub mod compare;
+pub mod exact_hessian;
 pub mod guess;
 pub mod hessian;
 pub mod layout;

@@ -5,6 +5,7 @@
 //! and scattered into the fixed patterns stage by stage (see [`super::layout`]). The objective is
 //! a weighted least-squares sum, so the SQP solver uses its Gauss-Newton Hessian `Jᵣᵀ W Jᵣ`.
 
+use super::exact_hessian::ExactHessianPlan;
 use super::hessian::{knot_curvature_values, HessianPlan};
 use super::layout::{BlockPatterns, Layout};
 use super::problem::LiftProblem;
@@ -65,6 +66,8 @@ pub struct EulerTranscription {
     gn_pattern: SparsityPattern,
     /// Workspaces of the curvature evaluation, one per knot 1..N.
     hessian_data: Vec<Data>,
+    /// Exact Lagrangian Hessian (finite differences of analytic derivatives), if chosen.
+    exact: Option<ExactHessianPlan>,
 }
 
 fn failed(what: &'static str, e: crate::Error) -> EvalError {
@@ -129,10 +132,13 @@ impl EulerTranscription {
             hessian: None,
             gn_pattern: SparsityPattern::new(),
             hessian_data: Vec::new(),
+            exact: None,
         };
         t.build_jacobian_pattern();
         t.build_least_squares_pattern();
-        if t.layout.nc > 0 {
+        if std::env::var("HT_HESSIAN").as_deref() == Ok("exact") {
+            t.set_exact_hessian(true);
+        } else if t.layout.nc > 0 && std::env::var("HT_NO_LOOP_CURVATURE").is_err() {
             t.set_loop_curvature(true);
         }
         Ok(t)
@@ -147,6 +153,23 @@ impl EulerTranscription {
         }
         self.gn_pattern = self.gauss_newton_pattern();
         self.hessian = Some(HessianPlan::new(&self.problem.model, &self.layout, &self.gn_pattern));
+    }
+
+    /// Use the exact Lagrangian Hessian (constraint curvature by central differences of the
+    /// analytic derivatives; indefinite, convexified by the SQP).
+    pub fn set_exact_hessian(&mut self, on: bool) {
+        self.hessian = None;
+        self.exact = None;
+        if on {
+            self.gn_pattern = self.gauss_newton_pattern();
+            let project = std::env::var("HT_PROJECT").is_ok();
+            self.exact = Some(ExactHessianPlan::new(
+                &self.patterns,
+                &self.layout,
+                &self.gn_pattern,
+                project,
+            ));
+        }
     }
 
     /// Lower triangle of `Jᵣᵀ W Jᵣ`, knot by knot (order used by [`Self::gauss_newton_values`]).
@@ -558,6 +581,43 @@ impl EulerTranscription {
     }
 }
 
+impl EulerTranscription {
+    fn exact_hessian_values(
+        &mut self,
+        x: &[f64],
+        obj_factor: f64,
+        lambda: &[f64],
+        values: &mut [f64],
+    ) -> Result<(), EvalError> {
+        let Some(plan) = self.exact.as_ref() else {
+            return Err(EvalError::NotImplemented("hessian_values"));
+        };
+        let (curv, gn) = values.split_at_mut(plan.gn_offset);
+        let mut chunks: Vec<(usize, &mut [f64])> = Vec::with_capacity(self.layout.n);
+        let mut rest = curv;
+        for k in 1..=self.layout.n {
+            let len = plan.offsets[k] - plan.offsets[k - 1];
+            let (head, tail) = rest.split_at_mut(len);
+            chunks.push((k, head));
+            rest = tail;
+        }
+        let mut datas = std::mem::take(&mut self.hessian_data);
+        if datas.len() != self.layout.n {
+            datas = vec![self.problem.model.create_data(); self.layout.n];
+        }
+        let this = &*self;
+        let result: Result<(), EvalError> =
+            chunks.into_par_iter().zip(datas.par_iter_mut()).try_for_each(|((k, out), data)| {
+                plan.knot_values(&this.problem, &this.layout, data, x, lambda, k, out)
+                    .map_err(|e| failed("hessian", e))
+            });
+        self.hessian_data = datas;
+        result?;
+        self.gauss_newton_values(x, obj_factor, gn);
+        Ok(())
+    }
+}
+
 impl Nlp for EulerTranscription {
     fn num_variables(&self) -> usize {
         self.layout.num_variables()
@@ -662,6 +722,10 @@ impl Nlp for EulerTranscription {
     }
 
     fn hessian_pattern(&self) -> Option<(HessianKind, SparsityPattern)> {
+        if let Some(e) = &self.exact {
+            let kind = if e.project { HessianKind::GaussNewton } else { HessianKind::Lagrangian };
+            return Some((kind, e.pattern.clone()));
+        }
         // Positive semidefinite by construction (projected), so no inertia correction is needed.
         self.hessian.as_ref().map(|h| (HessianKind::GaussNewton, h.pattern.clone()))
     }
@@ -674,6 +738,9 @@ impl Nlp for EulerTranscription {
         values: &mut [f64],
     ) -> Result<(), EvalError> {
         self.evaluate(x, true)?;
+        if self.exact.is_some() {
+            return self.exact_hessian_values(x, obj_factor, lambda, values);
+        }
         let Some(plan) = self.hessian.as_ref() else {
             return Err(EvalError::NotImplemented("hessian_values"));
         };
