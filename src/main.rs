@@ -142,7 +142,12 @@ impl SolveArgs {
             }
             None => None,
         };
-        Ok(SolveOptions { settings: Some(settings), warm_start, log: !self.quiet })
+        Ok(SolveOptions {
+            settings: Some(settings),
+            warm_start,
+            log: !self.quiet,
+            ..SolveOptions::default()
+        })
     }
 }
 
@@ -183,7 +188,7 @@ enum Command {
     Solve {
         #[command(flatten)]
         args: SolveArgs,
-        /// Output directory (default out/<problem>-<variant>).
+        /// Output directory (default `out/<problem>-<variant>`).
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -193,7 +198,7 @@ enum Command {
     Compare {
         #[command(flatten)]
         args: SolveArgs,
-        /// Output directory (default out/<problem>-compare).
+        /// Output directory (default `out/<problem>-compare`).
         #[arg(long)]
         out: Option<PathBuf>,
     },

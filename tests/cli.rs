@@ -73,10 +73,11 @@ fn dynamics_prints_tau_matrices_and_frames_by_name() {
     }
     // M is symmetric positive on the diagonal.
     let m = case["mass_matrix"].as_array().unwrap();
+    let at = |i: usize, k: usize| m[i].as_array().unwrap()[k].as_f64().unwrap();
     for i in 0..n {
-        assert!(m[i][i].as_f64().unwrap() > 0.0);
+        assert!(at(i, i) > 0.0);
         for k in 0..n {
-            assert!((m[i][k].as_f64().unwrap() - m[k][i].as_f64().unwrap()).abs() < 1e-14);
+            assert!((at(i, k) - at(k, i)).abs() < 1e-14);
         }
     }
     let frames = case["frames"].as_object().unwrap();

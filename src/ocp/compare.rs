@@ -85,6 +85,9 @@ pub fn compare_variants(
     Ok(Comparison { problem: name, rows })
 }
 
+/// Actuator positions and speeds per knot, efforts per interval, and the largest loop residual.
+type ActuatorSeries = (Vec<DVector<f64>>, Vec<DVector<f64>>, Vec<DVector<f64>>, f64);
+
 fn row(
     problem: &LiftProblem,
     r: &OcpResult,
@@ -95,12 +98,7 @@ fn row(
     let limits = problem.actuator_limits.as_ref();
     let traj = &r.trajectory;
     // Actuator positions, speeds (per knot) and efforts (per interval) of the full model.
-    let (positions, speeds, efforts, loop_residual): (
-        Vec<DVector<f64>>,
-        Vec<DVector<f64>>,
-        Vec<DVector<f64>>,
-        f64,
-    ) = match kind {
+    let (positions, speeds, efforts, loop_residual): ActuatorSeries = match kind {
         VariantKind::Full => {
             let act = full.active_joints();
             let pos = traj

@@ -132,12 +132,7 @@ impl ExactHessianPlan {
             (vec![0.0; nv], vec![0.0; nc])
         };
         // Gradient blocks (g_q, g_v, g_a, g_λ) at (q, v).
-        let mut grad = |qq: &[f64],
-                        vv: &[f64]|
-         -> Result<
-            (DVector<f64>, DVector<f64>, DVector<f64>, DVector<f64>),
-            crate::Error,
-        > {
+        let mut grad = |qq: &[f64], vv: &[f64]| -> Result<GradBlocks, crate::Error> {
             let mut gq = DVector::zeros(nv);
             let mut gv = DVector::zeros(nv);
             let mut ga = DVector::zeros(nv);
@@ -254,3 +249,6 @@ fn knot_vars(layout: &Layout, k: usize) -> Vec<usize> {
     }
     v
 }
+
+/// Gradient blocks (g_q, g_v, g_a, g_λ) of the Lagrangian at one knot.
+type GradBlocks = (DVector<f64>, DVector<f64>, DVector<f64>, DVector<f64>);

@@ -207,6 +207,7 @@ pub fn knot_multipliers<'a>(
 }
 
 /// Writes the curvature entries of knot k (pattern order of [`HessianPlan::new`]).
+#[allow(clippy::too_many_arguments)]
 pub fn knot_curvature_values(
     problem: &LiftProblem,
     plan: &HessianPlan,

@@ -26,6 +26,7 @@ pub mod guess;
 pub mod hessian;
 pub mod layout;
 pub mod problem;
+pub mod reduction;
 pub mod solution;
 pub mod solve;
 pub mod transcription;

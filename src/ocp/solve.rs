@@ -10,7 +10,6 @@ use crate::sqp::{Solver, SqpResult, SqpSettings};
 use crate::Error;
 
 /// Options of [`solve_problem`].
-#[derive(Default)]
 pub struct SolveOptions {
     /// SQP settings; default: the problem file's `[solver]` table over [`SqpSettings::default`].
     pub settings: Option<SqpSettings>,
@@ -19,6 +18,16 @@ pub struct SolveOptions {
     pub warm_start: Option<Trajectory>,
     /// Print the SQP iteration log to stderr.
     pub log: bool,
+    /// Solve the QP subproblems with the structure-exploiting backend (exact elimination to
+    /// minimal stage coordinates + Riccati interior point, [`super::reduction`]) instead of the
+    /// settings' general sparse backend. Default true.
+    pub structured_qp: bool,
+}
+
+impl Default for SolveOptions {
+    fn default() -> Self {
+        Self { settings: None, warm_start: None, log: false, structured_qp: true }
+    }
 }
 
 /// A solved lift problem.
@@ -66,6 +75,13 @@ pub fn solve_problem(problem: LiftProblem, options: SolveOptions) -> Result<OcpR
     let mut nlp = EulerTranscription::new(problem, x0)?;
     let start = std::time::Instant::now();
     let mut solver = Solver::new(&nlp, settings)?;
+    if options.structured_qp && std::env::var("HT_QP").as_deref() != Ok("sparse") {
+        let layout = nlp.layout().clone();
+        solver.set_qp_factory(Box::new(move |qp| {
+            Ok(Box::new(super::reduction::OcpQpSolver::new(&layout, qp)?)
+                as Box<dyn crate::qp::QpSolver>)
+        }));
+    }
     let sqp = solver.solve(&mut nlp)?;
     let wall = start.elapsed().as_secs_f64();
     let problem = nlp.problem();

@@ -42,6 +42,8 @@
 
 pub mod clarabel;
 mod csc;
+pub mod ocp_ipm;
+pub mod ocp_qp;
 #[cfg(feature = "osqp")]
 pub mod osqp;
 mod settings;

@@ -151,7 +151,7 @@ pub use settings::{
     HessianMode, InertiaCheck, LineSearchSettings, PenaltySettings, RegularizationSettings,
     SettingsError, SqpSettings,
 };
-pub use solver::{ProgressCallback, Solver};
+pub use solver::{ProgressCallback, QpFactory, Solver};
 pub use status::{EvalCounts, IterationStats, SqpResult, SqpStatus, Timing};
 
 use crate::nlp::{Nlp, NlpError};

@@ -26,6 +26,12 @@ const MIN_RADIUS: f64 = 1e-4;
 /// stops the solve with [`SqpStatus::UserStop`].
 pub type ProgressCallback = Box<dyn FnMut(&IterationStats) -> ControlFlow<()> + Send>;
 
+/// Builds the backend of the main QP from its first instance (e.g. a structure-exploiting
+/// solver that knows the problem's stages); the elastic QP keeps the settings' backend.
+pub type QpFactory = Box<
+    dyn Fn(&crate::qp::SparseQp) -> Result<Box<dyn crate::qp::QpSolver>, crate::qp::QpError> + Send,
+>;
+
 /// The best iterate seen so far.
 struct Best {
     x: Vec<f64>,
@@ -71,6 +77,7 @@ pub struct Solver {
     pub(crate) timing: Timing,
     pub(crate) log: IterationLog,
     callback: Option<ProgressCallback>,
+    pub(crate) qp_factory: Option<QpFactory>,
     start: Instant,
     finite_kinds: Vec<(bool, bool)>,
 }
@@ -121,6 +128,7 @@ impl Solver {
             timing: Timing::default(),
             log,
             callback: None,
+            qp_factory: None,
             start: Instant::now(),
             finite_kinds: Vec::new(),
             settings,
@@ -136,6 +144,11 @@ impl Solver {
     pub fn set_print_level(&mut self, level: u8) {
         self.settings.print_level = level.min(2);
         self.log.set_level(self.settings.print_level);
+    }
+
+    /// Uses `factory` to build the backend of the main QP instead of the settings' backend.
+    pub fn set_qp_factory(&mut self, factory: QpFactory) {
+        self.qp_factory = Some(factory);
     }
 
     /// Installs a progress callback (see [`ProgressCallback`]).

@@ -37,7 +37,10 @@ impl Solver {
     fn solve_main_qp(&mut self, qp_iters: &mut u32) -> Result<QpStatus, SqpStatus> {
         let t = Instant::now();
         if self.qp.is_none() {
-            let s = create_solver(self.settings.backend, &self.asm.qp, &self.settings.qp);
+            let s = match &self.qp_factory {
+                Some(f) => f(&self.asm.qp),
+                None => create_solver(self.settings.backend, &self.asm.qp, &self.settings.qp),
+            };
             self.timing.qp_setup += t.elapsed().as_secs_f64();
             match s {
                 Ok(s) => self.qp = Some(s),

@@ -1,0 +1,662 @@
+//! A primal-dual interior-point solver for [`OcpQp`]s with a Riccati recursion per iteration.
+//!
+//! The entry point here is [`solve_ocp_qp`]. Mehrotra predictor-corrector on the inequalities
+//! (control bounds and general stage rows); each Newton system is an equality-constrained LQ
+//! problem with Hessians `H_k + G_kᵀ Σ_k G_k` (Σ = z/s), solved by a backward Riccati
+//! factorization and a forward pass, so the cost per iteration is O(N (nx³ + nu³)) instead of a
+//! sparse factorization of the whole KKT matrix. A stage whose reduced Hessian
+//! `R_k + B_kᵀ V_{k+1} B_k` is not positive definite is regularized by a diagonal shift (reported in
+//! [`IpmInfo::regularization`]).
+
+use super::ocp_qp::{OcpQp, OcpSolution};
+use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
+
+/// Settings of [`solve_ocp_qp`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct IpmSettings {
+    /// Iteration limit. Default 100.
+    pub max_iter: usize,
+    /// Tolerance on the relative KKT residuals and the complementarity. Default `1e-12`.
+    pub tol: f64,
+    /// Fraction-to-the-boundary factor. Default 0.995.
+    pub tau: f64,
+    /// KKT error at which the best iterate counts as solved when round-off stops progress.
+    /// Default `1e-9`.
+    pub tol_acceptable: f64,
+}
+
+impl Default for IpmSettings {
+    fn default() -> Self {
+        Self { max_iter: 100, tol: 1e-12, tau: 0.995, tol_acceptable: 1e-9 }
+    }
+}
+
+/// How a solve ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum IpmStatus {
+    /// Converged to the tolerance.
+    Solved,
+    /// Iteration limit reached.
+    MaxIterations,
+    /// A factorization or a step failed (non-finite values).
+    NumericalError,
+}
+
+/// Statistics of a solve.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct IpmInfo {
+    /// Largest diagonal shift added to a stage's reduced Hessian.
+    pub regularization: f64,
+    /// Final complementarity measure.
+    pub mu: f64,
+    /// Final relative KKT residual.
+    pub residual: f64,
+}
+
+/// Inequality rows of one stage: `Gx x + Gu u ≤ h`, with where each row came from.
+struct Ineq {
+    gx: DMatrix<f64>,
+    gu: DMatrix<f64>,
+    h: DVector<f64>,
+    /// (is control bound, index, sign): sign +1 for an upper bound, −1 for a lower bound.
+    origin: Vec<(bool, usize, f64)>,
+}
+
+/// One inequality row: (state coefficients, input coefficients, bound, (is input bound, index, sign)).
+type IneqRow = (DVector<f64>, DVector<f64>, f64, (bool, usize, f64));
+
+fn inequalities(qp: &OcpQp) -> Vec<Ineq> {
+    qp.stages
+        .iter()
+        .map(|st| {
+            let (nx, nu) = (st.nx(), st.nu());
+            let mut rows: Vec<IneqRow> = Vec::new();
+            for i in 0..nu {
+                let mut e = DVector::zeros(nu);
+                if st.ubu[i].is_finite() {
+                    e[i] = 1.0;
+                    rows.push((DVector::zeros(nx), e.clone(), st.ubu[i], (true, i, 1.0)));
+                }
+                if st.lbu[i].is_finite() {
+                    e[i] = -1.0;
+                    rows.push((DVector::zeros(nx), e.clone(), -st.lbu[i], (true, i, -1.0)));
+                }
+            }
+            for g in 0..st.ng() {
+                let cx: DVector<f64> = st.c.row(g).transpose();
+                let du: DVector<f64> = st.d.row(g).transpose();
+                if st.ug[g].is_finite() {
+                    rows.push((cx.clone(), du.clone(), st.ug[g], (false, g, 1.0)));
+                }
+                if st.lg[g].is_finite() {
+                    rows.push((-cx, -du, -st.lg[g], (false, g, -1.0)));
+                }
+            }
+            let m = rows.len();
+            let mut gx = DMatrix::zeros(m, nx);
+            let mut gu = DMatrix::zeros(m, nu);
+            let mut h = DVector::zeros(m);
+            let mut origin = Vec::with_capacity(m);
+            for (r, (x, u, hv, o)) in rows.into_iter().enumerate() {
+                gx.set_row(r, &x.transpose());
+                gu.set_row(r, &u.transpose());
+                h[r] = hv;
+                origin.push(o);
+            }
+            Ineq { gx, gu, h, origin }
+        })
+        .collect()
+}
+
+/// The Riccati factorization of one Newton system.
+struct Factor {
+    /// Cholesky factors of R̂_k.
+    rhat: Vec<Option<Cholesky<f64, Dyn>>>,
+    /// Feedback K_k.
+    k: Vec<DMatrix<f64>>,
+    /// Cost-to-go Hessians V_k.
+    v: Vec<DMatrix<f64>>,
+    /// Largest regularization used.
+    reg: f64,
+}
+
+/// Lower Cholesky factor of a symmetric PSD matrix, with the smallest diagonal shift (relative to
+/// its largest diagonal entry) that makes it positive definite; returns (L, shift).
+fn chol_shifted(m: &DMatrix<f64>) -> Option<(DMatrix<f64>, f64)> {
+    let scale = m.diagonal().iter().fold(0.0f64, |a, x| a.max(x.abs())).max(1e-300);
+    let mut reg = 0.0;
+    loop {
+        let mut a = m.clone();
+        for i in 0..a.nrows() {
+            a[(i, i)] += reg;
+        }
+        if let Some(c) = a.cholesky() {
+            return Some((c.l(), reg));
+        }
+        reg = if reg == 0.0 { 1e-13 * scale } else { reg * 100.0 };
+        if reg > 1e6 * scale {
+            return None;
+        }
+    }
+}
+
+/// Backward square-root Riccati factorization for stage Hessians `(Q̃, S, R̃)`: with
+/// `V_{k+1} = L Lᵀ`, the stage matrix `[[R̃, S], [Sᵀ, Q̃]] + [B A]ᵀ L Lᵀ [B A]` is factored by
+/// Cholesky; its Schur complement gives the factor of `V_k` directly, so the cost-to-go stays
+/// positive semidefinite in floating point (the explicit `Q + AᵀVA − ŜᵀR̂⁻¹Ŝ` does not when the
+/// barrier weights are large).
+fn factorize(
+    qp: &OcpQp,
+    qt: &[DMatrix<f64>],
+    st: &[DMatrix<f64>],
+    rt: &[DMatrix<f64>],
+) -> Option<Factor> {
+    let n = qp.horizon();
+    let mut v = vec![DMatrix::zeros(0, 0); n + 1];
+    let mut kk = vec![DMatrix::zeros(0, 0); n];
+    let mut rh: Vec<Option<Cholesky<f64, Dyn>>> = (0..n).map(|_| None).collect();
+    let (mut lv, mut reg_max) = chol_shifted(&qt[n])?;
+    v[n] = &lv * lv.transpose();
+    for k in (0..n).rev() {
+        let s = &qp.stages[k];
+        let (nx, nu) = (s.nx(), s.nu());
+        let mut ba = DMatrix::zeros(s.a.nrows(), nu + nx);
+        ba.view_mut((0, 0), (s.a.nrows(), nu)).copy_from(&s.b);
+        ba.view_mut((0, nu), (s.a.nrows(), nx)).copy_from(&s.a);
+        let lba = lv.tr_mul(&ba);
+        let mut m = lba.tr_mul(&lba);
+        {
+            let mut tl = m.view_mut((0, 0), (nu, nu));
+            tl += &rt[k];
+        }
+        {
+            let mut bl = m.view_mut((nu, 0), (nx, nu));
+            bl += st[k].transpose();
+        }
+        {
+            let mut tr = m.view_mut((0, nu), (nu, nx));
+            tr += &st[k];
+        }
+        {
+            let mut br = m.view_mut((nu, nu), (nx, nx));
+            br += &qt[k];
+        }
+        let m = (&m + m.transpose()) * 0.5;
+        let (l, reg) = chol_shifted(&m)?;
+        reg_max = reg_max.max(reg);
+        let lr = l.view((0, 0), (nu, nu)).into_owned();
+        let ls = l.view((nu, 0), (nx, nu)).into_owned();
+        lv = l.view((nu, nu), (nx, nx)).into_owned();
+        // R̂ = Lr Lrᵀ, Ŝᵀ = Ls Lrᵀ, K = −R̂⁻¹ Ŝ = −Lr⁻ᵀ Lsᵀ.
+        let rhat = &lr * lr.transpose();
+        let chol = rhat.cholesky()?;
+        let kmat = -lr.transpose().solve_upper_triangular(&ls.transpose())?;
+        v[k] = &lv * lv.transpose();
+        kk[k] = kmat;
+        rh[k] = Some(chol);
+    }
+    Some(Factor { rhat: rh, k: kk, v, reg: reg_max })
+}
+
+/// Solves the LQ problem with gradients `(gx, gu)` and dynamics residuals `c` (so that
+/// `Δx_{k+1} = A Δx_k + B Δu_k + c_k`, `Δx_0 = 0`): returns (Δx, Δu, Δπ).
+#[allow(clippy::type_complexity)]
+fn lq_solve(
+    qp: &OcpQp,
+    f: &Factor,
+    _st: &[DMatrix<f64>],
+    gx: &[DVector<f64>],
+    gu: &[DVector<f64>],
+    c: &[DVector<f64>],
+) -> (Vec<DVector<f64>>, Vec<DVector<f64>>, Vec<DVector<f64>>) {
+    let n = qp.horizon();
+    let mut vv = vec![DVector::zeros(0); n + 1];
+    let mut kff = vec![DVector::zeros(0); n];
+    vv[n] = gx[n].clone();
+    for k in (0..n).rev() {
+        let s = &qp.stages[k];
+        let w = &f.v[k + 1] * &c[k] + &vv[k + 1];
+        let rhat = &gu[k] + s.b.tr_mul(&w);
+        let kf = match &f.rhat[k] {
+            Some(ch) => -ch.solve(&rhat),
+            None => DVector::zeros(rhat.len()),
+        };
+        // v_k = g_x + Aᵀ w + Ŝᵀ k_ff, and Ŝᵀ k_ff = Kᵀ r̂ (since R̂ k_ff = −r̂, Ŝ = −R̂ K).
+        vv[k] = &gx[k] + s.a.tr_mul(&w) + f.k[k].tr_mul(&rhat);
+        kff[k] = kf;
+    }
+    let mut dx = vec![DVector::zeros(qp.stages[0].nx()); n + 1];
+    let mut du = Vec::with_capacity(n);
+    let mut dpi = Vec::with_capacity(n);
+    for k in 0..n {
+        let s = &qp.stages[k];
+        let u = &f.k[k] * &dx[k] + &kff[k];
+        dx[k + 1] = &s.a * &dx[k] + &s.b * &u + &c[k];
+        du.push(u);
+    }
+    for k in 1..=n {
+        dpi.push(&f.v[k] * &dx[k] + &vv[k]);
+    }
+    (dx, du, dpi)
+}
+
+fn max_step(v: &DVector<f64>, dv: &DVector<f64>, tau: f64) -> f64 {
+    let mut a = 1.0f64;
+    for (x, d) in v.iter().zip(dv.iter()) {
+        if *d < 0.0 {
+            a = a.min(-tau * x / d);
+        }
+    }
+    a
+}
+
+/// Solves `qp`. Returns the solution (the last iterate if not converged), the status and
+/// statistics.
+pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStatus, IpmInfo) {
+    let n = qp.horizon();
+    let ineq = inequalities(qp);
+    let mtot: usize = ineq.iter().map(|g| g.h.len()).sum();
+    // Iterates.
+    let mut x: Vec<DVector<f64>> = qp.stages.iter().map(|s| DVector::zeros(s.nx())).collect();
+    x[0] = qp.x0.clone();
+    let mut u: Vec<DVector<f64>> = qp.stages[..n].iter().map(|s| DVector::zeros(s.nu())).collect();
+    let mut pi: Vec<DVector<f64>> = (1..=n).map(|k| DVector::zeros(qp.stages[k].nx())).collect();
+    let mut s: Vec<DVector<f64>> =
+        ineq.iter().map(|g| DVector::from_element(g.h.len(), 1.0)).collect();
+    let mut z: Vec<DVector<f64>> =
+        ineq.iter().map(|g| DVector::from_element(g.h.len(), 1.0)).collect();
+    let scale_g =
+        qp.stages.iter().map(|st| st.q_vec.amax().max(st.r_vec.amax())).fold(1.0f64, f64::max);
+    let scale_b = qp.stages.iter().map(|st| st.b_vec.amax()).fold(1.0f64, f64::max);
+    // Start: the equality-constrained LQ solution, slacks pushed inside, unit multipliers.
+    {
+        let mut qt = Vec::with_capacity(n + 1);
+        let mut stt = Vec::with_capacity(n + 1);
+        let mut rt = Vec::with_capacity(n);
+        for k in 0..=n {
+            let st = &qp.stages[k];
+            qt.push(st.q_mat.clone());
+            if k < n {
+                stt.push(st.s_mat.clone());
+                let mut r = st.r_mat.clone();
+                for i in 0..r.nrows() {
+                    r[(i, i)] += 1e-10 * (1.0 + r[(i, i)].abs());
+                }
+                rt.push(r);
+            } else {
+                stt.push(DMatrix::zeros(0, st.nx()));
+            }
+        }
+        if let Some(fac) = factorize(qp, &qt, &stt, &rt) {
+            let gx: Vec<DVector<f64>> = qp.stages.iter().map(|st| st.q_vec.clone()).collect();
+            let gu: Vec<DVector<f64>> = qp.stages[..n].iter().map(|st| st.r_vec.clone()).collect();
+            let c: Vec<DVector<f64>> = qp.stages[..n]
+                .iter()
+                .enumerate()
+                .map(|(k, st)| if k == 0 { &st.a * &qp.x0 + &st.b_vec } else { st.b_vec.clone() })
+                .collect();
+            let (dx, du, dpi) = lq_solve(qp, &fac, &stt, &gx, &gu, &c);
+            x[1..=n].clone_from_slice(&dx[1..=n]);
+            u[..n].clone_from_slice(&du[..n]);
+            pi[..n].clone_from_slice(&dpi[..n]);
+            // The LQ solve started from Δx_0 = 0 with x_0 = 0 in its dynamics offset for k = 0;
+            // shift by the effect of x_0 (already in c[0]).
+        }
+        for k in 0..=n {
+            let g = &ineq[k];
+            let gw = &g.gx * &x[k] + if k < n { &g.gu * &u[k] } else { DVector::zeros(g.h.len()) };
+            for r in 0..g.h.len() {
+                s[k][r] = (g.h[r] - gw[r]).max(1.0);
+                z[k][r] = 1.0;
+            }
+        }
+    }
+    let mut info = IpmInfo::default();
+    let mut status = IpmStatus::MaxIterations;
+    let mut first = true;
+    let mut iterations = 0;
+    let mut best = (f64::INFINITY, x.clone(), u.clone(), pi.clone(), s.clone(), z.clone());
+    for it in 0..=settings.max_iter {
+        iterations = it;
+        // Residuals.
+        let mut rx = Vec::with_capacity(n + 1);
+        let mut ru = Vec::with_capacity(n);
+        let mut rd = Vec::with_capacity(n);
+        let mut rs = Vec::with_capacity(n + 1);
+        let mut res_stat = 0.0f64;
+        let mut res_eq = 0.0f64;
+        for k in 0..=n {
+            let st = &qp.stages[k];
+            let g = &ineq[k];
+            let mut r_x = &st.q_mat * &x[k] + &st.q_vec + g.gx.tr_mul(&z[k]);
+            if k < n {
+                r_x += st.s_mat.tr_mul(&u[k]) + st.a.tr_mul(&pi[k]);
+                let r_u = &st.s_mat * &x[k]
+                    + &st.r_mat * &u[k]
+                    + &st.r_vec
+                    + st.b.tr_mul(&pi[k])
+                    + g.gu.tr_mul(&z[k]);
+                let r_d = &st.a * &x[k] + &st.b * &u[k] + &st.b_vec - &x[k + 1];
+                if std::env::var("HT_IPM_DEBUG2").is_ok() && r_u.amax() > 1e-7 {
+                    eprintln!("   stage {k} u-stat {:.2e} at {}", r_u.amax(), r_u.iamax());
+                }
+                res_stat = res_stat.max(r_u.amax());
+                res_eq = res_eq.max(r_d.amax());
+                ru.push(r_u);
+                rd.push(r_d);
+            }
+            if k >= 1 {
+                r_x -= &pi[k - 1];
+            }
+            if k >= 1 {
+                if std::env::var("HT_IPM_DEBUG2").is_ok() && r_x.amax() > 1e-7 {
+                    eprintln!("   stage {k} x-stat {:.2e} at {}", r_x.amax(), r_x.iamax());
+                }
+                res_stat = res_stat.max(r_x.amax());
+            }
+            let uk = if k < n { &g.gu * &u[k] } else { DVector::zeros(g.h.len()) };
+            let r_s = &g.gx * &x[k] + uk + &s[k] - &g.h;
+            res_eq = res_eq.max(r_s.amax());
+            rx.push(r_x);
+            rs.push(r_s);
+        }
+        let mu = if mtot > 0 {
+            s.iter().zip(&z).map(|(a, b)| a.dot(b)).sum::<f64>() / mtot as f64
+        } else {
+            0.0
+        };
+        let residual = (res_stat / scale_g).max(res_eq / scale_b);
+        info.mu = mu;
+        info.residual = residual;
+        if std::env::var("HT_IPM_DEBUG").is_ok() {
+            eprintln!("ipm {it:3}: stat {res_stat:.3e} eq {res_eq:.3e} mu {mu:.3e} scale_g {scale_g:.2e} scale_b {scale_b:.2e}");
+        }
+        if !residual.is_finite() || !mu.is_finite() {
+            status = IpmStatus::NumericalError;
+            break;
+        }
+        let kkt = residual.max(mu / scale_g);
+        if !first && kkt < best.0 {
+            best = (kkt, x.clone(), u.clone(), pi.clone(), s.clone(), z.clone());
+        }
+        if !first && residual <= settings.tol && mu <= settings.tol * scale_g {
+            status = IpmStatus::Solved;
+            break;
+        }
+        // Round-off ends the useful progress: stop when the KKT error has grown well past the
+        // best one seen (and return the best).
+        if !first
+            && best.0 <= settings.tol_acceptable
+            && (kkt > 1e3 * best.0 || mu < 1e-3 * settings.tol * scale_g)
+        {
+            break;
+        }
+        if it == settings.max_iter {
+            break;
+        }
+        // Barrier-augmented stage Hessians.
+        let mut qt = Vec::with_capacity(n + 1);
+        let mut stt = Vec::with_capacity(n + 1);
+        let mut rt = Vec::with_capacity(n);
+        for k in 0..=n {
+            let st = &qp.stages[k];
+            let g = &ineq[k];
+            let sig = z[k].component_div(&s[k]);
+            let gxs = DMatrix::from_fn(g.gx.nrows(), g.gx.ncols(), |i, j| g.gx[(i, j)] * sig[i]);
+            qt.push(&st.q_mat + g.gx.tr_mul(&gxs));
+            if k < n {
+                stt.push(&st.s_mat + g.gu.tr_mul(&gxs));
+                let gus =
+                    DMatrix::from_fn(g.gu.nrows(), g.gu.ncols(), |i, j| g.gu[(i, j)] * sig[i]);
+                let mut r = &st.r_mat + g.gu.tr_mul(&gus);
+                for i in 0..r.nrows() {
+                    r[(i, i)] += 1e-14 * (1.0 + r[(i, i)].abs());
+                }
+                rt.push(r);
+            } else {
+                stt.push(DMatrix::zeros(0, st.nx()));
+            }
+        }
+        let Some(fac) = factorize(qp, &qt, &stt, &rt) else {
+            status = IpmStatus::NumericalError;
+            break;
+        };
+        if std::env::var("HT_IPM_DEBUG").is_ok() && fac.reg > 0.0 {
+            eprintln!("      riccati regularization {:.3e}", fac.reg);
+        }
+        info.regularization = info.regularization.max(fac.reg);
+        // Newton direction for complementarity residual rc and stationarity residuals (rx, ru):
+        // solve the condensed LQ system, then rebuild Δs, Δz.
+        let solve_dir = |rxk: &[DVector<f64>],
+                         ruk: &[DVector<f64>],
+                         rdk: &[DVector<f64>],
+                         rsk: &[DVector<f64>],
+                         rc: &[DVector<f64>]| {
+            let mut gx = Vec::with_capacity(n + 1);
+            let mut gu = Vec::with_capacity(n);
+            for k in 0..=n {
+                let g = &ineq[k];
+                // ĝ = r + Gᵀ S⁻¹ (Z r_s − r_c)
+                let t = (z[k].component_mul(&rsk[k]) - &rc[k]).component_div(&s[k]);
+                gx.push(&rxk[k] + g.gx.tr_mul(&t));
+                if k < n {
+                    gu.push(&ruk[k] + g.gu.tr_mul(&t));
+                }
+            }
+            let (dx, du, dpi) = lq_solve(qp, &fac, &stt, &gx, &gu, rdk);
+            let mut ds = Vec::with_capacity(n + 1);
+            let mut dz = Vec::with_capacity(n + 1);
+            for k in 0..=n {
+                let g = &ineq[k];
+                let gw =
+                    &g.gx * &dx[k] + if k < n { &g.gu * &du[k] } else { DVector::zeros(g.h.len()) };
+                let dsk = -&rsk[k] - gw;
+                let dzk = -(&rc[k] + z[k].component_mul(&dsk)).component_div(&s[k]);
+                ds.push(dsk);
+                dz.push(dzk);
+            }
+            (dx, du, dpi, ds, dz)
+        };
+        let direction = |rc: &[DVector<f64>]| {
+            let (mut dx, mut du, mut dpi, mut ds, mut dz) = solve_dir(&rx, &ru, &rd, &rs, rc);
+            // Iterative refinement on the stationarity of the unreduced Newton system (the other
+            // equations hold by construction): large barrier weights cost the recursion digits.
+            let zero_d: Vec<DVector<f64>> = rd.iter().map(|c| DVector::zeros(c.len())).collect();
+            let zero_s: Vec<DVector<f64>> = rs.iter().map(|c| DVector::zeros(c.len())).collect();
+            for _ in 0..4 {
+                let mut ex = Vec::with_capacity(n + 1);
+                let mut eu = Vec::with_capacity(n);
+                let mut worst = 0.0f64;
+                for k in 0..=n {
+                    let st = &qp.stages[k];
+                    let g = &ineq[k];
+                    let mut e = &st.q_mat * &dx[k] + g.gx.tr_mul(&dz[k]) + &rx[k];
+                    if k < n {
+                        e += st.s_mat.tr_mul(&du[k]) + st.a.tr_mul(&dpi[k]);
+                        let mut r = &st.r_mat * &du[k]
+                            + &st.s_mat * &dx[k]
+                            + st.b.tr_mul(&dpi[k])
+                            + g.gu.tr_mul(&dz[k])
+                            + &ru[k];
+                        for i in 0..r.len() {
+                            r[i] += 1e-14 * (1.0 + st.r_mat[(i, i)].abs()) * du[k][i];
+                        }
+                        worst = worst.max(r.amax());
+                        eu.push(r);
+                    }
+                    if k >= 1 {
+                        e -= &dpi[k - 1];
+                        worst = worst.max(e.amax());
+                    } else {
+                        e.fill(0.0);
+                    }
+                    ex.push(e);
+                }
+                if std::env::var("HT_IPM_DEBUG3").is_ok() {
+                    eprintln!("      refinement residual {worst:.3e}");
+                }
+                if worst <= 1e-14 * scale_g {
+                    break;
+                }
+                let zero_c: Vec<DVector<f64>> =
+                    rs.iter().map(|c| DVector::zeros(c.len())).collect();
+                let (cx, cu, cpi, cs, cz) = solve_dir(&ex, &eu, &zero_d, &zero_s, &zero_c);
+                for k in 0..=n {
+                    dx[k] += &cx[k];
+                    if k < n {
+                        du[k] += &cu[k];
+                        dpi[k] += &cpi[k];
+                    }
+                    ds[k] += &cs[k];
+                    dz[k] += &cz[k];
+                }
+            }
+            (dx, du, dpi, ds, dz)
+        };
+        // Predictor.
+        let rc_aff: Vec<DVector<f64>> = s.iter().zip(&z).map(|(a, b)| a.component_mul(b)).collect();
+        let (dx, du, dpi, ds, dz) = if mtot == 0 {
+            direction(&rc_aff)
+        } else {
+            let (_, _, _, ds_a, dz_a) = direction(&rc_aff);
+            let mut a_aff = 1.0f64;
+            for k in 0..=n {
+                a_aff =
+                    a_aff.min(max_step(&s[k], &ds_a[k], 1.0)).min(max_step(&z[k], &dz_a[k], 1.0));
+            }
+            let mu_aff = s
+                .iter()
+                .zip(&z)
+                .zip(ds_a.iter().zip(&dz_a))
+                .map(|((s, z), (ds, dz))| (s + ds * a_aff).dot(&(z + dz * a_aff)))
+                .sum::<f64>()
+                / mtot as f64;
+            let sigma = if mu > 0.0 { (mu_aff / mu).powi(3).min(1.0) } else { 0.0 };
+            let rc: Vec<DVector<f64>> = (0..=n)
+                .map(|k| {
+                    s[k].component_mul(&z[k]) + ds_a[k].component_mul(&dz_a[k])
+                        - DVector::from_element(s[k].len(), sigma * mu)
+                })
+                .collect();
+            direction(&rc)
+        };
+        first = false;
+        let mut alpha = 1.0f64;
+        for k in 0..=n {
+            alpha = alpha.min(max_step(&s[k], &ds[k], settings.tau)).min(max_step(
+                &z[k],
+                &dz[k],
+                settings.tau,
+            ));
+        }
+        for k in 0..=n {
+            if k >= 1 {
+                x[k] += &dx[k] * alpha;
+            }
+            if k < n {
+                u[k] += &du[k] * alpha;
+                pi[k] += &dpi[k] * alpha;
+            }
+            s[k] += &ds[k] * alpha;
+            z[k] += &dz[k] * alpha;
+        }
+    }
+    if status != IpmStatus::Solved && best.0.is_finite() {
+        // Return the best iterate; it is a solution if its KKT error is acceptable.
+        (x, u, pi, _, z) = (best.1, best.2, best.3, best.4, best.5);
+        info.residual = best.0;
+        if best.0 <= settings.tol_acceptable {
+            status = IpmStatus::Solved;
+        }
+    }
+    // Net multipliers per original bound / row.
+    let mut z_u = Vec::with_capacity(n);
+    let mut z_g = Vec::with_capacity(n + 1);
+    for k in 0..=n {
+        let st = &qp.stages[k];
+        let mut zu = DVector::zeros(st.nu());
+        let mut zg = DVector::zeros(st.ng());
+        for (r, &(is_u, i, sign)) in ineq[k].origin.iter().enumerate() {
+            if is_u {
+                zu[i] += sign * z[k][r];
+            } else {
+                zg[i] += sign * z[k][r];
+            }
+        }
+        if k < n {
+            z_u.push(zu);
+        }
+        z_g.push(zg);
+    }
+    (OcpSolution { x, u, pi, z_u, z_g, iterations }, status, info)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::sample::SplitMix64;
+    use crate::qp::ocp_qp::OcpStage;
+    use crate::qp::{ClarabelQp, QpSettings, QpSolver};
+
+    fn random_qp(seed: u64, n: usize, nx: usize, nu: usize, ng: usize) -> OcpQp {
+        let mut rng = SplitMix64::new(seed);
+        let mut r = |lo: f64, hi: f64| rng.uniform(lo, hi);
+        let mut stages = Vec::new();
+        for k in 0..=n {
+            let last = k == n;
+            let nuk = if last { 0 } else { nu };
+            let mut st = OcpStage::zeros(nx, nuk, if last { 0 } else { nx }, ng);
+            let l = DMatrix::from_fn(nx + nuk, nx + nuk, |_, _| r(-1.0, 1.0));
+            let h = &l * l.transpose() * 0.3 + DMatrix::identity(nx + nuk, nx + nuk) * 0.1;
+            st.q_mat = h.view((0, 0), (nx, nx)).into_owned();
+            st.s_mat = h.view((nx, 0), (nuk, nx)).into_owned();
+            st.r_mat = h.view((nx, nx), (nuk, nuk)).into_owned();
+            st.q_vec = DVector::from_fn(nx, |_, _| r(-1.0, 1.0));
+            st.r_vec = DVector::from_fn(nuk, |_, _| r(-1.0, 1.0));
+            if !last {
+                st.a =
+                    DMatrix::from_fn(nx, nx, |i, j| if i == j { 1.0 } else { 0.0 } + r(-0.1, 0.1));
+                st.b = DMatrix::from_fn(nx, nuk, |_, _| r(-0.5, 0.5));
+                st.b_vec = DVector::from_fn(nx, |_, _| r(-0.1, 0.1));
+                st.lbu = DVector::from_fn(nuk, |_, _| r(-0.6, -0.2));
+                st.ubu = DVector::from_fn(nuk, |_, _| r(0.2, 0.6));
+                st.d = DMatrix::from_fn(ng, nuk, |_, _| r(-0.3, 0.3));
+            }
+            st.c = DMatrix::from_fn(ng, nx, |_, _| r(-1.0, 1.0));
+            st.lg = DVector::from_fn(ng, |_, _| r(-1.0, -0.3));
+            st.ug = DVector::from_fn(ng, |_, _| r(0.3, 1.0));
+            stages.push(st);
+        }
+        OcpQp { stages, x0: DVector::from_fn(nx, |_, _| r(-0.3, 0.3)) }
+    }
+
+    /// The Riccati IPM and Clarabel agree on random constrained OCP-QPs (primal, objective, and
+    /// the dynamics multipliers).
+    #[test]
+    fn riccati_ipm_matches_clarabel_on_random_ocp_qps() {
+        for seed in 0..6 {
+            let qp = random_qp(seed, 12, 5, 3, 2);
+            let (sol, status, _) = solve_ocp_qp(&qp, &IpmSettings::default());
+            assert_eq!(status, IpmStatus::Solved, "seed {seed}");
+            let sp = qp.to_sparse();
+            let mut cl = ClarabelQp::setup(&sp, &QpSettings::default()).unwrap();
+            assert!(cl.solve().is_solved());
+            let xc = cl.solution().x.to_vec();
+            // Pack ours in the same order [u0, x1, u1, ..., xN].
+            let mut xo = Vec::new();
+            for k in 0..qp.horizon() {
+                if k >= 1 {
+                    xo.extend(sol.x[k].iter());
+                }
+                xo.extend(sol.u[k].iter());
+            }
+            xo.extend(sol.x[qp.horizon()].iter());
+            let err =
+                xo.iter().zip(&xc).map(|(a, b): (&f64, &f64)| (a - b).abs()).fold(0.0, f64::max);
+            assert!(err < 1e-6, "seed {seed}: primal differs by {err:e}");
+            // Any active constraint? (the test must exercise the inequalities)
+            let active: f64 = sol.z_u.iter().chain(&sol.z_g).map(|z| z.amax()).fold(0.0, f64::max);
+            assert!(active > 1e-3, "seed {seed}: no active inequality");
+        }
+    }
+}
