@@ -201,6 +201,14 @@ pub enum NlpError {
         /// Upper bound.
         upper: f64,
     },
+    /// A variable scale from [`Nlp::variable_scales`] is not finite and positive.
+    #[error("NLP: variable scale {index} is {value} (expected finite and > 0)")]
+    Scale {
+        /// Variable index.
+        index: usize,
+        /// The value given.
+        value: f64,
+    },
     /// The initial point has a NaN/Inf.
     #[error("NLP: initial point has a non-finite value at index {0}")]
     InitialPoint(usize),
@@ -260,6 +268,15 @@ pub trait Nlp {
         _values: &mut [f64],
     ) -> Result<(), EvalError> {
         Err(EvalError::NotImplemented("hessian_values"))
+    }
+
+    /// Typical magnitudes `D_j > 0` of the variables (for example a force limit for a force),
+    /// written into `scales` (length n); `false` (the default) means none (all 1). The solver
+    /// hands its QP subproblems to the backend in the variables `d_j / D_j`, so that
+    /// directions whose curvature is small only because of the variables' units are not
+    /// swamped by the backend's regularization (see [`crate::sqp`]).
+    fn variable_scales(&self, _scales: &mut [f64]) -> bool {
+        false
     }
 
     /// Residual pattern if the objective is (partly) a weighted least-squares sum.

@@ -2,10 +2,14 @@
 //! of the loop-closure terms.
 //!
 //! The entry point here is [`HessianPlan`]. A pure Gauss-Newton Hessian `Jᵣᵀ W Jᵣ` ignores the
-//! constraint curvature. For the tree abstraction that works well; with loops it does not: the
-//! loop forces λ (hundreds of newtons) enter the dynamics through `J_c(q)ᵀ λ`, and the curvature of
-//! that term ("geometric stiffness") dominates the cost curvature, so Gauss-Newton steps trade
-//! actuator force against loop force almost for free and the line search cuts them to nothing.
+//! constraint curvature, in particular that of the loop terms `J_c(q)ᵀ λ` ("geometric
+//! stiffness"). This plan adds it, projected. It is *not* the default: measured on
+//! `problems/hybrid_arm_lift.toml` (filter SQP, QPs in the problem's variable scales), pure
+//! Gauss-Newton solves N = 50 in 7 iterations and this plan needs 58 (the projection adds
+//! curvature the Lagrangian does not have and shortens the steps). The slow Gauss-Newton runs
+//! that motivated it came from inaccurate QP solutions along the nearly free actuator/loop-force
+//! split of the light actuator links, not from the missing curvature (see [`crate::sqp`]).
+//!
 //! We add the exact curvature of the loop terms of the Lagrangian at every knot k,
 //!
 //! ```text

@@ -138,14 +138,15 @@ impl EulerTranscription {
         t.build_least_squares_pattern();
         if std::env::var("HT_HESSIAN").as_deref() == Ok("exact") {
             t.set_exact_hessian(true);
-        } else if t.layout.nc > 0 && std::env::var("HT_NO_LOOP_CURVATURE").is_err() {
+        } else if t.layout.nc > 0 && std::env::var("HT_LOOP_CURVATURE").is_ok() {
             t.set_loop_curvature(true);
         }
         Ok(t)
     }
 
-    /// Use the Hessian with projected loop curvature (default when the model has loops), or the
-    /// plain Gauss-Newton Hessian of the residuals.
+    /// Use the Hessian with projected loop curvature, or (the default; environment variable
+    /// `HT_LOOP_CURVATURE` set: projected loop curvature) the plain Gauss-Newton Hessian of the
+    /// residuals, which converges faster (see [`super::hessian`]).
     pub fn set_loop_curvature(&mut self, on: bool) {
         if !on || self.layout.nc == 0 {
             self.hessian = None;
@@ -767,6 +768,32 @@ impl Nlp for EulerTranscription {
         result?;
         self.gauss_newton_values(x, obj_factor, gn);
         Ok(())
+    }
+
+    /// Forces and torques get their typical magnitude, the rest 1: `u_a` its bound
+    /// `max(|lower|, |upper|)` (if finite, else the largest `|u_a|` of the initial guess), every
+    /// loop force `λ` the largest of those (at least 1 each).
+    fn variable_scales(&self, scales: &mut [f64]) -> bool {
+        let l = &self.layout;
+        let b = &self.problem.bounds;
+        scales.fill(1.0);
+        let su: Vec<f64> = (0..l.na)
+            .map(|a| {
+                let m = b.u_lower[a].abs().max(b.u_upper[a].abs());
+                let m = if m.is_finite() {
+                    m
+                } else {
+                    (0..l.n).fold(0.0f64, |acc, k| acc.max(self.x0[l.u(k) + a].abs()))
+                };
+                m.max(1.0)
+            })
+            .collect();
+        let sl = su.iter().fold(1.0f64, |a, &v| a.max(v));
+        for k in 0..l.n {
+            scales[l.u(k)..l.u(k) + l.na].copy_from_slice(&su);
+            scales[l.lambda(k)..l.lambda(k) + l.nc].fill(sl);
+        }
+        true
     }
 
     fn least_squares_pattern(&self) -> Option<LeastSquaresPattern> {

@@ -68,6 +68,8 @@ fn clarabel_settings(s: &QpSettings) -> DefaultSettings<f64> {
         presolve_enable: false,
         input_sparse_dropzeros: false,
         max_threads: c.max_threads,
+        static_regularization_constant: c.static_regularization,
+        iterative_refinement_max_iter: c.refinement_max_iter,
         direct_solve_method: match c.linear_solver {
             ClarabelLinearSolver::Auto => "auto",
             ClarabelLinearSolver::Qdldl => "qdldl",

@@ -66,6 +66,12 @@ pub struct ClarabelOptions {
     pub linear_solver: ClarabelLinearSolver,
     /// Threads for the faer solver (0 = Clarabel's choice). Default 0.
     pub max_threads: u32,
+    /// Static regularization added to the KKT diagonal (Clarabel's
+    /// `static_regularization_constant`). Default `1e-8` (Clarabel's).
+    pub static_regularization: f64,
+    /// Iterative-refinement steps per KKT solve (Clarabel's `iterative_refinement_max_iter`).
+    /// Default 10 (Clarabel's).
+    pub refinement_max_iter: u32,
 }
 
 impl Default for ClarabelOptions {
@@ -78,6 +84,8 @@ impl Default for ClarabelOptions {
             equilibrate: false,
             linear_solver: ClarabelLinearSolver::Auto,
             max_threads: 0,
+            static_regularization: 1e-8,
+            refinement_max_iter: 10,
         }
     }
 }
@@ -133,6 +141,7 @@ impl QpSettings {
             ("qp.clarabel.tol_feas", c.tol_feas),
             ("qp.clarabel.tol_gap_abs", c.tol_gap_abs),
             ("qp.clarabel.tol_gap_rel", c.tol_gap_rel),
+            ("qp.clarabel.static_regularization", c.static_regularization),
             ("qp.osqp.eps_abs", self.osqp.eps_abs),
             ("qp.osqp.eps_rel", self.osqp.eps_rel),
             ("qp.osqp.eps_infeasible", self.osqp.eps_infeasible),

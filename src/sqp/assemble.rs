@@ -20,10 +20,15 @@
 
 use super::SqpError;
 use crate::nlp::SparsityPattern;
-use crate::qp::{CscMatrix, QpSolver, SparseQp};
+use crate::qp::{is_finite_bound, CscMatrix, QpSolver, SparseQp};
 
 pub(crate) struct QpAssembly {
     pub(crate) qp: SparseQp,
+    /// The QP handed to the backend: `qp` in the variables `d̃ = D⁻¹ d` (see
+    /// [`QpAssembly::refresh_scaled`]).
+    pub(crate) scaled: SparseQp,
+    /// Column scaling `D` (length n).
+    pub(crate) col_scale: Vec<f64>,
     jac_map: Vec<usize>,
     jac_rows: Vec<usize>,
     jac_cols: Vec<usize>,
@@ -34,12 +39,45 @@ impl QpAssembly {
         let n = p.ncols;
         let (a, jac_map) = CscMatrix::from_triplets(m, n, &jac.rows, &jac.cols)
             .map_err(|e| SqpError::Pattern { what: "Jacobian", detail: e.to_string() })?;
+        let qp = SparseQp::new(p, a);
         Ok(Self {
-            qp: SparseQp::new(p, a),
+            scaled: qp.clone(),
+            qp,
+            col_scale: vec![1.0; n],
             jac_map,
             jac_rows: jac.rows.clone(),
             jac_cols: jac.cols.clone(),
         })
+    }
+
+    /// Writes [`QpAssembly::scaled`] from `qp`: the QP in the variables `d̃_j = d_j / D_j`,
+    /// with `D` the problem's typical magnitudes ([`crate::nlp::Nlp::variable_scales`], 1 if
+    /// it gives none): `P̃ = D P D`, `q̃ = D q`, `Ã = A D`, bounds divided by `D`.
+    pub(crate) fn refresh_scaled(&mut self) {
+        let d = &self.col_scale;
+        let (src, dst) = (&self.qp, &mut self.scaled);
+        for c in 0..src.P.ncols {
+            for k in src.P.colptr[c]..src.P.colptr[c + 1] {
+                dst.P.nzval[k] = src.P.nzval[k] * d[src.P.rowval[k]] * d[c];
+            }
+            for k in src.A.colptr[c]..src.A.colptr[c + 1] {
+                dst.A.nzval[k] = src.A.nzval[k] * d[c];
+            }
+            dst.q[c] = src.q[c] * d[c];
+            let div = |v: f64| if is_finite_bound(v) { v / d[c] } else { v };
+            dst.lb[c] = div(src.lb[c]);
+            dst.ub[c] = div(src.ub[c]);
+        }
+        dst.l.copy_from_slice(&src.l);
+        dst.u.copy_from_slice(&src.u);
+    }
+
+    /// Step `d = D d̃` and bound multipliers `z = z̃ / D` from a backend solution.
+    pub(crate) fn unscale(&self, xs: &[f64], zs: &[f64], d: &mut [f64], z: &mut [f64]) {
+        for (j, &dj) in self.col_scale.iter().enumerate() {
+            d[j] = xs[j] * dj;
+            z[j] = zs[j] / dj;
+        }
     }
 
     /// Scatters (scaled) Jacobian values into `A`.
@@ -84,6 +122,8 @@ impl QpAssembly {
             self.qp.l[i] = cl[i] - ct[i] + jd[i];
             self.qp.u[i] = cu[i] - ct[i] + jd[i];
         }
+        self.scaled.l.copy_from_slice(&self.qp.l);
+        self.scaled.u.copy_from_slice(&self.qp.u);
     }
 
     /// `out = J d` from the triplets (`jac` in pattern order).

@@ -138,9 +138,11 @@
 mod assemble;
 mod bfgs;
 mod eval;
+mod filter;
 mod hessian;
 mod kkt;
 mod log;
+mod merit;
 mod settings;
 mod solver;
 mod status;
@@ -148,8 +150,8 @@ mod step;
 mod work;
 
 pub use settings::{
-    HessianMode, InertiaCheck, LineSearchSettings, PenaltySettings, RegularizationSettings,
-    SettingsError, SqpSettings,
+    DualStep, FilterSettings, Globalization, HessianMode, InertiaCheck, LineSearchSettings,
+    PenaltySettings, RegularizationSettings, SettingsError, SqpSettings, StepBox,
 };
 pub use solver::{ProgressCallback, Solver};
 pub use status::{EvalCounts, IterationStats, SqpResult, SqpStatus, Timing};

@@ -48,7 +48,102 @@ pub enum InertiaCheck {
     Never,
 }
 
-/// Backtracking line search on the l1 merit function.
+/// How trial points are accepted (see [`crate::sqp`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Globalization {
+    /// Backtracking on the l1 merit function `f + ν θ` (Armijo), with one second-order
+    /// correction.
+    Merit,
+    /// Wächter-Biegler filter line search on `(θ, f)` with up to `filter.max_soc` second-order
+    /// corrections; the elastic QP with the l1 merit is its restoration phase.
+    #[default]
+    Filter,
+}
+
+/// How the QP step is boxed (`|d_j| ≤ r · max(1, |x_j|)`, see [`crate::sqp`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StepBox {
+    /// `r = step_bound` after full steps; twice the relative length of the accepted step after
+    /// a shortened one, doubling again after full steps.
+    Adaptive,
+    /// Always `r = step_bound`.
+    Fixed,
+    /// No box (only the variable bounds); the elastic QP's infeasibility test then uses `r = 1`.
+    #[default]
+    Off,
+}
+
+/// Which multipliers the next iterate gets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DualStep {
+    /// The QP's multipliers (full dual step), whatever the step length.
+    #[default]
+    Full,
+    /// `λ + α (λ_QP − λ)` with the accepted primal step length `α` (IPOPT's `alpha_for_y =
+    /// primal`).
+    Primal,
+}
+
+/// Filter line search (Wächter & Biegler 2006, Section 2.3; IPOPT's defaults).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FilterSettings {
+    /// Margin `γ_θ` on the violation. Default `1e-5`.
+    pub gamma_theta: f64,
+    /// Margin `γ_φ` on the objective. Default `1e-8`.
+    pub gamma_phi: f64,
+    /// Switching condition `α (−∇fᵀd)^s_φ > δ θ^s_θ`: `δ`. Default 1.
+    pub delta: f64,
+    /// Exponent `s_θ`. Default 1.1.
+    pub s_theta: f64,
+    /// Exponent `s_φ` (`s_φ > 2 s_θ` keeps the fast local convergence). Default 2.3.
+    pub s_phi: f64,
+    /// Largest violation accepted: `theta_max_factor · max(1, θ₀)`. Default `1e4`.
+    pub theta_max_factor: f64,
+    /// Below `theta_min_factor · max(1, θ₀)` objective steps need the Armijo condition.
+    /// Default `1e-4`.
+    pub theta_min_factor: f64,
+    /// Smallest step before restoration: `gamma_alpha` times IPOPT's `α_min` estimate.
+    /// Default 0.05.
+    pub gamma_alpha: f64,
+    /// Second-order corrections per step. Default 4.
+    pub max_soc: u32,
+    /// A further correction needs the violation to fall by this factor. Default 0.99.
+    pub kappa_soc: f64,
+    /// Reject trial points whose objective grows by more than this many orders of magnitude.
+    /// Default 5.
+    pub obj_max_inc: f64,
+    /// Empty the filter after this many consecutive iterations whose first trial point the
+    /// filter alone rejected (0 = never). Default 5.
+    pub reset_trigger: u32,
+    /// Most filter resets per solve. Default 5.
+    pub max_resets: u32,
+}
+
+impl Default for FilterSettings {
+    fn default() -> Self {
+        Self {
+            gamma_theta: 1e-5,
+            gamma_phi: 1e-8,
+            delta: 1.0,
+            s_theta: 1.1,
+            s_phi: 2.3,
+            theta_max_factor: 1e4,
+            theta_min_factor: 1e-4,
+            gamma_alpha: 0.05,
+            max_soc: 4,
+            kappa_soc: 0.99,
+            obj_max_inc: 5.0,
+            reset_trigger: 5,
+            max_resets: 5,
+        }
+    }
+}
+
+/// Backtracking line search (shared by both globalizations).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct LineSearchSettings {
@@ -179,9 +274,19 @@ pub struct SqpSettings {
     pub hessian: HessianMode,
     /// Largest problem for dense BFGS. Default 2000.
     pub bfgs_max_variables: usize,
-    /// QP steps are boxed: `|d_j| ≤ step_bound · max(1, |x_j|)` (see [`crate::sqp`]).
-    /// Default `1e3`; must stay below `1e19` (larger values count as infinite bounds).
+    /// Globalization. Default `filter`.
+    pub globalization: Globalization,
+    /// Step-box policy. Default `off`.
+    pub step_box: StepBox,
+    /// Largest relative step box `|d_j| ≤ step_bound · max(1, |x_j|)` (policies `adaptive`
+    /// and `fixed`, see [`crate::sqp`]). Default `1e3`; must stay below `1e19` (larger values
+    /// count as infinite bounds).
     pub step_bound: f64,
+    /// Multipliers of the next iterate. Default `full`.
+    pub dual_step: DualStep,
+    /// Hand the QPs to the backend in the variables `d_j / D_j`, with `D` the problem's
+    /// typical magnitudes ([`crate::nlp::Nlp::variable_scales`]). Default `true`.
+    pub variable_scaling: bool,
     /// Starting points closer than `min(bound_push · max(1, |bound|), bound_frac · (x_u − x_l))`
     /// to a bound (or outside) are moved that far inside, as IPOPT does (a start exactly on a
     /// bound can hide descent directions whose first derivative vanishes there). 0 = only
@@ -203,6 +308,8 @@ pub struct SqpSettings {
     pub tol_infeasibility: f64,
     /// Line search.
     pub line_search: LineSearchSettings,
+    /// Filter (globalization `filter`).
+    pub filter: FilterSettings,
     /// Merit penalty.
     pub penalty: PenaltySettings,
     /// Hessian convexification.
@@ -226,7 +333,11 @@ impl Default for SqpSettings {
             qp: QpSettings::default(),
             hessian: HessianMode::Auto,
             bfgs_max_variables: 2000,
+            globalization: Globalization::Filter,
+            step_box: StepBox::Off,
             step_bound: 1e3,
+            dual_step: DualStep::Full,
+            variable_scaling: true,
             bound_push: 1e-2,
             bound_frac: 1e-2,
             scaling: true,
@@ -234,6 +345,7 @@ impl Default for SqpSettings {
             scaling_min_factor: 1e-8,
             tol_infeasibility: 1e-6,
             line_search: LineSearchSettings::default(),
+            filter: FilterSettings::default(),
             penalty: PenaltySettings::default(),
             regularization: RegularizationSettings::default(),
         }
@@ -299,6 +411,10 @@ impl SqpSettings {
             ("regularization.delta_min", self.regularization.delta_min),
             ("regularization.delta_max", self.regularization.delta_max),
             ("line_search.min_step", self.line_search.min_step),
+            ("filter.delta", self.filter.delta),
+            ("filter.theta_max_factor", self.filter.theta_max_factor),
+            ("filter.theta_min_factor", self.filter.theta_min_factor),
+            ("filter.obj_max_inc", self.filter.obj_max_inc),
         ] {
             positive(f, v)?;
         }
@@ -329,6 +445,32 @@ impl SqpSettings {
         in_open_unit("line_search.backtrack", self.line_search.backtrack)?;
         in_open_unit("line_search.min_step", self.line_search.min_step)?;
         in_open_unit("penalty.rho", self.penalty.rho)?;
+        let f = &self.filter;
+        in_open_unit("filter.gamma_theta", f.gamma_theta)?;
+        in_open_unit("filter.gamma_phi", f.gamma_phi)?;
+        in_open_unit("filter.gamma_alpha", f.gamma_alpha)?;
+        in_open_unit("filter.kappa_soc", f.kappa_soc)?;
+        if !(f.s_theta > 1.0 && f.s_theta.is_finite()) {
+            return Err(SettingsError::BadValue {
+                field: "filter.s_theta",
+                value: f.s_theta,
+                expected: "finite and > 1",
+            });
+        }
+        if !(f.s_phi >= 1.0 && f.s_phi.is_finite()) {
+            return Err(SettingsError::BadValue {
+                field: "filter.s_phi",
+                value: f.s_phi,
+                expected: "finite and >= 1",
+            });
+        }
+        if f.theta_min_factor >= f.theta_max_factor {
+            return Err(SettingsError::BadValue {
+                field: "filter.theta_min_factor",
+                value: f.theta_min_factor,
+                expected: "< filter.theta_max_factor",
+            });
+        }
         in_open_unit("regularization.decrease", self.regularization.decrease)?;
         let r = &self.regularization;
         for (f, v) in [

@@ -5,12 +5,14 @@
 
 use super::assemble::{ElasticQp, QpAssembly};
 use super::eval::Evaluator;
+use super::filter::Filter;
 use super::hessian::QpHessian;
 use super::kkt::{measures, violation, Measures};
 use super::log::IterationLog;
-use super::settings::SqpSettings;
+use super::merit::Search;
+use super::settings::{DualStep, Globalization, SqpSettings, StepBox};
 use super::status::{IterationStats, SqpResult, SqpStatus, Timing};
-use super::step::{Search, Step};
+use super::step::Step;
 use super::work::Work;
 use super::SqpError;
 use crate::nlp::{first_non_finite, Nlp, NlpError};
@@ -68,6 +70,7 @@ pub struct Solver {
     pub(crate) nu: f64,
     /// Current relative step box `r` (`|d_j| ≤ r max(1, |x_j|)`), at most `step_bound`.
     pub(crate) radius: f64,
+    pub(crate) filter: Filter,
     pub(crate) timing: Timing,
     pub(crate) log: IterationLog,
     callback: Option<ProgressCallback>,
@@ -100,7 +103,14 @@ impl Solver {
             settings.bfgs_max_variables,
             &jp,
         )?;
-        let asm = QpAssembly::new(m, p, &jp)?;
+        let mut asm = QpAssembly::new(m, p, &jp)?;
+        if settings.variable_scaling && nlp.variable_scales(&mut asm.col_scale) {
+            if let Some(i) = asm.col_scale.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+                return Err(NlpError::Scale { index: i, value: asm.col_scale[i] }.into());
+            }
+        } else {
+            asm.col_scale.fill(1.0);
+        }
         let out: Option<Box<dyn Write + Send>> =
             if settings.print_level > 0 { Some(Box::new(std::io::stdout())) } else { None };
         let log = IterationLog::new(out, settings.print_level);
@@ -118,6 +128,7 @@ impl Solver {
             zero_n: vec![0.0; n],
             nu: settings.penalty.initial,
             radius: settings.step_bound,
+            filter: Filter::default(),
             timing: Timing::default(),
             log,
             callback: None,
@@ -212,7 +223,7 @@ impl Solver {
         w.lam_el.fill(0.0);
         w.z.fill(0.0);
         self.nu = self.settings.penalty.initial;
-        self.radius = self.settings.step_bound;
+        self.radius = self.initial_radius();
         self.hess.bfgs_reset();
         self.log.header(n, m, self.settings.backend.name(), self.hess.describe());
 
@@ -243,7 +254,17 @@ impl Solver {
             w.cl[i] = w.cl_raw[i] * self.ev.con_scale[i];
             w.cu[i] = w.cu_raw[i] * self.ev.con_scale[i];
         }
+        let (theta0, _) = violation(&w.c, &w.cl, &w.cu);
+        self.filter.reset(theta0, &self.settings.filter);
         Ok(self.iterate(nlp))
+    }
+
+    /// The relative step box at the start (`+inf` without a box).
+    fn initial_radius(&self) -> f64 {
+        match self.settings.step_box {
+            StepBox::Off => f64::INFINITY,
+            StepBox::Adaptive | StepBox::Fixed => self.settings.step_bound,
+        }
     }
 
     fn tolerances(&self) -> (f64, f64, f64) {
@@ -336,13 +357,15 @@ impl Solver {
             };
 
             // Step, with retries after a failed line search: first (if infeasible) the
-            // elastic QP, then larger Hessian shifts.
+            // elastic QP (with the filter: the restoration phase), then larger Hessian shifts.
+            let filter = s.globalization == Globalization::Filter;
             let mut qp_iters = 0u32;
             let mut trials = 0u32;
             let mut ls_failures = 0u32;
             let mut force_elastic = false;
             let outcome = loop {
-                let step = self.compute_step(nlp, 2 * ls_failures, force_elastic, &mut qp_iters);
+                let want_elastic = force_elastic || (filter && self.filter.restoration);
+                let step = self.compute_step(nlp, 2 * ls_failures, want_elastic, &mut qp_iters);
                 let (elastic, theta_lin, theta_inf) = match step {
                     Step::Ready { elastic, theta_lin, theta_inf } => {
                         (elastic, theta_lin, theta_inf)
@@ -362,15 +385,24 @@ impl Solver {
                 {
                     break Err(SqpStatus::LocallyInfeasible);
                 }
-                match self.line_search(nlp, elastic, theta_lin, &mut trials, &mut qp_iters) {
-                    Search::Accepted { alpha, soc } => break Ok((elastic, alpha, soc)),
+                let search = if filter && !elastic {
+                    self.filter_search(nlp, &mut trials, &mut qp_iters)
+                } else {
+                    self.line_search(nlp, elastic, theta_lin, &mut trials, &mut qp_iters)
+                };
+                match search {
+                    Search::Accepted { alpha, soc, f_type } => {
+                        break Ok((elastic, alpha, soc, f_type))
+                    }
                     Search::Failed { nonfinite: true } => break Err(SqpStatus::NumericalError),
                     Search::Failed { .. } if elastic && theta_max > tp => {
                         break Err(SqpStatus::LocallyInfeasible)
                     }
                     Search::Failed { .. } if !elastic && theta_max > tp && self.m > 0 => {
-                        self.log
-                            .note(format_args!("line search failed; retry with the elastic QP"));
+                        self.log.note(format_args!(
+                            "line search failed; retry with the elastic QP{}",
+                            if filter { " (restoration)" } else { "" }
+                        ));
                         force_elastic = true;
                     }
                     Search::Failed { .. } => {
@@ -387,10 +419,13 @@ impl Solver {
                     }
                 }
             };
-            let (elastic, alpha, soc) = match outcome {
+            let (elastic, alpha, soc, f_type) = match outcome {
                 Ok(v) => v,
                 Err(st) => break st,
             };
+            if filter {
+                self.update_filter(elastic, f_type);
+            }
             // Step box: after a shortened step the next QP may move at most twice as far (in
             // relative terms) as this step did, so that a linearization that is poor far away
             // makes the next QP infeasible (elastic) rather than produce another huge step;
@@ -399,12 +434,14 @@ impl Solver {
             let rel = (0..self.n).fold(0.0f64, |a, j| {
                 a.max((self.w.xt[j] - self.w.x[j]).abs() / self.w.x[j].abs().max(1.0))
             });
-            self.radius = if alpha < 1.0 {
-                (2.0 * rel).max(MIN_RADIUS)
-            } else {
-                (2.0 * self.radius.max(rel)).min(s.step_bound)
+            if s.step_box == StepBox::Adaptive {
+                self.radius = if alpha < 1.0 {
+                    (2.0 * rel).max(MIN_RADIUS)
+                } else {
+                    (2.0 * self.radius.max(rel)).min(s.step_bound)
+                }
+                .min(s.step_bound);
             }
-            .min(s.step_bound);
             info = StepInfo {
                 step_norm: self.w.d.iter().fold(0.0f64, |a, v| a.max(v.abs())),
                 alpha,
@@ -415,7 +452,7 @@ impl Solver {
                 soc,
                 trials,
             };
-            if self.accept(nlp, elastic).is_err() {
+            if self.accept(nlp, elastic, alpha).is_err() {
                 break SqpStatus::NumericalError;
             }
             iter += 1;
@@ -447,17 +484,30 @@ impl Solver {
     /// multipliers are `±ν` on violated rows (the subgradient of the penalty), poor estimates
     /// whose curvature terms would dominate the next Hessian (IPOPT likewise resets them after
     /// restoration).
-    fn accept<N: Nlp + ?Sized>(&mut self, nlp: &mut N, elastic: bool) -> Result<(), ()> {
+    ///
+    /// With [`DualStep::Primal`] the multipliers move by the step length `alpha` towards the
+    /// QP's (bound multipliers whose bound is no longer active drop to zero).
+    fn accept<N: Nlp + ?Sized>(
+        &mut self,
+        nlp: &mut N,
+        elastic: bool,
+        alpha: f64,
+    ) -> Result<(), ()> {
         let bfgs = self.hess.is_bfgs();
+        let a = if self.settings.dual_step == DualStep::Primal { alpha } else { 1.0 };
         let w = &mut self.w;
         if elastic {
             w.lam.fill(0.0);
             w.lam_el.copy_from_slice(&w.lam_qp);
         } else {
-            w.lam.copy_from_slice(&w.lam_qp);
+            for (l, &lq) in w.lam.iter_mut().zip(&w.lam_qp) {
+                *l += a * (lq - *l);
+            }
             w.lam_el.fill(0.0);
         }
-        w.z.copy_from_slice(&w.z_qp);
+        for (z, &zq) in w.z.iter_mut().zip(&w.z_qp) {
+            *z += a * (zq - *z);
+        }
         if bfgs {
             w.glag_old.copy_from_slice(&w.g);
             self.asm.jac_t_mul_add(&w.jac, &w.lam, &mut w.glag_old);

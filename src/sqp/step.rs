@@ -1,6 +1,7 @@
 //! One SQP step: the QP subproblem (with its fallbacks) and the line search.
 //!
-//! The entry points here are `Solver::compute_step` and `Solver::line_search`.
+//! The entry point here is `Solver::compute_step` (the line searches are in `merit.rs` and
+//! `filter.rs`).
 //!
 //! QP fallbacks, in order: an unbounded QP (possible only with a singular PSD Hessian) gets a
 //! larger shift `δ` and is solved again; a QP the backend fails on gets a larger shift once;
@@ -25,19 +26,12 @@ pub(crate) enum Step {
     Fail(SqpStatus),
 }
 
-/// Result of [`Solver::line_search`].
-pub(crate) enum Search {
-    /// `w.xt`, `w.ft`, `w.ct` hold the accepted point.
-    Accepted { alpha: f64, soc: bool },
-    /// No acceptable step; `nonfinite` if every rejection was a failed evaluation.
-    Failed { nonfinite: bool },
-}
-
 impl Solver {
     fn solve_main_qp(&mut self, qp_iters: &mut u32) -> Result<QpStatus, SqpStatus> {
         let t = Instant::now();
+        self.asm.refresh_scaled();
         if self.qp.is_none() {
-            let s = create_solver(self.settings.backend, &self.asm.qp, &self.settings.qp);
+            let s = create_solver(self.settings.backend, &self.asm.scaled, &self.settings.qp);
             self.timing.qp_setup += t.elapsed().as_secs_f64();
             match s {
                 Ok(s) => self.qp = Some(s),
@@ -47,7 +41,7 @@ impl Solver {
                 }
             }
         } else {
-            let r = self.qp.as_mut().map(|q| q.update_values(&self.asm.qp));
+            let r = self.qp.as_mut().map(|q| q.update_values(&self.asm.scaled));
             self.timing.qp_assembly += t.elapsed().as_secs_f64();
             if let Some(Err(e)) = r {
                 self.log.note(format_args!("QP update failed: {e}"));
@@ -58,9 +52,12 @@ impl Solver {
     }
 
     /// Solves the already-updated main (`elastic == false`) or elastic QP.
-    fn run_qp(&mut self, elastic: bool, qp_iters: &mut u32) -> QpStatus {
+    pub(crate) fn run_qp(&mut self, elastic: bool, qp_iters: &mut u32) -> QpStatus {
         let remaining = self.settings.max_time - self.elapsed();
         let t = Instant::now();
+        for ((zs, &z), &d) in self.tmp_n.iter_mut().zip(&self.w.z).zip(&self.asm.col_scale) {
+            *zs = z * d;
+        }
         let w = &self.w;
         let qp = if elastic {
             self.elastic.as_mut().and_then(|e| e.solver.as_mut())
@@ -73,7 +70,7 @@ impl Solver {
         }
         if !elastic {
             self.zero_n.fill(0.0);
-            qp.warm_start(&self.zero_n, &w.lam, &w.z);
+            qp.warm_start(&self.zero_n, &w.lam, &self.tmp_n);
         }
         let st = qp.solve();
         *qp_iters += qp.info().iterations;
@@ -99,9 +96,8 @@ impl Solver {
         };
         if let Some(qp) = qp {
             let s = qp.solution();
-            self.w.d.copy_from_slice(&s.x[..n]);
+            self.asm.unscale(&s.x[..n], &s.z[..n], &mut self.w.d, &mut self.w.z_qp);
             self.w.lam_qp.copy_from_slice(&s.y[..m]);
-            self.w.z_qp.copy_from_slice(&s.z[..n]);
         }
         sanitize(&mut self.w.lam_qp, &self.w.cl, &self.w.cu);
         sanitize(&mut self.w.z_qp, &self.w.xl, &self.w.xu);
@@ -261,11 +257,12 @@ impl Solver {
             }
         }
         let t = Instant::now();
+        self.asm.refresh_scaled();
         if self.elastic.is_none() {
-            self.elastic = Some(ElasticQp::new(&self.asm.qp));
+            self.elastic = Some(ElasticQp::new(&self.asm.scaled));
         }
         let Some(el) = self.elastic.as_mut() else { return Step::Fail(SqpStatus::QpFailed) };
-        el.fill(&self.asm.qp, self.nu);
+        el.fill(&self.asm.scaled, self.nu);
         let r = match el.solver.as_mut() {
             Some(s) => s.update_values(&el.qp).map(|_| 0.0),
             None => {
@@ -358,122 +355,5 @@ impl Solver {
         }
         let e = self.elastic.as_ref()?;
         e.solver.as_ref().map(|q| e.slack_sum(q.solution().x))
-    }
-
-    /// Penalty update and backtracking line search on `φ = f + ν θ`, with a second-order
-    /// correction of the full step. Returns the accepted point in `w.xt`, `w.ft`, `w.ct`.
-    pub(crate) fn line_search<N: Nlp + ?Sized>(
-        &mut self,
-        nlp: &mut N,
-        elastic: bool,
-        theta_lin: f64,
-        trials: &mut u32,
-        qp_iters: &mut u32,
-    ) -> Search {
-        let ls = self.settings.line_search.clone();
-        let (theta1, _) = violation(&self.w.c, &self.w.cl, &self.w.cu);
-        self.tmp_n.fill(0.0);
-        self.asm.qp.P.sym_upper_mul_add(&self.w.d, &mut self.tmp_n);
-        let dpd: f64 = self.tmp_n.iter().zip(&self.w.d).map(|(a, b)| a * b).sum();
-        let gd: f64 = self.w.g.iter().zip(&self.w.d).map(|(a, b)| a * b).sum();
-        let lin_red = (theta1 - theta_lin).max(0.0);
-        let pen = &self.settings.penalty;
-        if !elastic {
-            // Exactness of the l1 penalty needs ν > ‖λ‖∞ (λ of the QP, i.e. of the new iterate).
-            let lam_max = self.w.lam_qp.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            if self.nu < 1.1 * lam_max {
-                self.nu = (1.5 * lam_max).min(pen.max);
-            }
-        }
-        if lin_red > 0.0 {
-            let nu_req = (gd + 0.5 * dpd.max(0.0)) / ((1.0 - pen.rho) * lin_red);
-            if self.nu < nu_req {
-                self.nu = (1.5 * nu_req).min(pen.max);
-            }
-        }
-        let nu = self.nu;
-        let pred = -(gd + 0.5 * dpd) + nu * lin_red;
-        let phi0 = self.w.f + nu * theta1;
-        let tiny = 10.0 * f64::EPSILON * phi0.abs().max(1.0);
-        let mut alpha = 1.0;
-        let mut nonfinite = true;
-        let mut first = true;
-        loop {
-            if alpha < ls.min_step {
-                return Search::Failed { nonfinite };
-            }
-            let w = &mut self.w;
-            for j in 0..self.n {
-                w.xt[j] = (w.x[j] + alpha * w.d[j]).clamp(w.xl[j], w.xu[j]);
-            }
-            *trials += 1;
-            match self.ev.functions(nlp, &w.xt, &mut w.ct) {
-                Ok(ft) => {
-                    nonfinite = false;
-                    w.ft = ft;
-                    let (theta_t, _) = violation(&w.ct, &w.cl, &w.cu);
-                    let phi_t = ft + nu * theta_t;
-                    // With no predicted decrease (d ≈ 0 near a solution) only ask for no
-                    // increase.
-                    let target = phi0 - ls.armijo * alpha * pred.max(0.0) + tiny;
-                    if phi_t <= target {
-                        return Search::Accepted { alpha, soc: false };
-                    }
-                    if first
-                        && ls.second_order_correction
-                        && !elastic
-                        && self.m > 0
-                        && theta_t > theta1
-                        && self.try_soc(nlp, phi0 - ls.armijo * pred + tiny, nu, trials, qp_iters)
-                    {
-                        return Search::Accepted { alpha: 1.0, soc: true };
-                    }
-                }
-                Err(e) => self.log.note(format_args!("trial point rejected: {e}")),
-            }
-            first = false;
-            alpha *= ls.backtrack;
-        }
-    }
-
-    /// Second-order correction: same QP matrices, constraint bounds shifted by the violation at
-    /// `x + d`. On success the corrected point is in `w.xt`.
-    #[allow(clippy::needless_range_loop)]
-    fn try_soc<N: Nlp + ?Sized>(
-        &mut self,
-        nlp: &mut N,
-        phi_target: f64,
-        nu: f64,
-        trials: &mut u32,
-        qp_iters: &mut u32,
-    ) -> bool {
-        let t = Instant::now();
-        self.asm.jac_mul(&self.w.jac, &self.w.d, &mut self.w.jd);
-        self.asm.set_soc_bounds(&self.w.ct, &self.w.jd, &self.w.cl, &self.w.cu);
-        let upd = self.qp.as_mut().map(|q| q.update_vectors(&self.asm.qp));
-        self.timing.qp_assembly += t.elapsed().as_secs_f64();
-        if !matches!(upd, Some(Ok(()))) {
-            return false;
-        }
-        if !self.run_qp(false, qp_iters).is_solved() {
-            return false;
-        }
-        let Some(qp) = self.qp.as_ref() else { return false };
-        let w = &mut self.w;
-        let dsoc = qp.solution().x;
-        for j in 0..self.n {
-            w.xt[j] = (w.x[j] + dsoc[j]).clamp(w.xl[j], w.xu[j]);
-        }
-        *trials += 1;
-        let Ok(ft) = self.ev.functions(nlp, &w.xt, &mut w.ct) else { return false };
-        w.ft = ft;
-        let (theta_t, _) = violation(&w.ct, &w.cl, &w.cu);
-        if ft + nu * theta_t <= phi_target {
-            for j in 0..self.n {
-                w.d[j] = w.xt[j] - w.x[j];
-            }
-            return true;
-        }
-        false
     }
 }

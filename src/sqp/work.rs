@@ -26,6 +26,8 @@ pub(crate) struct Work {
     pub(crate) lam_qp: Vec<f64>,
     pub(crate) z_qp: Vec<f64>,
     pub(crate) jd: Vec<f64>,
+    /// Last second-order-corrected step.
+    pub(crate) dsoc: Vec<f64>,
     pub(crate) glag: Vec<f64>,
     pub(crate) glag_old: Vec<f64>,
     /// Multipliers of the last elastic step (zero after a normal step).
@@ -66,6 +68,7 @@ impl Work {
             lam_qp: vm(),
             z_qp: vn(),
             jd: vm(),
+            dsoc: vn(),
             glag: vn(),
             glag_old: vn(),
             lam_el: vm(),
