@@ -56,7 +56,8 @@ fn infeasible_problems_are_locally_infeasible() {
             // The reported point minimizes the violation locally: for `no_root` x0 → 0 (violation
             // 1); for `disjoint` x0 = x1 = 1/√2 (l1 violation 3 − √2, max 3 − √2).
             if p.name == "no_root" {
-                assert!(r.x[0].abs() < 1e-3, "{:?}", r.x);
+                // Violation 1 + x0², flat at its minimum: compare violations, not points.
+                assert!(r.constraint_violation - 1.0 < 1e-4 && r.x[0].abs() < 1e-2, "{:?}", r.x);
             } else {
                 let s = std::f64::consts::FRAC_1_SQRT_2;
                 assert!((r.x[0] - s).abs() < 1e-3 && (r.x[1] - s).abs() < 1e-3, "{:?}", r.x);
