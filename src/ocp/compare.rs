@@ -85,6 +85,12 @@ pub fn compare_variants(
     Ok(Comparison { problem: name, rows })
 }
 
+/// The comparison row of one solved variant (`problem.variant`, `problem.tree_limits`): a tree
+/// plan is mapped into actuator space through the full model's loop kinematics.
+pub fn evaluate(problem: &LiftProblem, result: &OcpResult) -> Result<ComparisonRow, Error> {
+    row(problem, result, problem.variant, problem.tree_limits)
+}
+
 /// Actuator positions and speeds per knot, efforts per interval, and the largest loop residual.
 type ActuatorSeries = (Vec<DVector<f64>>, Vec<DVector<f64>>, Vec<DVector<f64>>, f64);
 
