@@ -118,3 +118,12 @@ fn bad_numbers_and_missing_files_are_rejected() {
         .unwrap_err();
     assert!(e.contains("NO_SUCH_ENV_VAR_FOR_TEST"), "{e}");
 }
+
+#[test]
+fn a_target_out_of_reach_is_rejected_naming_the_frame() {
+    let e = load(|t| t.replace("target = [0.50, 0.23, 0.45]", "target = [2.50, 0.23, 0.45]"))
+        .unwrap_err();
+    assert!(e.contains("`hand`") && e.contains("reaches at most"), "{e}");
+    // The bound is an upper bound on the reach: the file's own target is accepted.
+    assert!(load(|t| t).is_ok());
+}

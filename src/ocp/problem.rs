@@ -213,8 +213,12 @@ impl LiftProblem {
         // Costs.
         let mut frames = Vec::new();
         for f in &file.cost.frame {
+            let frame = model.frame_index(&f.frame)?;
+            if f.terminal > 0.0 {
+                check_reach(file, &model, frame, &f.frame, Vector3::from(f.target))?;
+            }
             frames.push(FrameTarget {
-                frame: model.frame_index(&f.frame)?,
+                frame,
                 name: f.frame.clone(),
                 target: Vector3::from(f.target),
                 running: f.running,
@@ -339,6 +343,50 @@ fn pattern_value(
 }
 
 /// Every key of a pattern map must match one of `joints`.
+/// Rejects a terminal target that no configuration can reach: farther from the origin of the
+/// frame's first movable ancestor (fixed in the base) than the sum of the link offsets along the
+/// chain plus the prismatic joints' largest travel. The bound is conservative (it ignores joint
+/// limits of revolute joints), so a target it accepts may still be out of reach.
+fn check_reach(
+    file: &ProblemFile,
+    model: &Model,
+    frame: usize,
+    name: &str,
+    target: Vector3<f64>,
+) -> Result<(), Error> {
+    let joints = model.joints();
+    let f = &model.frames()[frame];
+    let mut reach = f.placement.translation.norm();
+    let mut j = f.parent;
+    let mut root = None;
+    while let Some(i) = j {
+        let joint = &joints[i];
+        if joint.kind == JointKind::Prismatic {
+            reach += joint.limits.lower.abs().max(joint.limits.upper.abs());
+        }
+        match joint.parent {
+            Some(_) => reach += joint.placement.translation.norm(),
+            None => root = Some(i),
+        }
+        j = joint.parent;
+    }
+    let Some(root) = root else { return Ok(()) };
+    // The root joint's origin is fixed in the base frame.
+    let origin = joints[root].placement.translation;
+    let dist = (target - origin).norm();
+    if dist > reach * (1.0 + 1e-9) {
+        return Err(io_err(
+            file,
+            format!(
+                "[[cost.frame]] `{name}`: target [{:.4}, {:.4}, {:.4}] m is {dist:.3} m from the \
+                 chain's first joint `{}`, but the chain reaches at most {reach:.3} m",
+                target.x, target.y, target.z, joints[root].name
+            ),
+        ));
+    }
+    Ok(())
+}
+
 fn check_patterns(
     file: &ProblemFile,
     map: &BTreeMap<String, f64>,
