@@ -127,3 +127,24 @@ fn a_target_out_of_reach_is_rejected_naming_the_frame() {
     // The bound is an upper bound on the reach: the file's own target is accepted.
     assert!(load(|t| t).is_ok());
 }
+
+#[test]
+fn a_start_velocity_beyond_the_speed_limits_names_the_actuator() {
+    // 50 rad/s at the elbow needs the elbow actuator to move faster than its 0.25 m/s.
+    let e = load(|t| {
+        t.replace(
+            "independent = { shoulder_pitch = -0.4, elbow = -0.5 }",
+            "independent = { shoulder_pitch = -0.4, elbow = -0.5 }\nvelocity = { elbow = 50.0 }",
+        )
+    })
+    .unwrap_err();
+    assert!(e.contains("speed limits") && e.contains("elbow_act ="), "{e}");
+    // A slow start is accepted.
+    load(|t| {
+        t.replace(
+            "independent = { shoulder_pitch = -0.4, elbow = -0.5 }",
+            "independent = { shoulder_pitch = -0.4, elbow = -0.5 }\nvelocity = { elbow = 0.1 }",
+        )
+    })
+    .unwrap();
+}

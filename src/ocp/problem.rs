@@ -281,6 +281,24 @@ impl LiftProblem {
                 ),
             ));
         }
+        for (j, joint) in model.joints().iter().enumerate() {
+            let (lo, hi) = (bounds.v_lower[j], bounds.v_upper[j]);
+            let tol = 1e-9 * (1.0 + v0[j].abs());
+            if v0[j] < lo - tol || v0[j] > hi + tol {
+                violations
+                    .push(format!("{} = {:.6} outside [{lo:.6}, {hi:.6}]", joint.name, v0[j]));
+            }
+        }
+        if !violations.is_empty() {
+            return Err(io_err(
+                file,
+                format!(
+                    "the start velocity violates speed limits (actuator or joint speeds, \
+                     mapped from [start] velocity): {}",
+                    violations.join("; ")
+                ),
+            ));
+        }
         let locked_joints = model.options().locked.clone();
         let source = ModelSource {
             urdf: abs(&urdf),
