@@ -180,6 +180,25 @@ fn print_summary(s: &Summary) {
         );
     }
     eprintln!("  loop residual max: {:.2e} m", s.loop_residual_max);
+    let mut active = Vec::new();
+    for a in &s.actuators {
+        if !a.effort_active_knots.is_empty() {
+            active.push(format!("{} effort ({} intervals)", a.name, a.effort_active_knots.len()));
+        }
+        if !a.speed_active_knots.is_empty() {
+            active.push(format!("{} speed ({} knots)", a.name, a.speed_active_knots.len()));
+        }
+    }
+    if !active.is_empty() {
+        eprintln!("  limits at their bounds: {}", active.join(", "));
+    }
+    if s.status != "solved" {
+        eprintln!(
+            "  NOT SOLVED ({}): the trajectory written is the best iterate; the violations and \
+             the limits at their bounds above say which constraints conflict",
+            s.status
+        );
+    }
 }
 
 #[derive(Subcommand)]

@@ -186,3 +186,39 @@ fn bad_inputs_give_clear_errors() {
     assert!(!ok && err.contains("--actuator-limits"), "{err}");
     assert!(!err.contains("panicked"));
 }
+
+/// Limits too small to lift the payload: the solve ends unsolved, says so, and names the limits
+/// at their bounds (the best iterate is still written).
+#[test]
+fn solve_with_infeasible_limits_reports_the_active_limits() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let dir = std::env::temp_dir().join(format!("cli_infeasible_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let limits = std::fs::read_to_string(format!("{root}/problems/hybrid_arm_limits.toml"))
+        .unwrap()
+        .replace("force = 450.0", "force = 2.0")
+        .replace("force = 750.0", "force = 2.0")
+        .replace("effort = 40.0", "effort = 0.5")
+        .replace("effort = 30.0", "effort = 0.5")
+        .replace("effort = 15.0", "effort = 0.5");
+    std::fs::write(dir.join("limits.toml"), limits).unwrap();
+    let problem = std::fs::read_to_string(format!("{root}/problems/hybrid_arm_lift.toml"))
+        .unwrap()
+        .replace("\"../models/", &format!("\"{root}/models/"))
+        .replace("\"hybrid_arm_limits.toml\"", "\"limits.toml\"");
+    std::fs::write(dir.join("p.toml"), problem).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_sqp-solve"))
+        .args(["solve", "p.toml", "--intervals", "10", "--max-iter", "15", "--quiet", "--out"])
+        .arg(dir.join("out"))
+        .current_dir(&dir)
+        .env("HT_QP", "sparse")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("NOT SOLVED"), "{err}");
+    assert!(err.contains("limits at their bounds") && err.contains("elbow_act effort"), "{err}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("out/summary.json")).unwrap())
+            .unwrap();
+    assert_ne!(summary["status"], "solved");
+}
