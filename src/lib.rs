@@ -11,6 +11,9 @@
 //!   Jacobians, RNEA and its analytical derivatives, CRBA.
 //! - [`spatial`]: the spatial algebra underneath (`Se3`, `Motion`, `Force`, `Inertia`).
 //! - [`nlp`], [`qp`], [`sqp`]: the sparse NLP interface, the QP backends and the SQP solver.
+//! - [`ocp`]: the lift optimal control problem (explicit position-level loop closures,
+//!   actuator-space limits), its transcription and [`ocp::solve_problem`]; [`io`]: problem files
+//!   and outputs. The `sqp-solve` binary (`src/main.rs`) is a thin CLI over these.
 //!
 //! Units are SI throughout (m, rad, s, kg, N, N m).
 
