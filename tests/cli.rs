@@ -222,3 +222,47 @@ fn solve_with_infeasible_limits_reports_the_active_limits() {
             .unwrap();
     assert_ne!(summary["status"], "solved");
 }
+
+/// `solve` writes every output; a warm start from its own solution converges at once to the same
+/// optimum, and one from the tree abstraction's plan (mapped through loop assembly) is accepted.
+#[test]
+fn solve_writes_outputs_and_warm_starts() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let dir = std::env::temp_dir().join(format!("cli_solve_{}", std::process::id()));
+    let p = format!("{root}/problems/hybrid_arm_lift.toml");
+    let out = |name: &str| dir.join(name).to_string_lossy().into_owned();
+    let (ok, _, err) = run(&["solve", &p, "--quiet", "--out", &out("cold")]);
+    assert!(ok, "{err}");
+    for f in ["trajectory.json", "summary.json"] {
+        assert!(dir.join("cold").join(f).is_file(), "{f} missing");
+    }
+    let svgs = std::fs::read_dir(dir.join("cold"))
+        .unwrap()
+        .filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "svg"))
+        .count();
+    assert!(svgs >= 4, "{svgs} plots");
+    let summary = |d: &str| -> Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.join(d).join("summary.json")).unwrap())
+            .unwrap()
+    };
+    let cold = summary("cold");
+    assert_eq!(cold["status"], "solved");
+    let traj = format!("{}/trajectory.json", out("cold"));
+    let (ok, _, err) = run(&["solve", &p, "--quiet", "--warm-start", &traj, "--out", &out("warm")]);
+    assert!(ok, "{err}");
+    let warm = summary("warm");
+    assert_eq!(warm["status"], "solved");
+    assert!(warm["iterations"].as_u64().unwrap() <= 2, "{}", warm["iterations"]);
+    let (f0, f1) = (cold["objective"].as_f64().unwrap(), warm["objective"].as_f64().unwrap());
+    assert!((f0 - f1).abs() <= 1e-6 * f0.abs(), "{f0} vs {f1}");
+    let (ok, _, err) = run(&["solve", &p, "--quiet", "--variant", "tree", "--out", &out("tree")]);
+    assert!(ok, "{err}");
+    let tree = format!("{}/trajectory.json", out("tree"));
+    let (ok, _, err) =
+        run(&["solve", &p, "--quiet", "--warm-start", &tree, "--out", &out("fromtree")]);
+    assert!(ok, "{err}");
+    let ft = summary("fromtree");
+    assert_eq!(ft["status"], "solved");
+    let f2 = ft["objective"].as_f64().unwrap();
+    assert!((f0 - f2).abs() <= 1e-6 * f0.abs(), "{f0} vs {f2}");
+}
