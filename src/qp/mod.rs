@@ -46,6 +46,7 @@ pub mod ocp_ipm;
 pub mod ocp_qp;
 #[cfg(feature = "osqp")]
 pub mod osqp;
+mod riccati;
 mod settings;
 
 pub use clarabel::ClarabelQp;

@@ -9,7 +9,11 @@
 //! [`IpmInfo::regularization`]).
 
 use super::ocp_qp::{OcpQp, OcpSolution};
-use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
+use super::riccati::{Riccati, StageRows};
+use nalgebra::{DMatrix, DVector};
+
+/// Iterations without a halving of the best KKT error after which the solve stops.
+const STALL_ITERATIONS: usize = 12;
 
 /// Settings of [`solve_ocp_qp`].
 #[derive(Clone, Debug, PartialEq)]
@@ -60,6 +64,8 @@ struct Ineq {
     h: DVector<f64>,
     /// (is control bound, index, sign): sign +1 for an upper bound, −1 for a lower bound.
     origin: Vec<(bool, usize, f64)>,
+    /// The rows `[Gu Gx]` split by structure for the factorization.
+    rows: StageRows,
 }
 
 /// One inequality row: (state coefficients, input coefficients, bound, (is input bound, index, sign)).
@@ -103,141 +109,12 @@ fn inequalities(qp: &OcpQp) -> Vec<Ineq> {
                 h[r] = hv;
                 origin.push(o);
             }
-            Ineq { gx, gu, h, origin }
+            let mut g = DMatrix::zeros(m, nu + nx);
+            g.view_mut((0, 0), (m, nu)).copy_from(&gu);
+            g.view_mut((0, nu), (m, nx)).copy_from(&gx);
+            Ineq { gx, gu, h, origin, rows: StageRows::new(&g) }
         })
         .collect()
-}
-
-/// The Riccati factorization of one Newton system.
-struct Factor {
-    /// Cholesky factors of R̂_k.
-    rhat: Vec<Option<Cholesky<f64, Dyn>>>,
-    /// Feedback K_k.
-    k: Vec<DMatrix<f64>>,
-    /// Cost-to-go Hessians V_k.
-    v: Vec<DMatrix<f64>>,
-    /// Largest regularization used.
-    reg: f64,
-}
-
-/// Lower Cholesky factor of a symmetric PSD matrix, with the smallest diagonal shift (relative to
-/// its largest diagonal entry) that makes it positive definite; returns (L, shift).
-fn chol_shifted(m: &DMatrix<f64>) -> Option<(DMatrix<f64>, f64)> {
-    let scale = m.diagonal().iter().fold(0.0f64, |a, x| a.max(x.abs())).max(1e-300);
-    let mut reg = 0.0;
-    loop {
-        let mut a = m.clone();
-        for i in 0..a.nrows() {
-            a[(i, i)] += reg;
-        }
-        if let Some(c) = a.cholesky() {
-            return Some((c.l(), reg));
-        }
-        reg = if reg == 0.0 { 1e-13 * scale } else { reg * 100.0 };
-        if reg > 1e6 * scale {
-            return None;
-        }
-    }
-}
-
-/// Backward square-root Riccati factorization for stage Hessians `(Q̃, S, R̃)`: with
-/// `V_{k+1} = L Lᵀ`, the stage matrix `[[R̃, S], [Sᵀ, Q̃]] + [B A]ᵀ L Lᵀ [B A]` is factored by
-/// Cholesky; its Schur complement gives the factor of `V_k` directly, so the cost-to-go stays
-/// positive semidefinite in floating point (the explicit `Q + AᵀVA − ŜᵀR̂⁻¹Ŝ` does not when the
-/// barrier weights are large).
-fn factorize(
-    qp: &OcpQp,
-    qt: &[DMatrix<f64>],
-    st: &[DMatrix<f64>],
-    rt: &[DMatrix<f64>],
-) -> Option<Factor> {
-    let n = qp.horizon();
-    let mut v = vec![DMatrix::zeros(0, 0); n + 1];
-    let mut kk = vec![DMatrix::zeros(0, 0); n];
-    let mut rh: Vec<Option<Cholesky<f64, Dyn>>> = (0..n).map(|_| None).collect();
-    let (mut lv, mut reg_max) = chol_shifted(&qt[n])?;
-    v[n] = &lv * lv.transpose();
-    for k in (0..n).rev() {
-        let s = &qp.stages[k];
-        let (nx, nu) = (s.nx(), s.nu());
-        let mut ba = DMatrix::zeros(s.a.nrows(), nu + nx);
-        ba.view_mut((0, 0), (s.a.nrows(), nu)).copy_from(&s.b);
-        ba.view_mut((0, nu), (s.a.nrows(), nx)).copy_from(&s.a);
-        let lba = lv.tr_mul(&ba);
-        let mut m = lba.tr_mul(&lba);
-        {
-            let mut tl = m.view_mut((0, 0), (nu, nu));
-            tl += &rt[k];
-        }
-        {
-            let mut bl = m.view_mut((nu, 0), (nx, nu));
-            bl += st[k].transpose();
-        }
-        {
-            let mut tr = m.view_mut((0, nu), (nu, nx));
-            tr += &st[k];
-        }
-        {
-            let mut br = m.view_mut((nu, nu), (nx, nx));
-            br += &qt[k];
-        }
-        let m = (&m + m.transpose()) * 0.5;
-        let (l, reg) = chol_shifted(&m)?;
-        reg_max = reg_max.max(reg);
-        let lr = l.view((0, 0), (nu, nu)).into_owned();
-        let ls = l.view((nu, 0), (nx, nu)).into_owned();
-        lv = l.view((nu, nu), (nx, nx)).into_owned();
-        // R̂ = Lr Lrᵀ, Ŝᵀ = Ls Lrᵀ, K = −R̂⁻¹ Ŝ = −Lr⁻ᵀ Lsᵀ.
-        let rhat = &lr * lr.transpose();
-        let chol = rhat.cholesky()?;
-        let kmat = -lr.transpose().solve_upper_triangular(&ls.transpose())?;
-        v[k] = &lv * lv.transpose();
-        kk[k] = kmat;
-        rh[k] = Some(chol);
-    }
-    Some(Factor { rhat: rh, k: kk, v, reg: reg_max })
-}
-
-/// Solves the LQ problem with gradients `(gx, gu)` and dynamics residuals `c` (so that
-/// `Δx_{k+1} = A Δx_k + B Δu_k + c_k`, `Δx_0 = 0`): returns (Δx, Δu, Δπ).
-#[allow(clippy::type_complexity)]
-fn lq_solve(
-    qp: &OcpQp,
-    f: &Factor,
-    _st: &[DMatrix<f64>],
-    gx: &[DVector<f64>],
-    gu: &[DVector<f64>],
-    c: &[DVector<f64>],
-) -> (Vec<DVector<f64>>, Vec<DVector<f64>>, Vec<DVector<f64>>) {
-    let n = qp.horizon();
-    let mut vv = vec![DVector::zeros(0); n + 1];
-    let mut kff = vec![DVector::zeros(0); n];
-    vv[n] = gx[n].clone();
-    for k in (0..n).rev() {
-        let s = &qp.stages[k];
-        let w = &f.v[k + 1] * &c[k] + &vv[k + 1];
-        let rhat = &gu[k] + s.b.tr_mul(&w);
-        let kf = match &f.rhat[k] {
-            Some(ch) => -ch.solve(&rhat),
-            None => DVector::zeros(rhat.len()),
-        };
-        // v_k = g_x + Aᵀ w + Ŝᵀ k_ff, and Ŝᵀ k_ff = Kᵀ r̂ (since R̂ k_ff = −r̂, Ŝ = −R̂ K).
-        vv[k] = &gx[k] + s.a.tr_mul(&w) + f.k[k].tr_mul(&rhat);
-        kff[k] = kf;
-    }
-    let mut dx = vec![DVector::zeros(qp.stages[0].nx()); n + 1];
-    let mut du = Vec::with_capacity(n);
-    let mut dpi = Vec::with_capacity(n);
-    for k in 0..n {
-        let s = &qp.stages[k];
-        let u = &f.k[k] * &dx[k] + &kff[k];
-        dx[k + 1] = &s.a * &dx[k] + &s.b * &u + &c[k];
-        du.push(u);
-    }
-    for k in 1..=n {
-        dpi.push(&f.v[k] * &dx[k] + &vv[k]);
-    }
-    (dx, du, dpi)
 }
 
 fn max_step(v: &DVector<f64>, dv: &DVector<f64>, tau: f64) -> f64 {
@@ -255,6 +132,8 @@ fn max_step(v: &DVector<f64>, dv: &DVector<f64>, tau: f64) -> f64 {
 pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStatus, IpmInfo) {
     let n = qp.horizon();
     let ineq = inequalities(qp);
+    let rows: Vec<StageRows> = ineq.iter().map(|g| g.rows.clone()).collect();
+    let mut ric = Riccati::new(qp, &rows);
     let mtot: usize = ineq.iter().map(|g| g.h.len()).sum();
     // Iterates.
     let mut x: Vec<DVector<f64>> = qp.stages.iter().map(|s| DVector::zeros(s.nx())).collect();
@@ -270,24 +149,7 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
     let scale_b = qp.stages.iter().map(|st| st.b_vec.amax()).fold(1.0f64, f64::max);
     // Start: the equality-constrained LQ solution, slacks pushed inside, unit multipliers.
     {
-        let mut qt = Vec::with_capacity(n + 1);
-        let mut stt = Vec::with_capacity(n + 1);
-        let mut rt = Vec::with_capacity(n);
-        for k in 0..=n {
-            let st = &qp.stages[k];
-            qt.push(st.q_mat.clone());
-            if k < n {
-                stt.push(st.s_mat.clone());
-                let mut r = st.r_mat.clone();
-                for i in 0..r.nrows() {
-                    r[(i, i)] += 1e-10 * (1.0 + r[(i, i)].abs());
-                }
-                rt.push(r);
-            } else {
-                stt.push(DMatrix::zeros(0, st.nx()));
-            }
-        }
-        if let Some(fac) = factorize(qp, &qt, &stt, &rt) {
+        if ric.factorize(&rows, None, 1e-10) {
             let gx: Vec<DVector<f64>> = qp.stages.iter().map(|st| st.q_vec.clone()).collect();
             let gu: Vec<DVector<f64>> = qp.stages[..n].iter().map(|st| st.r_vec.clone()).collect();
             let c: Vec<DVector<f64>> = qp.stages[..n]
@@ -295,7 +157,7 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
                 .enumerate()
                 .map(|(k, st)| if k == 0 { &st.a * &qp.x0 + &st.b_vec } else { st.b_vec.clone() })
                 .collect();
-            let (dx, du, dpi) = lq_solve(qp, &fac, &stt, &gx, &gu, &c);
+            let (dx, du, dpi) = ric.solve(&gx, &gu, &c);
             x[1..=n].clone_from_slice(&dx[1..=n]);
             u[..n].clone_from_slice(&du[..n]);
             pi[..n].clone_from_slice(&dpi[..n]);
@@ -315,6 +177,7 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
     let mut status = IpmStatus::MaxIterations;
     let mut first = true;
     let mut iterations = 0;
+    let mut best_it = 0usize;
     let mut best = (f64::INFINITY, x.clone(), u.clone(), pi.clone(), s.clone(), z.clone());
     for it in 0..=settings.max_iter {
         iterations = it;
@@ -377,6 +240,9 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
         }
         let kkt = residual.max(mu / scale_g);
         if !first && kkt < best.0 {
+            if kkt < 0.5 * best.0 {
+                best_it = it;
+            }
             best = (kkt, x.clone(), u.clone(), pi.clone(), s.clone(), z.clone());
         }
         if !first && residual <= settings.tol && mu <= settings.tol * scale_g {
@@ -391,40 +257,21 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
         {
             break;
         }
-        if it == settings.max_iter {
+        // Stalled: no halving of the best KKT error for `STALL_ITERATIONS` iterations (a QP
+        // without a strictly feasible point, or one the directions cannot resolve).
+        if it == settings.max_iter || it >= best_it + STALL_ITERATIONS {
             break;
         }
-        // Barrier-augmented stage Hessians.
-        let mut qt = Vec::with_capacity(n + 1);
-        let mut stt = Vec::with_capacity(n + 1);
-        let mut rt = Vec::with_capacity(n);
-        for k in 0..=n {
-            let st = &qp.stages[k];
-            let g = &ineq[k];
-            let sig = z[k].component_div(&s[k]);
-            let gxs = DMatrix::from_fn(g.gx.nrows(), g.gx.ncols(), |i, j| g.gx[(i, j)] * sig[i]);
-            qt.push(&st.q_mat + g.gx.tr_mul(&gxs));
-            if k < n {
-                stt.push(&st.s_mat + g.gu.tr_mul(&gxs));
-                let gus =
-                    DMatrix::from_fn(g.gu.nrows(), g.gu.ncols(), |i, j| g.gu[(i, j)] * sig[i]);
-                let mut r = &st.r_mat + g.gu.tr_mul(&gus);
-                for i in 0..r.nrows() {
-                    r[(i, i)] += 1e-14 * (1.0 + r[(i, i)].abs());
-                }
-                rt.push(r);
-            } else {
-                stt.push(DMatrix::zeros(0, st.nx()));
-            }
-        }
-        let Some(fac) = factorize(qp, &qt, &stt, &rt) else {
+        // Barrier weights Σ = z/s.
+        let sig: Vec<DVector<f64>> = (0..=n).map(|k| z[k].component_div(&s[k])).collect();
+        if !ric.factorize(&rows, Some(&sig), 1e-14) {
             status = IpmStatus::NumericalError;
             break;
-        };
-        if std::env::var("HT_IPM_DEBUG").is_ok() && fac.reg > 0.0 {
-            eprintln!("      riccati regularization {:.3e}", fac.reg);
         }
-        info.regularization = info.regularization.max(fac.reg);
+        if std::env::var("HT_IPM_DEBUG").is_ok() && ric.reg > 0.0 {
+            eprintln!("      riccati regularization {:.3e}", ric.reg);
+        }
+        info.regularization = info.regularization.max(ric.reg);
         // Newton direction for complementarity residual rc and stationarity residuals (rx, ru):
         // solve the condensed LQ system, then rebuild Δs, Δz.
         let solve_dir = |rxk: &[DVector<f64>],
@@ -443,7 +290,7 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
                     gu.push(&ruk[k] + g.gu.tr_mul(&t));
                 }
             }
-            let (dx, du, dpi) = lq_solve(qp, &fac, &stt, &gx, &gu, rdk);
+            let (dx, du, dpi) = ric.solve(&gx, &gu, rdk);
             let mut ds = Vec::with_capacity(n + 1);
             let mut dz = Vec::with_capacity(n + 1);
             for k in 0..=n {

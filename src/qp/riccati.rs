@@ -1,0 +1,368 @@
+//! Square-root Riccati factorization and solves for the Newton systems of the OCP interior-point
+//! method ([`super::ocp_ipm`]).
+//!
+//! The entry point here is [`Riccati`]: [`Riccati::factorize`] once per interior-point iteration,
+//! then any number of [`Riccati::solve`] calls (predictor, corrector, refinement sweeps).
+//!
+//! Stage k works in `ξ_k = [u_k; x_k]`. With `V_{k+1} = L_{k+1} L_{k+1}ᵀ`, the stage matrix
+//!
+//! ```text
+//!   M_k = [[R, S], [Sᵀ, Q]] + G_kᵀ Σ_k G_k + T_kᵀ T_k,    T_k = L_{k+1}ᵀ [B A]
+//! ```
+//!
+//! is factored in place by Cholesky, `M_k = [[Lr, 0], [Ls, Lv]] [[Lr, 0], [Ls, Lv]]ᵀ`; `Lv` is
+//! the factor `L_k` of the next cost-to-go Hessian, so `V_k` stays positive semidefinite in
+//! floating point and neither `V_k` nor the feedback `K_k = −Lr⁻ᵀ Lsᵀ` is ever formed. Barrier
+//! rows with a single nonzero (box bounds) go onto the diagonal; the other rows enter as one
+//! matrix product `WᵀW` with `W = Σ^{1/2} G` (faer's matmul, no allocation per iteration).
+
+use super::ocp_qp::OcpQp;
+use faer::{Accum, MatMut, MatRef, Par};
+use nalgebra::{DMatrix, DVector};
+
+/// Inequality rows of one stage in the stage variables `ξ = [u; x]`, split by structure.
+#[derive(Clone, Debug)]
+pub(crate) struct StageRows {
+    /// Rows with one nonzero: (row index among the stage's inequalities, column in ξ, value).
+    pub unit: Vec<(usize, usize, f64)>,
+    /// Indices of the other rows.
+    pub dense: Vec<usize>,
+    /// Coefficients of the other rows (`dense.len()` × (nu + nx)).
+    pub g_dense: DMatrix<f64>,
+}
+
+impl StageRows {
+    /// Splits `g = [Gu Gx]` (rows × (nu + nx)).
+    pub fn new(g: &DMatrix<f64>) -> Self {
+        let mut unit = Vec::new();
+        let mut dense = Vec::new();
+        for r in 0..g.nrows() {
+            let nz: Vec<usize> = (0..g.ncols()).filter(|&j| g[(r, j)] != 0.0).collect();
+            match nz.as_slice() {
+                [j] => unit.push((r, *j, g[(r, *j)])),
+                [] => {}
+                _ => dense.push(r),
+            }
+        }
+        let g_dense = DMatrix::from_fn(dense.len(), g.ncols(), |i, j| g[(dense[i], j)]);
+        Self { unit, dense, g_dense }
+    }
+}
+
+/// Riccati factorization workspace of one [`OcpQp`] (sizes fixed at construction).
+pub(crate) struct Riccati {
+    nu: Vec<usize>,
+    nx: Vec<usize>,
+    /// Stage matrices; after [`Riccati::factorize`] their lower Cholesky factors.
+    m: Vec<DMatrix<f64>>,
+    /// `[[R, S], [Sᵀ, Q]]` per stage (symmetrized).
+    h: Vec<DMatrix<f64>>,
+    /// `[B A]` per stage k < N.
+    ba: Vec<DMatrix<f64>>,
+    /// `L_{k+1}ᵀ [B A]` per stage k < N.
+    t: Vec<DMatrix<f64>>,
+    /// `Σ^{1/2} G` of the dense rows per stage.
+    w: Vec<DMatrix<f64>>,
+    /// Copy of a stage matrix for a retry with a diagonal shift.
+    backup: Vec<f64>,
+    /// Largest relative diagonal shift of the last factorization.
+    pub reg: f64,
+}
+
+fn view(m: &DMatrix<f64>) -> MatRef<'_, f64> {
+    MatRef::from_column_major_slice(m.as_slice(), m.nrows(), m.ncols())
+}
+
+fn view_mut(m: &mut DMatrix<f64>) -> MatMut<'_, f64> {
+    let (r, c) = m.shape();
+    MatMut::from_column_major_slice_mut(m.as_mut_slice(), r, c)
+}
+
+/// In-place lower Cholesky factor of the column-major n × n matrix `a` (lower triangle read,
+/// upper triangle zeroed); false if a pivot is not positive.
+fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
+    for j in 0..n {
+        let (head, tail) = a.split_at_mut(j * n);
+        let colj = &mut tail[..n];
+        for k in 0..j {
+            let ljk = head[k * n + j];
+            if ljk != 0.0 {
+                let colk = &head[k * n + j..k * n + n];
+                for (x, y) in colj[j..].iter_mut().zip(colk) {
+                    *x -= ljk * y;
+                }
+            }
+        }
+        let d = colj[j];
+        if !(d > 0.0 && d.is_finite()) {
+            return false;
+        }
+        let d = d.sqrt();
+        colj[j] = d;
+        let inv = 1.0 / d;
+        for x in &mut colj[j + 1..] {
+            *x *= inv;
+        }
+        colj[..j].fill(0.0);
+    }
+    true
+}
+
+/// `out = Lᵀ x` for the lower-triangular block of `a` (leading dimension `ld`) at `(o, o)`.
+fn lt_mul(a: &[f64], ld: usize, o: usize, x: &[f64], out: &mut [f64]) {
+    let n = x.len();
+    for j in 0..n {
+        let col = &a[(o + j) * ld + o + j..(o + j) * ld + o + n];
+        out[j] = col.iter().zip(&x[j..]).map(|(l, v)| l * v).sum();
+    }
+}
+
+/// `out += L y` for the lower-triangular block at `(o, o)`.
+fn l_mul_add(a: &[f64], ld: usize, o: usize, y: &[f64], out: &mut [f64]) {
+    let n = y.len();
+    for j in 0..n {
+        let col = &a[(o + j) * ld + o + j..(o + j) * ld + o + n];
+        let yj = y[j];
+        for (r, l) in out[j..].iter_mut().zip(col) {
+            *r += l * yj;
+        }
+    }
+}
+
+/// Solves `L z = r` in place (`r` becomes `z`) for the lower-triangular block at `(0, 0)`.
+fn l_solve(a: &[f64], ld: usize, r: &mut [f64]) {
+    let n = r.len();
+    for j in 0..n {
+        let col = &a[j * ld + j..j * ld + n];
+        let zj = r[j] / col[0];
+        r[j] = zj;
+        for (x, l) in r[j + 1..].iter_mut().zip(&col[1..]) {
+            *x -= l * zj;
+        }
+    }
+}
+
+/// Solves `Lᵀ z = y` in place for the lower-triangular block at `(0, 0)`.
+fn lt_solve(a: &[f64], ld: usize, y: &mut [f64]) {
+    let n = y.len();
+    for j in (0..n).rev() {
+        let col = &a[j * ld + j..j * ld + n];
+        let s: f64 = col[1..].iter().zip(&y[j + 1..]).map(|(l, v)| l * v).sum();
+        y[j] = (y[j] - s) / col[0];
+    }
+}
+
+impl Riccati {
+    /// Workspaces and the constant stage data of `qp`.
+    pub fn new(qp: &OcpQp, rows: &[StageRows]) -> Self {
+        let n = qp.horizon();
+        let mut s = Self {
+            nu: Vec::with_capacity(n + 1),
+            nx: Vec::with_capacity(n + 1),
+            m: Vec::with_capacity(n + 1),
+            h: Vec::with_capacity(n + 1),
+            ba: Vec::with_capacity(n),
+            t: Vec::with_capacity(n),
+            w: Vec::with_capacity(n + 1),
+            backup: Vec::new(),
+            reg: 0.0,
+        };
+        for (k, st) in qp.stages.iter().enumerate() {
+            let (nx, nu) = (st.nx(), if k < n { st.nu() } else { 0 });
+            let d = nu + nx;
+            let mut h = DMatrix::zeros(d, d);
+            h.view_mut((0, 0), (nu, nu)).copy_from(&st.r_mat.view((0, 0), (nu, nu)));
+            if nu > 0 {
+                h.view_mut((0, nu), (nu, nx)).copy_from(&st.s_mat);
+                h.view_mut((nu, 0), (nx, nu)).copy_from(&st.s_mat.transpose());
+            }
+            h.view_mut((nu, nu), (nx, nx)).copy_from(&st.q_mat);
+            let h = (&h + h.transpose()) * 0.5;
+            if k < n {
+                let nxn = st.a.nrows();
+                let mut ba = DMatrix::zeros(nxn, d);
+                ba.view_mut((0, 0), (nxn, nu)).copy_from(&st.b);
+                ba.view_mut((0, nu), (nxn, nx)).copy_from(&st.a);
+                s.ba.push(ba);
+                s.t.push(DMatrix::zeros(nxn, d));
+            }
+            s.m.push(DMatrix::zeros(d, d));
+            s.h.push(h);
+            s.w.push(DMatrix::zeros(rows[k].dense.len(), d));
+            s.nu.push(nu);
+            s.nx.push(nx);
+        }
+        s
+    }
+
+    /// Factors the Newton system with barrier weights `sigma` (per stage, per inequality row; none
+    /// for the plain equality-constrained LQ problem) and the relative control shift `r_shift`
+    /// (`R_ii += r_shift (1 + |R_ii|)`). False if a stage matrix cannot be factored even with a
+    /// large diagonal shift.
+    pub fn factorize(
+        &mut self,
+        rows: &[StageRows],
+        sigma: Option<&[DVector<f64>]>,
+        r_shift: f64,
+    ) -> bool {
+        let n = self.m.len() - 1;
+        self.reg = 0.0;
+        for k in (0..=n).rev() {
+            let (nu, d) = (self.nu[k], self.nu[k] + self.nx[k]);
+            let (head, tail) = self.m.split_at_mut(k + 1);
+            let mk = &mut head[k];
+            mk.copy_from(&self.h[k]);
+            for i in 0..nu {
+                mk[(i, i)] += r_shift * (1.0 + self.h[k][(i, i)].abs());
+            }
+            if let Some(sig) = sigma {
+                let sig = &sig[k];
+                let rk = &rows[k];
+                for &(r, j, v) in &rk.unit {
+                    mk[(j, j)] += sig[r] * v * v;
+                }
+                if !rk.dense.is_empty() {
+                    let w = &mut self.w[k];
+                    for (i, &r) in rk.dense.iter().enumerate() {
+                        let sq = sig[r].sqrt();
+                        for j in 0..d {
+                            w[(i, j)] = sq * rk.g_dense[(i, j)];
+                        }
+                    }
+                    let wv = view(w);
+                    faer::linalg::matmul::matmul(
+                        view_mut(mk),
+                        Accum::Add,
+                        wv.transpose(),
+                        wv,
+                        1.0,
+                        Par::Seq,
+                    );
+                }
+            }
+            if k < n {
+                let next = &tail[0];
+                let (nun, nxn) = (self.nu[k + 1], self.nx[k + 1]);
+                let lv = view(next).submatrix(nun, nun, nxn, nxn);
+                let tk = &mut self.t[k];
+                faer::linalg::matmul::matmul(
+                    view_mut(tk),
+                    Accum::Replace,
+                    lv.transpose(),
+                    view(&self.ba[k]),
+                    1.0,
+                    Par::Seq,
+                );
+                let tv = view(tk);
+                faer::linalg::matmul::matmul(
+                    view_mut(mk),
+                    Accum::Add,
+                    tv.transpose(),
+                    tv,
+                    1.0,
+                    Par::Seq,
+                );
+            }
+            // Cholesky, with a diagonal shift relative to each diagonal entry on failure.
+            self.backup.clear();
+            self.backup.extend_from_slice(mk.as_slice());
+            let scale = (0..d).fold(0.0f64, |a, i| a.max(mk[(i, i)].abs())).max(1e-300);
+            let mut reg = 0.0;
+            while !cholesky_in_place(mk.as_mut_slice(), d) {
+                reg = if reg == 0.0 { 1e-13 } else { reg * 100.0 };
+                if reg > 1e6 {
+                    return false;
+                }
+                mk.as_mut_slice().copy_from_slice(&self.backup);
+                for i in 0..d {
+                    let di = mk[(i, i)].abs().max(1e-10 * scale);
+                    mk[(i, i)] += reg * di;
+                }
+            }
+            self.reg = self.reg.max(reg);
+        }
+        true
+    }
+
+    /// Solves the LQ problem of the last factorization with gradients `(gx, gu)` and dynamics
+    /// residuals `c` (`Δx_{k+1} = A Δx_k + B Δu_k + c_k`, `Δx_0 = 0`): returns (Δx, Δu, Δπ), Δπ_k
+    /// the costate of `x_{k+1}`.
+    #[allow(clippy::type_complexity)]
+    pub fn solve(
+        &self,
+        gx: &[DVector<f64>],
+        gu: &[DVector<f64>],
+        c: &[DVector<f64>],
+    ) -> (Vec<DVector<f64>>, Vec<DVector<f64>>, Vec<DVector<f64>>) {
+        let n = self.m.len() - 1;
+        let mut vv: Vec<DVector<f64>> = Vec::with_capacity(n + 1);
+        vv.resize(n + 1, DVector::zeros(0));
+        vv[n] = gx[n].clone();
+        let mut tt: Vec<DVector<f64>> = Vec::with_capacity(n);
+        tt.resize(n, DVector::zeros(0));
+        let mut tmp = Vec::new();
+        for k in (0..n).rev() {
+            let (nu, nx, d) = (self.nu[k], self.nx[k], self.nu[k] + self.nx[k]);
+            let (nun, nxn) = (self.nu[k + 1], self.nx[k + 1]);
+            let next = self.m[k + 1].as_slice();
+            let ldn = nun + nxn;
+            // w = L Lᵀ c + v_{k+1}.
+            tmp.resize(nxn, 0.0);
+            lt_mul(next, ldn, nun, c[k].as_slice(), &mut tmp);
+            let mut w = vv[k + 1].clone();
+            l_mul_add(next, ldn, nun, &tmp, w.as_mut_slice());
+            // [r̂; ŝ] = [gu; gx] + [B A]ᵀ w.
+            let mut rs = DVector::zeros(d);
+            rs.rows_mut(0, nu).copy_from(&gu[k]);
+            rs.rows_mut(nu, nx).copy_from(&gx[k]);
+            rs.gemv_tr(1.0, &self.ba[k], &w, 1.0);
+            let mk = self.m[k].as_slice();
+            // t = Lr⁻¹ r̂;  v_k = ŝ − Ls t.
+            let mut t = rs.rows(0, nu).into_owned();
+            l_solve(mk, d, t.as_mut_slice());
+            let mut v = rs.rows(nu, nx).into_owned();
+            for j in 0..nu {
+                let col = &mk[j * d + nu..j * d + d];
+                let tj = t[j];
+                for (x, l) in v.iter_mut().zip(col) {
+                    *x -= l * tj;
+                }
+            }
+            vv[k] = v;
+            tt[k] = t;
+        }
+        let mut dx = Vec::with_capacity(n + 1);
+        dx.push(DVector::zeros(self.nx[0]));
+        let mut du = Vec::with_capacity(n);
+        let mut dpi = Vec::with_capacity(n);
+        for k in 0..n {
+            let (nu, nx, d) = (self.nu[k], self.nx[k], self.nu[k] + self.nx[k]);
+            let mk = self.m[k].as_slice();
+            // u = −Lr⁻ᵀ (Lsᵀ x + t).
+            let x: &DVector<f64> = &dx[k];
+            let mut u = tt[k].clone();
+            for j in 0..nu {
+                let col = &mk[j * d + nu..j * d + d];
+                u[j] += col.iter().zip(x.iter()).map(|(l, v)| l * v).sum::<f64>();
+            }
+            lt_solve(mk, d, u.as_mut_slice());
+            u.neg_mut();
+            let mut xi = DVector::zeros(d);
+            xi.rows_mut(0, nu).copy_from(&u);
+            xi.rows_mut(nu, nx).copy_from(x);
+            let mut xn = c[k].clone();
+            xn.gemv(1.0, &self.ba[k], &xi, 1.0);
+            // π_{k+1} = L Lᵀ x_{k+1} + v_{k+1}.
+            let (nun, nxn) = (self.nu[k + 1], self.nx[k + 1]);
+            let next = self.m[k + 1].as_slice();
+            tmp.resize(nxn, 0.0);
+            lt_mul(next, nun + nxn, nun, xn.as_slice(), &mut tmp);
+            let mut p = vv[k + 1].clone();
+            l_mul_add(next, nun + nxn, nun, &tmp, p.as_mut_slice());
+            du.push(u);
+            dpi.push(p);
+            dx.push(xn);
+        }
+        (dx, du, dpi)
+    }
+}
