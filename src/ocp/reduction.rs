@@ -27,6 +27,7 @@ use crate::qp::{
     is_finite_bound, QpError, QpInfo, QpSettings, QpSolution, QpSolver, QpStatus, SparseQp,
 };
 use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
 use std::time::Instant;
 
 /// Where a variable lives: (knot group, kind, index).
@@ -345,19 +346,20 @@ impl OcpQpSolver {
             detail: format!("stage {k}: {what}"),
         };
         // Null spaces Z_k and particular solutions p_k for k = 0..N (Z_0 = 0, p_0 = 0).
-        let mut zs = vec![DMatrix::zeros(nv, nz)];
-        let mut ps = vec![DVector::zeros(nv)];
-        for k in 1..=n {
-            let b = &self.blocks[k - 1];
-            let (z, p) =
-                null_space(&b.lq, &b.bl).ok_or_else(|| err(k, "loop Jacobian rank deficient"))?;
-            zs.push(z);
-            ps.push(p);
-        }
+        let spaces: Vec<(DMatrix<f64>, DVector<f64>)> = (0..=n)
+            .into_par_iter()
+            .map(|k| {
+                if k == 0 {
+                    return Ok((DMatrix::zeros(nv, nz), DVector::zeros(nv)));
+                }
+                let b = &self.blocks[k - 1];
+                null_space(&b.lq, &b.bl).ok_or_else(|| err(k, "loop Jacobian rank deficient"))
+            })
+            .collect::<Result<_, QpError>>()?;
+        let (zs, ps): (Vec<DMatrix<f64>>, Vec<DVector<f64>>) = spaces.into_iter().unzip();
         let div = |a: &DVector<f64>, b: &DVector<f64>| a.component_div(b);
-        let mut stages = Vec::with_capacity(n + 1);
-        let mut maps = Vec::with_capacity(n + 1);
-        for k in 0..=n {
+        // Every knot's maps depend on the null spaces only: built in parallel.
+        let knot = |k: usize| -> Result<(OcpStage, KnotMap), QpError> {
             // β: δv_k = β1 δq_k + β0 δq_{k−1} + βc (from Q rows of stage k−1; zero for k = 0).
             let (b1, b0, bc) = if k >= 1 {
                 let bq = &self.blocks[k - 1];
@@ -381,9 +383,8 @@ impl OcpQpSolver {
                 let mut gamma0 = DVector::zeros(2 * nv);
                 gamma0.rows_mut(0, nv).copy_from(&ps[k]);
                 gamma0.rows_mut(nv, nv).copy_from(&gv0);
-                maps.push(KnotMap { gamma, gamma0, row_scales: Vec::new(), n_mat: None });
-                stages.push(OcpStage::zeros(nx, 0, 0, 0));
-                continue;
+                let map = KnotMap { gamma, gamma0, row_scales: Vec::new(), n_mat: None };
+                return Ok((OcpStage::zeros(nx, 0, 0, 0), map));
             }
             let b = &self.blocks[k];
             let zp = &zs[k + 1];
@@ -456,13 +457,12 @@ impl OcpQpSolver {
                 gamma.view_mut((3 * nv + na, nx), (nc, na)).copy_from(&fu.rows(nz, nc));
                 gamma0.rows_mut(3 * nv + na, nc).copy_from(&f0.rows(nz, nc));
             }
-            maps.push(KnotMap { gamma, gamma0, row_scales: Vec::new(), n_mat: Some(nmat_keep) });
-            stages.push(st);
-        }
-        // Costs and bounds through the maps.
-        let mut row_scales: Vec<Vec<f64>> = Vec::with_capacity(n + 1);
-        for k in 0..=n {
-            let m = &maps[k];
+            Ok((st, KnotMap { gamma, gamma0, row_scales: Vec::new(), n_mat: Some(nmat_keep) }))
+        };
+        let (mut stages, mut maps): (Vec<OcpStage>, Vec<KnotMap>) =
+            (0..=n).into_par_iter().map(knot).collect::<Result<Vec<_>, _>>()?.into_iter().unzip();
+        // Costs and bounds through the maps (per knot, in parallel).
+        stages.par_iter_mut().zip(maps.par_iter_mut()).enumerate().for_each(|(k, (st, m))| {
             let p = &self.p_blocks[k];
             let g = &self.grad[k];
             let (gam, gam0) = (&m.gamma, &m.gamma0);
@@ -471,7 +471,6 @@ impl OcpQpSolver {
             let lin = gam.tr_mul(&(p * gam0 + g));
             let nxi = gam.ncols();
             let nuk = nxi - nx;
-            let st = &mut stages[k];
             st.q_mat = h.view((0, 0), (nx, nx)).into_owned();
             st.s_mat = h.view((nx, 0), (nuk, nx)).into_owned();
             st.r_mat = h.view((nx, nx), (nuk, nuk)).into_owned();
@@ -517,12 +516,9 @@ impl OcpQpSolver {
                 st.ug[r] = (hi - gam0[local]) / sc;
                 scales.push(sc);
             }
-            row_scales.push(scales);
-        }
+            m.row_scales = scales;
+        });
         let x0 = DVector::zeros(nx);
-        for (m, sc) in maps.iter_mut().zip(row_scales) {
-            m.row_scales = sc;
-        }
         Ok((OcpQp { stages, x0 }, maps))
     }
 

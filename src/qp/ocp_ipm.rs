@@ -59,8 +59,6 @@ pub struct IpmInfo {
 
 /// Inequality rows of one stage: `Gx x + Gu u ≤ h`, with where each row came from.
 struct Ineq {
-    gx: DMatrix<f64>,
-    gu: DMatrix<f64>,
     h: DVector<f64>,
     /// (is control bound, index, sign): sign +1 for an upper bound, −1 for a lower bound.
     origin: Vec<(bool, usize, f64)>,
@@ -112,7 +110,7 @@ fn inequalities(qp: &OcpQp) -> Vec<Ineq> {
             let mut g = DMatrix::zeros(m, nu + nx);
             g.view_mut((0, 0), (m, nu)).copy_from(&gu);
             g.view_mut((0, nu), (m, nx)).copy_from(&gx);
-            Ineq { gx, gu, h, origin, rows: StageRows::new(&g) }
+            Ineq { h, origin, rows: StageRows::new(&g) }
         })
         .collect()
 }
@@ -134,6 +132,7 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
     let ineq = inequalities(qp);
     let rows: Vec<StageRows> = ineq.iter().map(|g| g.rows.clone()).collect();
     let mut ric = Riccati::new(qp, &rows);
+    let no_u = DVector::zeros(0);
     let mtot: usize = ineq.iter().map(|g| g.h.len()).sum();
     // Iterates.
     let mut x: Vec<DVector<f64>> = qp.stages.iter().map(|s| DVector::zeros(s.nx())).collect();
@@ -166,7 +165,7 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
         }
         for k in 0..=n {
             let g = &ineq[k];
-            let gw = &g.gx * &x[k] + if k < n { &g.gu * &u[k] } else { DVector::zeros(g.h.len()) };
+            let gw = g.rows.mul(if k < n { &u[k] } else { &no_u }, &x[k]);
             for r in 0..g.h.len() {
                 s[k][r] = (g.h[r] - gw[r]).max(1.0);
                 z[k][r] = 1.0;
@@ -191,14 +190,12 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
         for k in 0..=n {
             let st = &qp.stages[k];
             let g = &ineq[k];
-            let mut r_x = &st.q_mat * &x[k] + &st.q_vec + g.gx.tr_mul(&z[k]);
+            let (gtz_u, gtz_x) = g.rows.tr_mul(&z[k], if k < n { st.nu() } else { 0 }, st.nx());
+            let mut r_x = &st.q_mat * &x[k] + &st.q_vec + gtz_x;
             if k < n {
                 r_x += st.s_mat.tr_mul(&u[k]) + st.a.tr_mul(&pi[k]);
-                let r_u = &st.s_mat * &x[k]
-                    + &st.r_mat * &u[k]
-                    + &st.r_vec
-                    + st.b.tr_mul(&pi[k])
-                    + g.gu.tr_mul(&z[k]);
+                let r_u =
+                    &st.s_mat * &x[k] + &st.r_mat * &u[k] + &st.r_vec + st.b.tr_mul(&pi[k]) + gtz_u;
                 let r_d = &st.a * &x[k] + &st.b * &u[k] + &st.b_vec - &x[k + 1];
                 if std::env::var("HT_IPM_DEBUG2").is_ok() && r_u.amax() > 1e-7 {
                     eprintln!("   stage {k} u-stat {:.2e} at {}", r_u.amax(), r_u.iamax());
@@ -217,8 +214,7 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
                 }
                 res_stat = res_stat.max(r_x.amax());
             }
-            let uk = if k < n { &g.gu * &u[k] } else { DVector::zeros(g.h.len()) };
-            let r_s = &g.gx * &x[k] + uk + &s[k] - &g.h;
+            let r_s = g.rows.mul(if k < n { &u[k] } else { &no_u }, &x[k]) + &s[k] - &g.h;
             res_eq = res_eq.max(r_s.amax());
             rx.push(r_x);
             rs.push(r_s);
@@ -285,9 +281,11 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
                 let g = &ineq[k];
                 // ĝ = r + Gᵀ S⁻¹ (Z r_s − r_c)
                 let t = (z[k].component_mul(&rsk[k]) - &rc[k]).component_div(&s[k]);
-                gx.push(&rxk[k] + g.gx.tr_mul(&t));
+                let nuk = if k < n { ruk[k].len() } else { 0 };
+                let (tu, tx) = g.rows.tr_mul(&t, nuk, rxk[k].len());
+                gx.push(&rxk[k] + tx);
                 if k < n {
-                    gu.push(&ruk[k] + g.gu.tr_mul(&t));
+                    gu.push(&ruk[k] + tu);
                 }
             }
             let (dx, du, dpi) = ric.solve(&gx, &gu, rdk);
@@ -295,8 +293,7 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
             let mut dz = Vec::with_capacity(n + 1);
             for k in 0..=n {
                 let g = &ineq[k];
-                let gw =
-                    &g.gx * &dx[k] + if k < n { &g.gu * &du[k] } else { DVector::zeros(g.h.len()) };
+                let gw = g.rows.mul(if k < n { &du[k] } else { &no_u }, &dx[k]);
                 let dsk = -&rsk[k] - gw;
                 let dzk = -(&rc[k] + z[k].component_mul(&dsk)).component_div(&s[k]);
                 ds.push(dsk);
@@ -317,13 +314,15 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
                 for k in 0..=n {
                     let st = &qp.stages[k];
                     let g = &ineq[k];
-                    let mut e = &st.q_mat * &dx[k] + g.gx.tr_mul(&dz[k]) + &rx[k];
+                    let (dzu, dzx) =
+                        g.rows.tr_mul(&dz[k], if k < n { st.nu() } else { 0 }, st.nx());
+                    let mut e = &st.q_mat * &dx[k] + dzx + &rx[k];
                     if k < n {
                         e += st.s_mat.tr_mul(&du[k]) + st.a.tr_mul(&dpi[k]);
                         let mut r = &st.r_mat * &du[k]
                             + &st.s_mat * &dx[k]
                             + st.b.tr_mul(&dpi[k])
-                            + g.gu.tr_mul(&dz[k])
+                            + dzu
                             + &ru[k];
                         for i in 0..r.len() {
                             r[i] += 1e-14 * (1.0 + st.r_mat[(i, i)].abs()) * du[k][i];

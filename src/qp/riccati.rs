@@ -29,6 +29,8 @@ pub(crate) struct StageRows {
     pub dense: Vec<usize>,
     /// Coefficients of the other rows (`dense.len()` × (nu + nx)).
     pub g_dense: DMatrix<f64>,
+    /// Number of rows.
+    pub rows: usize,
 }
 
 impl StageRows {
@@ -45,7 +47,51 @@ impl StageRows {
             }
         }
         let g_dense = DMatrix::from_fn(dense.len(), g.ncols(), |i, j| g[(dense[i], j)]);
-        Self { unit, dense, g_dense }
+        Self { unit, dense, g_dense, rows: g.nrows() }
+    }
+
+    /// `G [u; x]` (`u` empty on the last stage).
+    pub fn mul(&self, u: &DVector<f64>, x: &DVector<f64>) -> DVector<f64> {
+        let mut out = DVector::zeros(self.rows);
+        let nu = u.len();
+        for &(r, j, v) in &self.unit {
+            out[r] = v * if j < nu { u[j] } else { x[j - nu] };
+        }
+        if !self.dense.is_empty() {
+            let gd = &self.g_dense;
+            let nd = self.dense.len();
+            let mut t = DVector::zeros(nd);
+            if nu > 0 {
+                t.gemv(1.0, &gd.columns(0, nu), u, 0.0);
+            }
+            t.gemv(1.0, &gd.columns(nu, x.len()), x, 1.0);
+            for (i, &r) in self.dense.iter().enumerate() {
+                out[r] = t[i];
+            }
+        }
+        out
+    }
+
+    /// `(Guᵀ z, Gxᵀ z)` for a stage with `nu` controls and `nx` states.
+    pub fn tr_mul(&self, z: &DVector<f64>, nu: usize, nx: usize) -> (DVector<f64>, DVector<f64>) {
+        let mut ou = DVector::zeros(nu);
+        let mut ox = DVector::zeros(nx);
+        for &(r, j, v) in &self.unit {
+            if j < nu {
+                ou[j] += v * z[r];
+            } else {
+                ox[j - nu] += v * z[r];
+            }
+        }
+        if !self.dense.is_empty() {
+            let zd = DVector::from_fn(self.dense.len(), |i, _| z[self.dense[i]]);
+            let gd = &self.g_dense;
+            if nu > 0 {
+                ou.gemv_tr(1.0, &gd.columns(0, nu), &zd, 1.0);
+            }
+            ox.gemv_tr(1.0, &gd.columns(nu, nx), &zd, 1.0);
+        }
+        (ou, ox)
     }
 }
 

@@ -1,0 +1,132 @@
+//! `cargo bench --bench lift`: the RH5 15 kg lift (problems/rh5_lift_15kg.toml, model read from
+//! `../shared/models/rh5v2` or `$RH5V2_DIR`) solved end to end with the default solver
+//! (structured QP backend).
+//!
+//! Rows: the full model at N = 30, 60, 120, 240 intervals (same 1.2 s duration, so dt = 1.2/N),
+//! then the tree variants (lower, middle, upper limits) at N = 120. Printed per row: status, wall
+//! time of the solve, SQP iterations, QP solve time per iteration and its share of the wall time,
+//! derivative (evaluation + Hessian) time per iteration. The rows also go to
+//! `target/lift_bench.json`. The scaling line compares the time per SQP iteration of N = 240 and
+//! N = 30 (linear growth: ratio ≤ 8).
+//!
+//! The Crocoddyl figures printed at the end are cited, not measured here: the reference paper
+//! (`../shared/reference/paper.md`) reports 412 ms per iteration and about 1.5 h in total for the
+//! full hybrid model, 31 ms per iteration and 3.9 s for the tree model (i7-10750H); the project's
+//! own runs of the Crocoddyl reference on this machine class took about 42 s (full) and
+//! 0.2–0.8 s (tree).
+
+use hybrid_trajopt::io::problem_file::{ProblemFile, VariantKind};
+use hybrid_trajopt::model::TreeLimitSet;
+use hybrid_trajopt::ocp::{solve_problem, LiftProblem, ProblemOptions, SolveOptions};
+use std::path::PathBuf;
+use std::time::Instant;
+
+struct Row {
+    variant: String,
+    n: usize,
+    status: String,
+    wall: f64,
+    iterations: usize,
+    qp: f64,
+    derivatives: f64,
+}
+
+fn run(file: &ProblemFile, variant: VariantKind, limits: Option<TreeLimitSet>, n: usize) -> Row {
+    let options = ProblemOptions {
+        variant: Some(variant),
+        tree_limits: limits,
+        model_dir: std::env::var_os("RH5V2_DIR").map(PathBuf::from),
+        intervals: Some(n),
+    };
+    let problem = LiftProblem::from_file(file, &options).expect("problem loads");
+    let t = Instant::now();
+    let result = solve_problem(problem, SolveOptions::default()).expect("solve runs");
+    let wall = t.elapsed().as_secs_f64();
+    let sqp = &result.sqp;
+    let name = match (variant, limits) {
+        (VariantKind::Full, _) => "full".to_string(),
+        (VariantKind::Tree, l) => format!("tree-{l:?}").to_lowercase(),
+    };
+    Row {
+        variant: name,
+        n,
+        status: sqp.status.name().to_string(),
+        wall,
+        iterations: sqp.iterations,
+        qp: sqp.timing.qp_solve,
+        derivatives: sqp.timing.evaluation + sqp.timing.hessian,
+    }
+}
+
+fn main() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    // The problem file resolves `${RH5V2_DIR}` relative to the working directory.
+    std::env::set_current_dir(&root).expect("repository root");
+    let file = ProblemFile::from_file(root.join("problems/rh5_lift_15kg.toml"))
+        .expect("problems/rh5_lift_15kg.toml");
+    let mut rows = Vec::new();
+    for n in [30, 60, 120, 240] {
+        rows.push(run(&file, VariantKind::Full, None, n));
+    }
+    for l in [TreeLimitSet::Lower, TreeLimitSet::Middle, TreeLimitSet::Upper] {
+        rows.push(run(&file, VariantKind::Tree, Some(l), 120));
+    }
+    println!("RH5 lift 15 kg, structured QP backend (measured)");
+    println!(
+        "{:<12} {:>4} {:<18} {:>8} {:>5} {:>10} {:>6} {:>10}",
+        "variant", "N", "status", "wall[s]", "its", "qp/it[s]", "qp%", "deriv/it"
+    );
+    for r in &rows {
+        let it = r.iterations.max(1) as f64;
+        println!(
+            "{:<12} {:>4} {:<18} {:>8.3} {:>5} {:>10.4} {:>5.1}% {:>10.4}",
+            r.variant,
+            r.n,
+            r.status,
+            r.wall,
+            r.iterations,
+            r.qp / it,
+            100.0 * r.qp / r.wall.max(1e-12),
+            r.derivatives / it
+        );
+    }
+    let per_it = |n: usize| {
+        rows.iter()
+            .find(|r| r.variant == "full" && r.n == n)
+            .map(|r| r.wall / r.iterations.max(1) as f64)
+            .unwrap_or(f64::NAN)
+    };
+    println!(
+        "scaling: time per SQP iteration N=240 / N=30 = {:.2} (linear growth: <= 8)",
+        per_it(240) / per_it(30)
+    );
+    let full120 = rows.iter().find(|r| r.variant == "full" && r.n == 120);
+    if let Some(r) = full120 {
+        println!(
+            "full N=120: {:.3} s, {:.1} ms per SQP iteration",
+            r.wall,
+            1e3 * r.wall / r.iterations.max(1) as f64
+        );
+    }
+    println!("Crocoddyl reference (cited, not measured here):");
+    println!("  paper (i7-10750H): full 412 ms per iteration, about 1.5 h total; tree 31 ms per iteration, 3.86 s");
+    println!("  reference runs on this machine class: about 42 s full, 0.2-0.8 s tree");
+    let json: Vec<serde_json::Value> = rows
+        .iter()
+        .map(|r| {
+            serde_json::json!({
+                "problem": "rh5_lift_15kg",
+                "variant": r.variant,
+                "N": r.n,
+                "status": r.status,
+                "wall_s": r.wall,
+                "iterations": r.iterations,
+                "qp_s": r.qp,
+                "derivatives_s": r.derivatives,
+            })
+        })
+        .collect();
+    let out = root.join("target/lift_bench.json");
+    std::fs::write(&out, serde_json::to_string_pretty(&json).expect("json")).expect("write json");
+    println!("wrote {}", out.display());
+}
