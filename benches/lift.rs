@@ -28,6 +28,7 @@ struct Row {
     wall: f64,
     iterations: usize,
     qp: f64,
+    qp_iterations: usize,
     derivatives: f64,
 }
 
@@ -45,7 +46,8 @@ fn run(file: &ProblemFile, variant: VariantKind, limits: Option<TreeLimitSet>, n
     let sqp = &result.sqp;
     let name = match (variant, limits) {
         (VariantKind::Full, _) => "full".to_string(),
-        (VariantKind::Tree, l) => format!("tree-{l:?}").to_lowercase(),
+        (VariantKind::Tree, Some(l)) => format!("tree-{l:?}").to_lowercase(),
+        (VariantKind::Tree, None) => "tree".to_string(),
     };
     Row {
         variant: name,
@@ -54,6 +56,7 @@ fn run(file: &ProblemFile, variant: VariantKind, limits: Option<TreeLimitSet>, n
         wall,
         iterations: sqp.iterations,
         qp: sqp.timing.qp_solve,
+        qp_iterations: sqp.stats.iter().map(|s| s.qp_iterations as usize).sum(),
         derivatives: sqp.timing.evaluation + sqp.timing.hessian,
     }
 }
@@ -73,13 +76,22 @@ fn main() {
     }
     println!("RH5 lift 15 kg, structured QP backend (measured)");
     println!(
-        "{:<12} {:>4} {:<18} {:>8} {:>5} {:>10} {:>6} {:>10}",
-        "variant", "N", "status", "wall[s]", "its", "qp/it[s]", "qp%", "deriv/it"
+        "{:<12} {:>4} {:<10} {:>8} {:>4} {:>9} {:>6} {:>9} {:>7} {:>11}",
+        "variant",
+        "N",
+        "status",
+        "wall[s]",
+        "its",
+        "qp/it[s]",
+        "qp%",
+        "deriv/it",
+        "ipm its",
+        "ms/ipm it"
     );
     for r in &rows {
         let it = r.iterations.max(1) as f64;
         println!(
-            "{:<12} {:>4} {:<18} {:>8.3} {:>5} {:>10.4} {:>5.1}% {:>10.4}",
+            "{:<12} {:>4} {:<10} {:>8.3} {:>4} {:>9.4} {:>5.1}% {:>9.4} {:>7} {:>11.2}",
             r.variant,
             r.n,
             r.status,
@@ -87,7 +99,9 @@ fn main() {
             r.iterations,
             r.qp / it,
             100.0 * r.qp / r.wall.max(1e-12),
-            r.derivatives / it
+            r.derivatives / it,
+            r.qp_iterations,
+            1e3 * r.qp / r.qp_iterations.max(1) as f64
         );
     }
     let per_it = |n: usize| {
@@ -96,9 +110,17 @@ fn main() {
             .map(|r| r.wall / r.iterations.max(1) as f64)
             .unwrap_or(f64::NAN)
     };
+    let per_ipm = |n: usize| {
+        rows.iter()
+            .find(|r| r.variant == "full" && r.n == n)
+            .map(|r| r.qp / r.qp_iterations.max(1) as f64)
+            .unwrap_or(f64::NAN)
+    };
     println!(
-        "scaling: time per SQP iteration N=240 / N=30 = {:.2} (linear growth: <= 8)",
-        per_it(240) / per_it(30)
+        "scaling N=240 / N=30 (linear growth: <= 8): time per SQP iteration {:.2}, QP time per \
+         interior-point iteration {:.2}",
+        per_it(240) / per_it(30),
+        per_ipm(240) / per_ipm(30)
     );
     let full120 = rows.iter().find(|r| r.variant == "full" && r.n == 120);
     if let Some(r) = full120 {
@@ -123,6 +145,7 @@ fn main() {
                 "iterations": r.iterations,
                 "qp_s": r.qp,
                 "derivatives_s": r.derivatives,
+                "qp_iterations": r.qp_iterations,
             })
         })
         .collect();

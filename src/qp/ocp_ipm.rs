@@ -4,9 +4,12 @@
 //! (control bounds and general stage rows); each Newton system is an equality-constrained LQ
 //! problem with Hessians `H_k + G_kᵀ Σ_k G_k` (Σ = z/s), solved by a backward Riccati
 //! factorization and a forward pass, so the cost per iteration is O(N (nx³ + nu³)) instead of a
-//! sparse factorization of the whole KKT matrix. A stage whose reduced Hessian
-//! `R_k + B_kᵀ V_{k+1} B_k` is not positive definite is regularized by a diagonal shift (reported in
-//! [`IpmInfo::regularization`]).
+//! sparse factorization of the whole KKT matrix. The factorization ([`super::riccati`]) is done
+//! once per iteration and shared by the predictor, the corrector and the refinement sweeps. A
+//! stage matrix that is not numerically positive definite is regularized by a diagonal shift
+//! relative to each diagonal entry (reported in [`IpmInfo::regularization`]). A solve whose best
+//! KKT error has not halved for 12 iterations stops (status by the best iterate): a QP without a
+//! strictly feasible point otherwise runs into the iteration limit with growing multipliers.
 
 use super::ocp_qp::{OcpQp, OcpSolution};
 use super::riccati::{Riccati, StageRows};
