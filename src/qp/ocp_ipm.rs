@@ -12,7 +12,7 @@
 //! strictly feasible point otherwise runs into the iteration limit with growing multipliers.
 
 use super::ocp_qp::{OcpQp, OcpSolution};
-use super::riccati::{Riccati, StageRows};
+use super::riccati::{tr_mul, Riccati, StageRows};
 use nalgebra::{DMatrix, DVector};
 
 /// Iterations without a halving of the best KKT error after which the solve stops.
@@ -196,9 +196,12 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
             let (gtz_u, gtz_x) = g.rows.tr_mul(&z[k], if k < n { st.nu() } else { 0 }, st.nx());
             let mut r_x = &st.q_mat * &x[k] + &st.q_vec + gtz_x;
             if k < n {
-                r_x += st.s_mat.tr_mul(&u[k]) + st.a.tr_mul(&pi[k]);
-                let r_u =
-                    &st.s_mat * &x[k] + &st.r_mat * &u[k] + &st.r_vec + st.b.tr_mul(&pi[k]) + gtz_u;
+                r_x += tr_mul(&st.s_mat, &u[k]) + tr_mul(&st.a, &pi[k]);
+                let r_u = &st.s_mat * &x[k]
+                    + &st.r_mat * &u[k]
+                    + &st.r_vec
+                    + tr_mul(&st.b, &pi[k])
+                    + gtz_u;
                 let r_d = &st.a * &x[k] + &st.b * &u[k] + &st.b_vec - &x[k + 1];
                 if std::env::var("HT_IPM_DEBUG2").is_ok() && r_u.amax() > 1e-7 {
                     eprintln!("   stage {k} u-stat {:.2e} at {}", r_u.amax(), r_u.iamax());
@@ -321,10 +324,10 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
                         g.rows.tr_mul(&dz[k], if k < n { st.nu() } else { 0 }, st.nx());
                     let mut e = &st.q_mat * &dx[k] + dzx + &rx[k];
                     if k < n {
-                        e += st.s_mat.tr_mul(&du[k]) + st.a.tr_mul(&dpi[k]);
+                        e += tr_mul(&st.s_mat, &du[k]) + tr_mul(&st.a, &dpi[k]);
                         let mut r = &st.r_mat * &du[k]
                             + &st.s_mat * &dx[k]
-                            + st.b.tr_mul(&dpi[k])
+                            + tr_mul(&st.b, &dpi[k])
                             + dzu
                             + &ru[k];
                         for i in 0..r.len() {

@@ -13,7 +13,7 @@
 //! is factored in place by Cholesky, `M_k = [[Lr, 0], [Ls, Lv]] [[Lr, 0], [Ls, Lv]]ᵀ`; `Lv` is
 //! the factor `L_k` of the next cost-to-go Hessian, so `V_k` stays positive semidefinite in
 //! floating point and neither `V_k` nor the feedback `K_k = −Lr⁻ᵀ Lsᵀ` is ever formed. Barrier
-//! rows with a single nonzero (box bounds) go onto the diagonal; the other rows enter as one
+//! rows with few nonzeros (box bounds) are added entry by entry; the other rows enter as one
 //! matrix product `WᵀW` with `W = Σ^{1/2} G` (faer's matmul, no allocation per iteration).
 
 use super::ocp_qp::OcpQp;
@@ -23,8 +23,9 @@ use nalgebra::{DMatrix, DVector};
 /// Inequality rows of one stage in the stage variables `ξ = [u; x]`, split by structure.
 #[derive(Clone, Debug)]
 pub(crate) struct StageRows {
-    /// Rows with one nonzero: (row index among the stage's inequalities, column in ξ, value).
-    pub unit: Vec<(usize, usize, f64)>,
+    /// Rows with few nonzeros (box bounds, finite-difference rows): (row index among the stage's
+    /// inequalities, its nonzeros as (column in ξ, value)).
+    pub sparse: Vec<(usize, Vec<(usize, f64)>)>,
     /// Indices of the other rows.
     pub dense: Vec<usize>,
     /// Coefficients of the other rows (`dense.len()` × (nu + nx)).
@@ -34,28 +35,33 @@ pub(crate) struct StageRows {
 }
 
 impl StageRows {
-    /// Splits `g = [Gu Gx]` (rows × (nu + nx)).
+    /// Splits `g = [Gu Gx]` (rows × (nu + nx)): rows with at most `max(2, cols / 8)` nonzeros
+    /// are kept sparse.
     pub fn new(g: &DMatrix<f64>) -> Self {
-        let mut unit = Vec::new();
+        let limit = (g.ncols() / 8).max(2);
+        let mut sparse = Vec::new();
         let mut dense = Vec::new();
         for r in 0..g.nrows() {
-            let nz: Vec<usize> = (0..g.ncols()).filter(|&j| g[(r, j)] != 0.0).collect();
-            match nz.as_slice() {
-                [j] => unit.push((r, *j, g[(r, *j)])),
-                [] => {}
-                _ => dense.push(r),
+            let nz: Vec<(usize, f64)> =
+                (0..g.ncols()).filter(|&j| g[(r, j)] != 0.0).map(|j| (j, g[(r, j)])).collect();
+            if nz.len() <= limit {
+                if !nz.is_empty() {
+                    sparse.push((r, nz));
+                }
+            } else {
+                dense.push(r);
             }
         }
         let g_dense = DMatrix::from_fn(dense.len(), g.ncols(), |i, j| g[(dense[i], j)]);
-        Self { unit, dense, g_dense, rows: g.nrows() }
+        Self { sparse, dense, g_dense, rows: g.nrows() }
     }
 
     /// `G [u; x]` (`u` empty on the last stage).
     pub fn mul(&self, u: &DVector<f64>, x: &DVector<f64>) -> DVector<f64> {
         let mut out = DVector::zeros(self.rows);
         let nu = u.len();
-        for &(r, j, v) in &self.unit {
-            out[r] = v * if j < nu { u[j] } else { x[j - nu] };
+        for (r, row) in &self.sparse {
+            out[*r] = row.iter().map(|&(j, v)| v * if j < nu { u[j] } else { x[j - nu] }).sum();
         }
         if !self.dense.is_empty() {
             let gd = &self.g_dense;
@@ -76,20 +82,27 @@ impl StageRows {
     pub fn tr_mul(&self, z: &DVector<f64>, nu: usize, nx: usize) -> (DVector<f64>, DVector<f64>) {
         let mut ou = DVector::zeros(nu);
         let mut ox = DVector::zeros(nx);
-        for &(r, j, v) in &self.unit {
-            if j < nu {
-                ou[j] += v * z[r];
-            } else {
-                ox[j - nu] += v * z[r];
+        for (r, row) in &self.sparse {
+            let zr = z[*r];
+            for &(j, v) in row {
+                if j < nu {
+                    ou[j] += v * zr;
+                } else {
+                    ox[j - nu] += v * zr;
+                }
             }
         }
         if !self.dense.is_empty() {
             let zd = DVector::from_fn(self.dense.len(), |i, _| z[self.dense[i]]);
             let gd = &self.g_dense;
-            if nu > 0 {
-                ou.gemv_tr(1.0, &gd.columns(0, nu), &zd, 1.0);
+            let r = gd.nrows();
+            let a = gd.as_slice();
+            for j in 0..nu {
+                ou[j] += dot(&a[j * r..(j + 1) * r], zd.as_slice());
             }
-            ox.gemv_tr(1.0, &gd.columns(nu, nx), &zd, 1.0);
+            for j in 0..nx {
+                ox[j] += dot(&a[(nu + j) * r..(nu + j + 1) * r], zd.as_slice());
+            }
         }
         (ou, ox)
     }
@@ -122,6 +135,41 @@ fn view(m: &DMatrix<f64>) -> MatRef<'_, f64> {
 fn view_mut(m: &mut DMatrix<f64>) -> MatMut<'_, f64> {
     let (r, c) = m.shape();
     MatMut::from_column_major_slice_mut(m.as_mut_slice(), r, c)
+}
+
+/// `aᵀ b` with four independent accumulators (vectorizes, unlike a plain `sum`).
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    let mut acc = [0.0f64; 4];
+    for (x, y) in ca.zip(cb) {
+        for i in 0..4 {
+            acc[i] += x[i] * y[i];
+        }
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (x, y) in ra.iter().zip(rb) {
+        s += x * y;
+    }
+    s
+}
+
+/// `out += Mᵀ v` (column dot products).
+pub(crate) fn tr_mul_add(m: &DMatrix<f64>, v: &[f64], out: &mut [f64]) {
+    let r = m.nrows();
+    let a = m.as_slice();
+    for (j, o) in out.iter_mut().enumerate().take(m.ncols()) {
+        *o += dot(&a[j * r..(j + 1) * r], v);
+    }
+}
+
+/// `Mᵀ v`.
+pub(crate) fn tr_mul(m: &DMatrix<f64>, v: &DVector<f64>) -> DVector<f64> {
+    let mut out = DVector::zeros(m.ncols());
+    tr_mul_add(m, v.as_slice(), out.as_mut_slice());
+    out
 }
 
 /// In-place lower Cholesky factor of the column-major n × n matrix `a` (lower triangle read,
@@ -159,7 +207,7 @@ fn lt_mul(a: &[f64], ld: usize, o: usize, x: &[f64], out: &mut [f64]) {
     let n = x.len();
     for j in 0..n {
         let col = &a[(o + j) * ld + o + j..(o + j) * ld + o + n];
-        out[j] = col.iter().zip(&x[j..]).map(|(l, v)| l * v).sum();
+        out[j] = dot(col, &x[j..]);
     }
 }
 
@@ -193,7 +241,7 @@ fn lt_solve(a: &[f64], ld: usize, y: &mut [f64]) {
     let n = y.len();
     for j in (0..n).rev() {
         let col = &a[j * ld + j..j * ld + n];
-        let s: f64 = col[1..].iter().zip(&y[j + 1..]).map(|(l, v)| l * v).sum();
+        let s = dot(&col[1..], &y[j + 1..]);
         y[j] = (y[j] - s) / col[0];
     }
 }
@@ -264,8 +312,13 @@ impl Riccati {
             if let Some(sig) = sigma {
                 let sig = &sig[k];
                 let rk = &rows[k];
-                for &(r, j, v) in &rk.unit {
-                    mk[(j, j)] += sig[r] * v * v;
+                for (r, row) in &rk.sparse {
+                    let sr = sig[*r];
+                    for &(a, va) in row {
+                        for &(b, vb) in row {
+                            mk[(a, b)] += sr * va * vb;
+                        }
+                    }
                 }
                 if !rk.dense.is_empty() {
                     let w = &mut self.w[k];
@@ -361,7 +414,7 @@ impl Riccati {
             let mut rs = DVector::zeros(d);
             rs.rows_mut(0, nu).copy_from(&gu[k]);
             rs.rows_mut(nu, nx).copy_from(&gx[k]);
-            rs.gemv_tr(1.0, &self.ba[k], &w, 1.0);
+            tr_mul_add(&self.ba[k], w.as_slice(), rs.as_mut_slice());
             let mk = self.m[k].as_slice();
             // t = Lr⁻¹ r̂;  v_k = ŝ − Ls t.
             let mut t = rs.rows(0, nu).into_owned();
@@ -389,7 +442,7 @@ impl Riccati {
             let mut u = tt[k].clone();
             for j in 0..nu {
                 let col = &mk[j * d + nu..j * d + d];
-                u[j] += col.iter().zip(x.iter()).map(|(l, v)| l * v).sum::<f64>();
+                u[j] += dot(col, x.as_slice());
             }
             lt_solve(mk, d, u.as_mut_slice());
             u.neg_mut();
