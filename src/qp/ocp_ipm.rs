@@ -4,7 +4,7 @@
 //! (control bounds and general stage rows); each Newton system is an equality-constrained LQ
 //! problem with Hessians `H_k + G_kᵀ Σ_k G_k` (Σ = z/s), solved by a backward Riccati
 //! factorization and a forward pass, so the cost per iteration is O(N (nx³ + nu³)) instead of a
-//! sparse factorization of the whole KKT matrix. The factorization ([`super::riccati`]) is done
+//! sparse factorization of the whole KKT matrix. The factorization (`riccati.rs`, square-root form) is done
 //! once per iteration and shared by the predictor, the corrector and the refinement sweeps. A
 //! stage matrix that is not numerically positive definite is regularized by a diagonal shift
 //! relative to each diagonal entry (reported in [`IpmInfo::regularization`]). A solve whose best
