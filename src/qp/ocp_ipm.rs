@@ -313,6 +313,7 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
             // equations hold by construction): large barrier weights cost the recursion digits.
             let zero_d: Vec<DVector<f64>> = rd.iter().map(|c| DVector::zeros(c.len())).collect();
             let zero_s: Vec<DVector<f64>> = rs.iter().map(|c| DVector::zeros(c.len())).collect();
+            let mut last_worst = f64::INFINITY;
             for _ in 0..4 {
                 let mut ex = Vec::with_capacity(n + 1);
                 let mut eu = Vec::with_capacity(n);
@@ -347,9 +348,11 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
                 if std::env::var("HT_IPM_DEBUG3").is_ok() {
                     eprintln!("      refinement residual {worst:.3e}");
                 }
-                if worst <= 1e-14 * scale_g {
+                // Converged, or stagnating (a further sweep would not gain a digit).
+                if worst <= 1e-14 * scale_g || worst > 0.5 * last_worst {
                     break;
                 }
+                last_worst = worst;
                 let zero_c: Vec<DVector<f64>> =
                     rs.iter().map(|c| DVector::zeros(c.len())).collect();
                 let (cx, cu, cpi, cs, cz) = solve_dir(&ex, &eu, &zero_d, &zero_s, &zero_c);

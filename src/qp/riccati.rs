@@ -19,6 +19,7 @@
 use super::ocp_qp::OcpQp;
 use faer::{Accum, MatMut, MatRef, Par};
 use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
 
 /// Inequality rows of one stage in the stage variables `ξ = [u; x]`, split by structure.
 #[derive(Clone, Debug)]
@@ -301,13 +302,13 @@ impl Riccati {
     ) -> bool {
         let n = self.m.len() - 1;
         self.reg = 0.0;
-        for k in (0..=n).rev() {
-            let (nu, d) = (self.nu[k], self.nu[k] + self.nx[k]);
-            let (head, tail) = self.m.split_at_mut(k + 1);
-            let mk = &mut head[k];
-            mk.copy_from(&self.h[k]);
+        // Stage matrices without the cost-to-go term: independent per stage, built in parallel.
+        let (h, nus) = (&self.h, &self.nu);
+        self.m.par_iter_mut().zip(self.w.par_iter_mut()).enumerate().for_each(|(k, (mk, w))| {
+            let (nu, d) = (nus[k], h[k].nrows());
+            mk.copy_from(&h[k]);
             for i in 0..nu {
-                mk[(i, i)] += r_shift * (1.0 + self.h[k][(i, i)].abs());
+                mk[(i, i)] += r_shift * (1.0 + h[k][(i, i)].abs());
             }
             if let Some(sig) = sigma {
                 let sig = &sig[k];
@@ -321,7 +322,6 @@ impl Riccati {
                     }
                 }
                 if !rk.dense.is_empty() {
-                    let w = &mut self.w[k];
                     for (i, &r) in rk.dense.iter().enumerate() {
                         let sq = sig[r].sqrt();
                         for j in 0..d {
@@ -339,6 +339,11 @@ impl Riccati {
                     );
                 }
             }
+        });
+        for k in (0..=n).rev() {
+            let d = self.nu[k] + self.nx[k];
+            let (head, tail) = self.m.split_at_mut(k + 1);
+            let mk = &mut head[k];
             if k < n {
                 let next = &tail[0];
                 let (nun, nxn) = (self.nu[k + 1], self.nx[k + 1]);
