@@ -317,6 +317,15 @@ impl OcpQpSolver {
     }
 }
 
+/// `diag(d) m` (rows of `m` scaled by `d`).
+fn diag_mul(d: &DVector<f64>, m: &DMatrix<f64>) -> DMatrix<f64> {
+    let mut out = m.clone();
+    for mut c in out.column_iter_mut() {
+        c.component_mul_assign(d);
+    }
+    out
+}
+
 /// An orthonormal basis of the null space of `a` (rows × nv, full row rank) and the least-norm
 /// solution of `a p = b`.
 fn null_space(a: &DMatrix<f64>, b: &DVector<f64>) -> Option<(DMatrix<f64>, DVector<f64>)> {
@@ -372,8 +381,8 @@ impl OcpQpSolver {
             let pm = if k >= 1 { ps[k - 1].clone() } else { DVector::zeros(nv) };
             // δv_k in terms of X_k = (y_k, y_{k−1}).
             let mut gv = DMatrix::zeros(nv, nx);
-            gv.view_mut((0, 0), (nv, nz)).copy_from(&(DMatrix::from_diagonal(&b1) * zk));
-            gv.view_mut((0, nz), (nv, nz)).copy_from(&(DMatrix::from_diagonal(&b0) * zm));
+            gv.view_mut((0, 0), (nv, nz)).copy_from(&(diag_mul(&b1, zk)));
+            gv.view_mut((0, nz), (nv, nz)).copy_from(&(diag_mul(&b0, zm)));
             let gv0 = b1.component_mul(&ps[k]) + b0.component_mul(&pm) + &bc;
             if k == n {
                 // Terminal knot: [δq_N; δv_N] in terms of X_N.
@@ -403,13 +412,13 @@ impl OcpQpSolver {
                 .component_mul(&(a1.component_mul(&ps[k + 1]) + a0.component_mul(&ps[k]) + &ac))
                 + g0.component_mul(&gv0)
                 + &gc;
-            let ay1 = DMatrix::from_diagonal(&ca1) * zp;
-            let ay = DMatrix::from_diagonal(&cy) * zk;
-            let aym = DMatrix::from_diagonal(&cym) * zm;
+            let ay1 = diag_mul(&ca1, zp);
+            let ay = diag_mul(&cy, zk);
+            let aym = diag_mul(&cym, zm);
             // Dynamics rows: E_{y+} y_{k+1} + E_y y_k + E_{y−} y_{k−1} + Du u + Dl λ + e = 0.
             let ey1 = &b.da * &ay1;
-            let ey = &b.dq * zk + &b.dv * DMatrix::from_diagonal(&b1) * zk + &b.da * &ay;
-            let eym = &b.dv * DMatrix::from_diagonal(&b0) * zm + &b.da * &aym;
+            let ey = &b.dq * zk + &b.dv * diag_mul(&b1, zk) + &b.da * &ay;
+            let eym = &b.dv * diag_mul(&b0, zm) + &b.da * &aym;
             let e = &b.dq * &ps[k] + &b.dv * &gv0 + &b.da * &a_const - &b.bd;
             let mut nmat = DMatrix::zeros(nv, nv);
             nmat.view_mut((0, 0), (nv, nz)).copy_from(&ey1);
@@ -467,7 +476,8 @@ impl OcpQpSolver {
             let g = &self.grad[k];
             let (gam, gam0) = (&m.gamma, &m.gamma0);
             let pg = p * gam;
-            let h = gam.tr_mul(&pg);
+            // Γᵀ (P Γ) as a blocked product (nalgebra's `tr_mul` works by dot products).
+            let h = gam.transpose() * &pg;
             let lin = gam.tr_mul(&(p * gam0 + g));
             let nxi = gam.ncols();
             let nuk = nxi - nx;
