@@ -307,14 +307,14 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
             }
             (dx, du, dpi, ds, dz)
         };
-        let direction = |rc: &[DVector<f64>]| {
+        let direction = |rc: &[DVector<f64>], sweeps: usize| {
             let (mut dx, mut du, mut dpi, mut ds, mut dz) = solve_dir(&rx, &ru, &rd, &rs, rc);
             // Iterative refinement on the stationarity of the unreduced Newton system (the other
             // equations hold by construction): large barrier weights cost the recursion digits.
             let zero_d: Vec<DVector<f64>> = rd.iter().map(|c| DVector::zeros(c.len())).collect();
             let zero_s: Vec<DVector<f64>> = rs.iter().map(|c| DVector::zeros(c.len())).collect();
             let mut last_worst = f64::INFINITY;
-            for _ in 0..4 {
+            for _ in 0..sweeps {
                 let mut ex = Vec::with_capacity(n + 1);
                 let mut eu = Vec::with_capacity(n);
                 let mut worst = 0.0f64;
@@ -371,9 +371,11 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
         // Predictor.
         let rc_aff: Vec<DVector<f64>> = s.iter().zip(&z).map(|(a, b)| a.component_mul(b)).collect();
         let (dx, du, dpi, ds, dz) = if mtot == 0 {
-            direction(&rc_aff)
+            direction(&rc_aff, 4)
         } else {
-            let (_, _, _, ds_a, dz_a) = direction(&rc_aff);
+            // The affine direction only sets the centering and the corrector's second-order
+            // term (any value of which gives a valid Newton system): one refinement sweep.
+            let (_, _, _, ds_a, dz_a) = direction(&rc_aff, 1);
             let mut a_aff = 1.0f64;
             for k in 0..=n {
                 a_aff =
@@ -393,7 +395,7 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
                         - DVector::from_element(s[k].len(), sigma * mu)
                 })
                 .collect();
-            direction(&rc)
+            direction(&rc, 4)
         };
         first = false;
         let mut alpha = 1.0f64;
