@@ -27,6 +27,7 @@ use crate::qp::{
     is_finite_bound, QpError, QpInfo, QpSettings, QpSolution, QpSolver, QpStatus, SparseQp,
 };
 use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
 use std::time::Instant;
 
 /// Where a variable lives: (knot group, kind, index).
@@ -316,6 +317,15 @@ impl OcpQpSolver {
     }
 }
 
+/// `diag(d) m` (rows of `m` scaled by `d`).
+fn diag_mul(d: &DVector<f64>, m: &DMatrix<f64>) -> DMatrix<f64> {
+    let mut out = m.clone();
+    for mut c in out.column_iter_mut() {
+        c.component_mul_assign(d);
+    }
+    out
+}
+
 /// An orthonormal basis of the null space of `a` (rows × nv, full row rank) and the least-norm
 /// solution of `a p = b`.
 fn null_space(a: &DMatrix<f64>, b: &DVector<f64>) -> Option<(DMatrix<f64>, DVector<f64>)> {
@@ -345,19 +355,20 @@ impl OcpQpSolver {
             detail: format!("stage {k}: {what}"),
         };
         // Null spaces Z_k and particular solutions p_k for k = 0..N (Z_0 = 0, p_0 = 0).
-        let mut zs = vec![DMatrix::zeros(nv, nz)];
-        let mut ps = vec![DVector::zeros(nv)];
-        for k in 1..=n {
-            let b = &self.blocks[k - 1];
-            let (z, p) =
-                null_space(&b.lq, &b.bl).ok_or_else(|| err(k, "loop Jacobian rank deficient"))?;
-            zs.push(z);
-            ps.push(p);
-        }
+        let spaces: Vec<(DMatrix<f64>, DVector<f64>)> = (0..=n)
+            .into_par_iter()
+            .map(|k| {
+                if k == 0 {
+                    return Ok((DMatrix::zeros(nv, nz), DVector::zeros(nv)));
+                }
+                let b = &self.blocks[k - 1];
+                null_space(&b.lq, &b.bl).ok_or_else(|| err(k, "loop Jacobian rank deficient"))
+            })
+            .collect::<Result<_, QpError>>()?;
+        let (zs, ps): (Vec<DMatrix<f64>>, Vec<DVector<f64>>) = spaces.into_iter().unzip();
         let div = |a: &DVector<f64>, b: &DVector<f64>| a.component_div(b);
-        let mut stages = Vec::with_capacity(n + 1);
-        let mut maps = Vec::with_capacity(n + 1);
-        for k in 0..=n {
+        // Every knot's maps depend on the null spaces only: built in parallel.
+        let knot = |k: usize| -> Result<(OcpStage, KnotMap), QpError> {
             // β: δv_k = β1 δq_k + β0 δq_{k−1} + βc (from Q rows of stage k−1; zero for k = 0).
             let (b1, b0, bc) = if k >= 1 {
                 let bq = &self.blocks[k - 1];
@@ -370,8 +381,8 @@ impl OcpQpSolver {
             let pm = if k >= 1 { ps[k - 1].clone() } else { DVector::zeros(nv) };
             // δv_k in terms of X_k = (y_k, y_{k−1}).
             let mut gv = DMatrix::zeros(nv, nx);
-            gv.view_mut((0, 0), (nv, nz)).copy_from(&(DMatrix::from_diagonal(&b1) * zk));
-            gv.view_mut((0, nz), (nv, nz)).copy_from(&(DMatrix::from_diagonal(&b0) * zm));
+            gv.view_mut((0, 0), (nv, nz)).copy_from(&(diag_mul(&b1, zk)));
+            gv.view_mut((0, nz), (nv, nz)).copy_from(&(diag_mul(&b0, zm)));
             let gv0 = b1.component_mul(&ps[k]) + b0.component_mul(&pm) + &bc;
             if k == n {
                 // Terminal knot: [δq_N; δv_N] in terms of X_N.
@@ -381,9 +392,8 @@ impl OcpQpSolver {
                 let mut gamma0 = DVector::zeros(2 * nv);
                 gamma0.rows_mut(0, nv).copy_from(&ps[k]);
                 gamma0.rows_mut(nv, nv).copy_from(&gv0);
-                maps.push(KnotMap { gamma, gamma0, row_scales: Vec::new(), n_mat: None });
-                stages.push(OcpStage::zeros(nx, 0, 0, 0));
-                continue;
+                let map = KnotMap { gamma, gamma0, row_scales: Vec::new(), n_mat: None };
+                return Ok((OcpStage::zeros(nx, 0, 0, 0), map));
             }
             let b = &self.blocks[k];
             let zp = &zs[k + 1];
@@ -402,13 +412,13 @@ impl OcpQpSolver {
                 .component_mul(&(a1.component_mul(&ps[k + 1]) + a0.component_mul(&ps[k]) + &ac))
                 + g0.component_mul(&gv0)
                 + &gc;
-            let ay1 = DMatrix::from_diagonal(&ca1) * zp;
-            let ay = DMatrix::from_diagonal(&cy) * zk;
-            let aym = DMatrix::from_diagonal(&cym) * zm;
+            let ay1 = diag_mul(&ca1, zp);
+            let ay = diag_mul(&cy, zk);
+            let aym = diag_mul(&cym, zm);
             // Dynamics rows: E_{y+} y_{k+1} + E_y y_k + E_{y−} y_{k−1} + Du u + Dl λ + e = 0.
             let ey1 = &b.da * &ay1;
-            let ey = &b.dq * zk + &b.dv * DMatrix::from_diagonal(&b1) * zk + &b.da * &ay;
-            let eym = &b.dv * DMatrix::from_diagonal(&b0) * zm + &b.da * &aym;
+            let ey = &b.dq * zk + &b.dv * diag_mul(&b1, zk) + &b.da * &ay;
+            let eym = &b.dv * diag_mul(&b0, zm) + &b.da * &aym;
             let e = &b.dq * &ps[k] + &b.dv * &gv0 + &b.da * &a_const - &b.bd;
             let mut nmat = DMatrix::zeros(nv, nv);
             nmat.view_mut((0, 0), (nv, nz)).copy_from(&ey1);
@@ -456,22 +466,21 @@ impl OcpQpSolver {
                 gamma.view_mut((3 * nv + na, nx), (nc, na)).copy_from(&fu.rows(nz, nc));
                 gamma0.rows_mut(3 * nv + na, nc).copy_from(&f0.rows(nz, nc));
             }
-            maps.push(KnotMap { gamma, gamma0, row_scales: Vec::new(), n_mat: Some(nmat_keep) });
-            stages.push(st);
-        }
-        // Costs and bounds through the maps.
-        let mut row_scales: Vec<Vec<f64>> = Vec::with_capacity(n + 1);
-        for k in 0..=n {
-            let m = &maps[k];
+            Ok((st, KnotMap { gamma, gamma0, row_scales: Vec::new(), n_mat: Some(nmat_keep) }))
+        };
+        let (mut stages, mut maps): (Vec<OcpStage>, Vec<KnotMap>) =
+            (0..=n).into_par_iter().map(knot).collect::<Result<Vec<_>, _>>()?.into_iter().unzip();
+        // Costs and bounds through the maps (per knot, in parallel).
+        stages.par_iter_mut().zip(maps.par_iter_mut()).enumerate().for_each(|(k, (st, m))| {
             let p = &self.p_blocks[k];
             let g = &self.grad[k];
             let (gam, gam0) = (&m.gamma, &m.gamma0);
             let pg = p * gam;
-            let h = gam.tr_mul(&pg);
+            // Γᵀ (P Γ) as a blocked product (nalgebra's `tr_mul` works by dot products).
+            let h = gam.transpose() * &pg;
             let lin = gam.tr_mul(&(p * gam0 + g));
             let nxi = gam.ncols();
             let nuk = nxi - nx;
-            let st = &mut stages[k];
             st.q_mat = h.view((0, 0), (nx, nx)).into_owned();
             st.s_mat = h.view((nx, 0), (nuk, nx)).into_owned();
             st.r_mat = h.view((nx, nx), (nuk, nuk)).into_owned();
@@ -517,12 +526,9 @@ impl OcpQpSolver {
                 st.ug[r] = (hi - gam0[local]) / sc;
                 scales.push(sc);
             }
-            row_scales.push(scales);
-        }
+            m.row_scales = scales;
+        });
         let x0 = DVector::zeros(nx);
-        for (m, sc) in maps.iter_mut().zip(row_scales) {
-            m.row_scales = sc;
-        }
         Ok((OcpQp { stages, x0 }, maps))
     }
 
