@@ -1,0 +1,185 @@
+#!/usr/bin/env python3
+"""Solve a lift-OCP problem file with IPOPT (CasADi): the reference for `sqp-solve solve`.
+
+The entry point here is `main`. It reads the same TOML problem file as `sqp-solve`
+(notes/ocp_spec.md), builds the same transcription (python_ref/ocp/: variables
+[a_k, u_k, lambda_k, q_{k+1}, v_{k+1}] stage-wise, semi-implicit Euler, inverse-dynamics form with
+our CasADi RNEA, loop closure at knots 1..N, the bounds and costs of section 3, the same initial
+guess), solves it with IPOPT (exact Hessian by default, from per-stage SX derivatives; MUMPS) and
+writes DIR/trajectory.json and DIR/summary.json in the format of section 4.
+
+Usage (from the repository root, so that ${RH5V2_DIR} defaults to ../shared/models/rh5v2):
+  python python_ref/solve_ipopt.py problems/hybrid_arm_lift.toml --out out/ipopt_arm
+  python python_ref/solve_ipopt.py problems/rh5_lift_15kg.toml --variant tree --tree-limits lower --out out/t
+Options: --hessian exact|limited-memory, --max-iter, --tol, --warm-start trajectory.json,
+--model-dir DIR, --derivatives structured|casadi, --jit, --fatrop (FATROP instead of IPOPT),
+--ipopt KEY=VALUE (any IPOPT option). Exit status 0 if solved (or acceptable), 1 otherwise, 2 on
+bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from ocp.derivatives import structured_derivatives  # noqa: E402
+from ocp.evaluate import TrajectoryError, evaluate, load_trajectory  # noqa: E402
+from ocp.output import write_outputs  # noqa: E402
+from ocp.problem import ProblemError, read_problem  # noqa: E402
+from ocp.setup import build_ocp  # noqa: E402
+from ocp.transcription import Transcription  # noqa: E402
+from ocp.warmstart import warm_start  # noqa: E402
+
+IPOPT_STATUS = {
+    "Solve_Succeeded": "solved", "Solved_To_Acceptable_Level": "acceptable",
+    "Maximum_Iterations_Exceeded": "max_iterations", "Infeasible_Problem_Detected": "infeasible",
+    "Maximum_CpuTime_Exceeded": "max_time", "Maximum_WallTime_Exceeded": "max_time",
+    "Restoration_Failed": "restoration_failed", "Search_Direction_Becomes_Too_Small": "small_step",
+    "Diverging_Iterates": "diverging", "Invalid_Number_Detected": "nan_detected",
+    "Error_In_Step_Computation": "step_failed", "User_Requested_Stop": "stopped",
+    "Not_Enough_Degrees_Of_Freedom": "too_few_degrees_of_freedom",
+}
+
+
+def _ipopt_value(text: str):
+    for cast in (int, float):
+        try:
+            return cast(text)
+        except ValueError:
+            pass
+    return text
+
+
+def solve_nlp(tr: Transcription, guess: dict, hessian: str = "exact", max_iter: int = 3000, tol: float = 1e-8,
+              derivatives: str = "structured", jit: bool = False, extra: dict | None = None,
+              print_level: int = 5, fatrop: bool = False) -> dict:
+    """Solve the NLP of `tr` from `guess`; returns w, status, raw status, iterations, times, stats."""
+    t0 = time.perf_counter()
+    lbx, ubx, lbg, ubg = tr.bounds()
+    x0 = tr.pack(guess)
+    if fatrop:
+        from ocp.fatrop import solve_fatrop  # only imported on request
+
+        return solve_fatrop(tr, x0, max_iter=max_iter, tol=tol, extra=extra, print_level=print_level)
+    nlp = tr.nlp()
+    opts = {"ipopt.linear_solver": "mumps", "ipopt.max_iter": max_iter, "ipopt.tol": tol,
+            "ipopt.constr_viol_tol": 1e-10, "ipopt.print_level": print_level, "print_time": False,
+            "ipopt.hessian_approximation": hessian, "ipopt.sb": "yes"}
+    if derivatives == "structured":
+        der = structured_derivatives(tr, jit=jit)
+        opts["grad_f"], opts["jac_g"] = der["grad_f"], der["jac_g"]
+        if hessian == "exact":
+            opts["hess_lag"] = der["hess_lag"]
+    else:
+        opts["expand"] = True
+    for k, v in (extra or {}).items():
+        opts[f"ipopt.{k}"] = v
+    solver = ca.nlpsol("ipopt_ocp", "ipopt", nlp, opts)
+    build = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    res = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    wall = time.perf_counter() - t1
+    st = solver.stats()
+    raw = str(st.get("return_status"))
+    timing = {k: float(v) for k, v in st.items() if k.startswith("t_wall_") or k.startswith("t_proc_")}
+    counts = {k: int(v) for k, v in st.items() if k.startswith("n_call_")}
+    return {"w": np.array(res["x"]).ravel(), "status": IPOPT_STATUS.get(raw, raw.lower()), "solver_status": raw,
+            "iterations": int(st.get("iter_count", -1)), "wall_time_s": wall, "build_time_s": build,
+            "objective_ipopt": float(res["f"]), "timing": timing, "counts": counts, "hessian": hessian,
+            "solver": "ipopt", "options": {k: (v if isinstance(v, (int, float, str)) else str(type(v).__name__))
+                                           for k, v in opts.items()}}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("problem")
+    ap.add_argument("--out", required=True, help="output directory (trajectory.json, summary.json)")
+    ap.add_argument("--variant", choices=["full", "tree"])
+    ap.add_argument("--tree-limits", choices=["lower", "middle", "upper"])
+    ap.add_argument("--model-dir", help="value of ${RH5V2_DIR} (default: $RH5V2_DIR, else ../shared/models/rh5v2)")
+    ap.add_argument("--hessian", choices=["exact", "limited-memory"], default="exact")
+    ap.add_argument("--no-fallback", action="store_true",
+                    help="do not retry with a limited-memory Hessian when the exact-Hessian solve fails")
+    ap.add_argument("--max-iter", type=int, default=3000)
+    ap.add_argument("--tol", type=float, default=1e-8)
+    ap.add_argument("--warm-start", metavar="TRAJECTORY_JSON")
+    ap.add_argument("--derivatives", choices=["structured", "casadi"], default="structured",
+                    help="per-stage SX derivatives scattered into the NLP (fast build) or CasADi's own on the "
+                         "SX-expanded NLP (minutes to build for RH5v2)")
+    ap.add_argument("--jit", action="store_true", help="compile the stage derivative functions with gcc (slow build)")
+    ap.add_argument("--fatrop", action="store_true", help="solve with FATROP instead of IPOPT")
+    ap.add_argument("--ipopt", action="append", default=[], metavar="KEY=VALUE", help="extra IPOPT option")
+    ap.add_argument("--print-level", type=int, default=5)
+    args = ap.parse_args(argv)
+    extra = {}
+    for item in args.ipopt:
+        k, sep, v = item.partition("=")
+        if not sep:
+            print(f"error: --ipopt expects KEY=VALUE, found '{item}'", file=sys.stderr)
+            return 2
+        extra[k] = _ipopt_value(v)
+    t0 = time.perf_counter()
+    try:
+        problem = read_problem(args.problem, args.model_dir, args.variant, args.tree_limits)
+        ocp = build_ocp(problem)
+        tr = Transcription(ocp)
+        if args.warm_start:
+            guess, matched = warm_start(tr, load_trajectory(args.warm_start))
+            print(f"warm start from {args.warm_start}: matched {matched}")
+        else:
+            guess = tr.initial_guess()
+    except (ProblemError, TrajectoryError, ValueError, RuntimeError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    setup_time = time.perf_counter() - t0
+    print(f"{problem.name} [{ocp.variant}{' ' + problem.tree_limits if ocp.variant == 'tree' else ''}]: "
+          f"nv = {ocp.nv}, n_A = {ocp.na}, n_c = {ocp.nc}, N = {tr.N}, {tr.nw * tr.N} variables, "
+          f"{tr.ng * tr.N} constraints; start assembled to {ocp.assembly_residual:.1e} m; setup {setup_time:.2f} s")
+    attempts = []
+    res = solve_nlp(tr, guess, args.hessian, args.max_iter, args.tol, args.derivatives, args.jit, extra,
+                    args.print_level, args.fatrop)
+    attempts.append({k: res[k] for k in ("solver", "hessian", "status", "solver_status", "iterations", "wall_time_s")})
+    if res["status"] not in ("solved", "acceptable") and args.hessian == "exact" and not args.no_fallback \
+            and not args.fatrop:
+        print(f"exact-Hessian solve ended with '{res['status']}': retrying with a limited-memory Hessian "
+              f"from its last iterate")
+        res2 = solve_nlp(tr, tr.unpack(res["w"]), "limited-memory", args.max_iter, args.tol, args.derivatives,
+                         args.jit, extra, args.print_level)
+        attempts.append({k: res2[k] for k in ("solver", "hessian", "status", "solver_status", "iterations",
+                                                "wall_time_s")})
+        res2["wall_time_s"] += res["wall_time_s"]
+        res2["iterations"] += res["iterations"]
+        res = res2
+    traj = tr.unpack(res["w"])
+    report = evaluate(tr, traj)
+    summary = {"problem": problem.name, "problem_file": problem.path, "variant": ocp.variant,
+               "tree_limits": problem.tree_limits if ocp.variant == "tree" else None,
+               "solver": res["solver"], "status": res["status"], "iterations": res["iterations"],
+               "wall_time_s": res["wall_time_s"], "build_time_s": res["build_time_s"] + setup_time,
+               "initial_guess": args.warm_start or "default",
+               "solver_statistics": {"solver_status": res["solver_status"], "hessian": res["hessian"],
+                                     "derivatives": args.derivatives, "objective_solver": res["objective_ipopt"],
+                                     "attempts": attempts, "n_variables": tr.nw * tr.N,
+                                     "n_constraints": tr.ng * tr.N, "timing": res["timing"],
+                                     "counts": res["counts"], "options": res["options"],
+                                     "casadi": ca.__version__}}
+    tp, sp = write_outputs(args.out, tr, traj, report, summary)
+    cv = report["constraint_violation"]
+    print(f"status {res['status']} ({res['solver_status']}), {res['iterations']} iterations, "
+          f"{res['wall_time_s']:.2f} s solve, objective {report['objective']:.10g}")
+    print(f"violations: dynamics {cv['dynamics']:.2e} ({cv['dynamics_relative']:.1e} rel), integration "
+          f"{cv['integration']:.2e}, loop {cv['loop']:.2e} m, bounds {cv['bounds_relative']:.1e} rel")
+    print("tracking error: " + ", ".join(f"{k} {1e3 * v:.3f} mm" for k, v in report["tracking_error"].items()))
+    print(f"wrote {tp} and {sp}")
+    return 0 if res["status"] in ("solved", "acceptable") else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
