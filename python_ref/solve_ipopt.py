@@ -57,9 +57,47 @@ def _ipopt_value(text: str):
     return text
 
 
+def variable_scale(tr: Transcription, scale_u: float = 1.0, scale_lambda: float = 1.0, scale_a: float = 1.0) -> np.ndarray:
+    """Diagonal D of the change of variables w = D w_s that IPOPT works on (the same NLP; only
+    IPOPT's regularization and scaling see the difference): u by `scale_u`, lambda by
+    `scale_lambda`, a by `scale_a`; q and v unscaled."""
+    d = np.ones((tr.N, tr.nw))
+    for key, val in (("u", scale_u), ("lam", scale_lambda), ("a", scale_a)):
+        if not (np.isfinite(val) and val > 0):
+            raise ValueError(f"scale of {key} must be positive, found {val}")
+        o0, o1 = tr.off[key]
+        d[:, o0:o1] = val
+    return d.ravel()
+
+
+def _scaled(fns: dict, nlp: dict, D: np.ndarray) -> tuple[dict, dict]:
+    """NLP and derivative functions in the scaled variables w_s (w = D w_s)."""
+    ws = ca.MX.sym("w_s", D.size)
+    Dm = ca.DM(D)
+    w = Dm * ws
+    f = ca.Function("f", [nlp["x"]], [nlp["f"]])
+    g = ca.Function("g", [nlp["x"]], [nlp["g"]])
+    out = {"x": ws, "f": f(w), "g": g(w)}
+    p = ca.MX.sym("p", 0, 1)
+    scaled = {}
+    if "grad_f" in fns:
+        fv, gr = fns["grad_f"](w, p)
+        scaled["grad_f"] = ca.Function("nlp_grad_f", [ws, p], [fv, Dm * gr], ["x", "p"], ["f", "grad_f_x"])
+    if "jac_g" in fns:
+        gv, jg = fns["jac_g"](w, p)
+        scaled["jac_g"] = ca.Function("nlp_jac_g", [ws, p], [gv, ca.mtimes(jg, ca.diag(Dm))], ["x", "p"],
+                                      ["g", "jac_g_x"])
+    if "hess_lag" in fns:
+        lf, lg = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nlp["g"].numel())
+        h = fns["hess_lag"](w, p, lf, lg)
+        scaled["hess_lag"] = ca.Function("nlp_hess_l", [ws, p, lf, lg], [ca.mtimes(ca.diag(Dm), ca.mtimes(h, ca.diag(Dm)))],
+                                         ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
+    return out, scaled
+
+
 def solve_nlp(tr: Transcription, guess: dict, hessian: str = "exact", max_iter: int = 3000, tol: float = 1e-8,
               derivatives: str = "structured", jit: bool = False, extra: dict | None = None,
-              print_level: int = 5, fatrop: bool = False) -> dict:
+              print_level: int = 5, fatrop: bool = False, scaling: tuple = (1.0, 1.0, 1.0)) -> dict:
     """Solve the NLP of `tr` from `guess`; returns w, status, raw status, iterations, times, stats."""
     t0 = time.perf_counter()
     lbx, ubx, lbg, ubg = tr.bounds()
@@ -69,28 +107,34 @@ def solve_nlp(tr: Transcription, guess: dict, hessian: str = "exact", max_iter: 
 
         return solve_fatrop(tr, x0, max_iter=max_iter, tol=tol, extra=extra, print_level=print_level)
     nlp = tr.nlp()
+    D = variable_scale(tr, *scaling)
+    scaled = bool(np.any(D != 1.0))
     opts = {"ipopt.linear_solver": "mumps", "ipopt.max_iter": max_iter, "ipopt.tol": tol,
             "ipopt.constr_viol_tol": 1e-10, "ipopt.print_level": print_level, "print_time": False,
             "ipopt.hessian_approximation": hessian, "ipopt.sb": "yes"}
     if derivatives == "structured":
         der = structured_derivatives(tr, jit=jit)
-        opts["grad_f"], opts["jac_g"] = der["grad_f"], der["jac_g"]
-        if hessian == "exact":
-            opts["hess_lag"] = der["hess_lag"]
+        if hessian != "exact":
+            der.pop("hess_lag")
+        if scaled:
+            nlp, der = _scaled(der, nlp, D)
+        opts.update(der)
     else:
+        if scaled:
+            raise ValueError("--scale-* needs --derivatives structured")
         opts["expand"] = True
     for k, v in (extra or {}).items():
         opts[f"ipopt.{k}"] = v
     solver = ca.nlpsol("ipopt_ocp", "ipopt", nlp, opts)
     build = time.perf_counter() - t0
     t1 = time.perf_counter()
-    res = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    res = solver(x0=x0 / D, lbx=lbx / D, ubx=ubx / D, lbg=lbg, ubg=ubg)
     wall = time.perf_counter() - t1
     st = solver.stats()
     raw = str(st.get("return_status"))
     timing = {k: float(v) for k, v in st.items() if k.startswith("t_wall_") or k.startswith("t_proc_")}
     counts = {k: int(v) for k, v in st.items() if k.startswith("n_call_")}
-    return {"w": np.array(res["x"]).ravel(), "status": IPOPT_STATUS.get(raw, raw.lower()), "solver_status": raw,
+    return {"w": D * np.array(res["x"]).ravel(), "scaling": list(scaling), "status": IPOPT_STATUS.get(raw, raw.lower()), "solver_status": raw,
             "iterations": int(st.get("iter_count", -1)), "wall_time_s": wall, "build_time_s": build,
             "objective_ipopt": float(res["f"]), "timing": timing, "counts": counts, "hessian": hessian,
             "solver": "ipopt", "options": {k: (v if isinstance(v, (int, float, str)) else str(type(v).__name__))
@@ -117,6 +161,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--fatrop", action="store_true", help="solve with FATROP instead of IPOPT")
     ap.add_argument("--ipopt", action="append", default=[], metavar="KEY=VALUE", help="extra IPOPT option")
     ap.add_argument("--print-level", type=int, default=5)
+    ap.add_argument("--scale-u", type=float, default=1.0, help="IPOPT works on u / SCALE_U (default 1)")
+    ap.add_argument("--scale-lambda", type=float, default=1.0, help="IPOPT works on lambda / SCALE_LAMBDA")
+    ap.add_argument("--scale-a", type=float, default=1.0, help="IPOPT works on a / SCALE_A")
     args = ap.parse_args(argv)
     extra = {}
     for item in args.ipopt:
@@ -143,15 +190,16 @@ def main(argv: list[str] | None = None) -> int:
           f"nv = {ocp.nv}, n_A = {ocp.na}, n_c = {ocp.nc}, N = {tr.N}, {tr.nw * tr.N} variables, "
           f"{tr.ng * tr.N} constraints; start assembled to {ocp.assembly_residual:.1e} m; setup {setup_time:.2f} s")
     attempts = []
+    scaling = (args.scale_u, args.scale_lambda, args.scale_a)
     res = solve_nlp(tr, guess, args.hessian, args.max_iter, args.tol, args.derivatives, args.jit, extra,
-                    args.print_level, args.fatrop)
+                    args.print_level, args.fatrop, scaling)
     attempts.append({k: res[k] for k in ("solver", "hessian", "status", "solver_status", "iterations", "wall_time_s")})
     if res["status"] not in ("solved", "acceptable") and args.hessian == "exact" and not args.no_fallback \
             and not args.fatrop:
         print(f"exact-Hessian solve ended with '{res['status']}': retrying with a limited-memory Hessian "
               f"from its last iterate")
         res2 = solve_nlp(tr, tr.unpack(res["w"]), "limited-memory", args.max_iter, args.tol, args.derivatives,
-                         args.jit, extra, args.print_level)
+                         args.jit, extra, args.print_level, scaling=scaling)
         attempts.append({k: res2[k] for k in ("solver", "hessian", "status", "solver_status", "iterations",
                                                 "wall_time_s")})
         res2["wall_time_s"] += res["wall_time_s"]
@@ -165,7 +213,7 @@ def main(argv: list[str] | None = None) -> int:
                "wall_time_s": res["wall_time_s"], "build_time_s": res["build_time_s"] + setup_time,
                "initial_guess": args.warm_start or "default",
                "solver_statistics": {"solver_status": res["solver_status"], "hessian": res["hessian"],
-                                     "derivatives": args.derivatives, "objective_solver": res["objective_ipopt"],
+                                     "derivatives": args.derivatives, "scaling": {"u": scaling[0], "lambda": scaling[1], "a": scaling[2]}, "objective_solver": res["objective_ipopt"],
                                      "attempts": attempts, "n_variables": tr.nw * tr.N,
                                      "n_constraints": tr.ng * tr.N, "timing": res["timing"],
                                      "counts": res["counts"], "options": res["options"],

@@ -1,0 +1,118 @@
+#!/usr/bin/env python3
+"""Compare two lift-OCP results (trajectory.json + summary.json of notes/ocp_spec.md section 4).
+
+The entry point here is `compare` (CLI: `main`). Prints each result's status, iterations, wall
+time and objective, the objective difference (absolute and relative), and the largest differences
+max |dq|, |dv| (knots), |da|, |du|, |dlambda| (intervals), with the joint/actuator/row and knot,
+all matched by name. With --problem it also evaluates both trajectories under the problem file
+(python_ref/ocp_eval.py) and prints each solution's cost as its solver reported it and as
+recomputed here, so a difference in objective can be told apart from a difference in evaluation.
+
+Usage: python python_ref/compare.py DIR_A DIR_B [--problem PROBLEM.toml] [--rtol 1e-4] [--model-dir DIR]
+Exit status: 0 if both statuses are solved/acceptable and the objectives agree within --rtol,
+1 otherwise, 2 on bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+OK_STATUS = ("solved", "acceptable")
+
+
+def _load(d: str) -> tuple[dict, dict, str]:
+    p = Path(d)
+    traj = p / "trajectory.json" if p.is_dir() else p
+    with open(traj, encoding="utf-8") as fh:
+        doc = json.load(fh)
+    summ = traj.parent / "summary.json"
+    sdoc = {}
+    if summ.exists():
+        with open(summ, encoding="utf-8") as fh:
+            sdoc = json.load(fh)
+    return doc, sdoc, str(traj)
+
+
+def _max_diff(a: dict, b: dict, key: str, names_key: str, knots: bool) -> tuple[float, str]:
+    na, nb = a.get(names_key) or [], b.get(names_key) or []
+    common = [n for n in na if n in set(nb)]
+    if not common:
+        return 0.0, "no common names" if (na or nb) else "-"
+    xa = np.asarray(a[key], dtype=float).reshape(-1, len(na))[:, [na.index(n) for n in common]]
+    xb = np.asarray(b[key], dtype=float).reshape(-1, len(nb))[:, [nb.index(n) for n in common]]
+    if xa.shape != xb.shape:
+        raise ValueError(f"{key}: {xa.shape[0]} vs {xb.shape[0]} {'knots' if knots else 'intervals'}")
+    d = np.abs(xa - xb)
+    k, j = np.unravel_index(int(np.argmax(d)), d.shape)
+    extra = f", {len(set(na) ^ set(nb))} names not in both" if set(na) != set(nb) else ""
+    return float(d[k, j]), f"{common[j]} at {'knot' if knots else 'interval'} {k}{extra}"
+
+
+def compare(dir_a: str, dir_b: str) -> dict:
+    """Differences between results A and B (see the module doc)."""
+    a, sa, pa = _load(dir_a)
+    b, sb, pb = _load(dir_b)
+    oa, ob = float(a["objective"]), float(b["objective"])
+    out = {"a": {"path": pa, "status": sa.get("status"), "iterations": sa.get("iterations"),
+                 "wall_time_s": sa.get("wall_time_s"), "objective": oa, "solver": sa.get("solver")},
+           "b": {"path": pb, "status": sb.get("status"), "iterations": sb.get("iterations"),
+                 "wall_time_s": sb.get("wall_time_s"), "objective": ob, "solver": sb.get("solver")},
+           "objective_abs": abs(oa - ob), "objective_rel": abs(oa - ob) / max(abs(oa), abs(ob), 1e-300)}
+    for key, names, knots in (("q", "joint_names", True), ("v", "joint_names", True), ("a", "joint_names", False),
+                              ("u", "actuator_names", False), ("lambda", "constraint_names", False)):
+        out[f"max_d{key}"] = _max_diff(a, b, key, names, knots)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("dir_a")
+    ap.add_argument("dir_b")
+    ap.add_argument("--problem", help="also evaluate both trajectories under this problem file")
+    ap.add_argument("--model-dir")
+    ap.add_argument("--rtol", type=float, default=1e-4)
+    ap.add_argument("--json")
+    args = ap.parse_args(argv)
+    try:
+        res = compare(args.dir_a, args.dir_b)
+    except (OSError, ValueError, KeyError, json.JSONDecodeError) as exc:
+        print(f"compare: {exc}", file=sys.stderr)
+        return 2
+    for tag in ("a", "b"):
+        r = res[tag]
+        wt = f"{r['wall_time_s']:.2f} s" if isinstance(r["wall_time_s"], (int, float)) else "?"
+        print(f"{tag.upper()}: {r['path']}\n   solver {r['solver']}, status {r['status']}, {r['iterations']} iterations, "
+              f"{wt}, objective {r['objective']:.10g}")
+    print(f"objective difference: {res['objective_abs']:.3e} absolute, {res['objective_rel']:.3e} relative")
+    for key in ("q", "v", "a", "u", "lambda"):
+        val, where = res[f"max_d{key}"]
+        print(f"max |d{key}| = {val:.3e}  ({where})")
+    if args.problem:
+        from ocp_eval import evaluate_files
+
+        reps = evaluate_files(args.problem, [res["a"]["path"], res["b"]["path"]], model_dir=args.model_dir)
+        res["evaluation"] = [{"path": r["path"], "reported": r["reported_objective"], "recomputed": r["objective"],
+                              "constraint_violation": r["constraint_violation"]} for r in reps]
+        print(f"costs under {args.problem} (ocp_eval.py) vs as reported by each solver:")
+        for tag, r in zip("AB", reps):
+            cv = r["constraint_violation"]
+            print(f"   {tag}: reported {r['reported_objective']:.10g}, recomputed {r['objective']:.10g}; "
+                  f"dynamics {cv['dynamics_relative']:.1e} rel, integration {cv['integration']:.1e}, "
+                  f"loop {cv['loop']:.1e} m, bounds {cv['bounds_relative']:.1e} rel")
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as fh:
+            json.dump(res, fh, indent=2)
+    ok = all(res[t]["status"] in OK_STATUS for t in "ab") and res["objective_rel"] <= args.rtol
+    print(f"verdict: {'AGREE' if ok else 'DIFFER'} (rtol {args.rtol:g})")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
