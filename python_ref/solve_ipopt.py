@@ -97,8 +97,11 @@ def _scaled(fns: dict, nlp: dict, D: np.ndarray) -> tuple[dict, dict]:
 
 def solve_nlp(tr: Transcription, guess: dict, hessian: str = "exact", max_iter: int = 3000, tol: float = 1e-8,
               derivatives: str = "structured", jit: bool = False, extra: dict | None = None,
-              print_level: int = 5, fatrop: bool = False, scaling: tuple = (1.0, 1.0, 1.0)) -> dict:
-    """Solve the NLP of `tr` from `guess`; returns w, status, raw status, iterations, times, stats."""
+              print_level: int = 5, fatrop: bool = False, scaling: tuple = (1.0, 1.0, 1.0),
+              multipliers: dict | None = None) -> dict:
+    """Solve the NLP of `tr` from `guess` (and, if given, `multipliers` lam_g, lam_x: IPOPT warm
+    start). `hessian`: exact | limited-memory | gauss-newton. Returns w, lam_g, lam_x, status, raw
+    status, iterations, times, statistics."""
     t0 = time.perf_counter()
     lbx, ubx, lbg, ubg = tr.bounds()
     x0 = tr.pack(guess)
@@ -111,30 +114,40 @@ def solve_nlp(tr: Transcription, guess: dict, hessian: str = "exact", max_iter: 
     scaled = bool(np.any(D != 1.0))
     opts = {"ipopt.linear_solver": "mumps", "ipopt.max_iter": max_iter, "ipopt.tol": tol,
             "ipopt.constr_viol_tol": 1e-10, "ipopt.print_level": print_level, "print_time": False,
-            "ipopt.hessian_approximation": hessian, "ipopt.sb": "yes"}
+            "ipopt.hessian_approximation": "limited-memory" if hessian == "limited-memory" else "exact",
+            "ipopt.sb": "yes"}
     if derivatives == "structured":
-        der = structured_derivatives(tr, jit=jit)
-        if hessian != "exact":
+        der = structured_derivatives(tr, jit=jit, hessian="gauss-newton" if hessian == "gauss-newton" else "exact")
+        if hessian == "limited-memory":
             der.pop("hess_lag")
         if scaled:
             nlp, der = _scaled(der, nlp, D)
         opts.update(der)
     else:
-        if scaled:
-            raise ValueError("--scale-* needs --derivatives structured")
+        if scaled or hessian == "gauss-newton":
+            raise ValueError("--scale-* and the Gauss-Newton Hessian need --derivatives structured")
         opts["expand"] = True
+    args = {"x0": x0 / D, "lbx": lbx / D, "ubx": ubx / D, "lbg": lbg, "ubg": ubg}
+    if multipliers is not None:
+        opts.update({"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-8,
+                     "ipopt.warm_start_bound_push": 1e-9, "ipopt.warm_start_mult_bound_push": 1e-9,
+                     "ipopt.warm_start_slack_bound_push": 1e-9})
+        args["lam_g0"] = multipliers["lam_g"]
+        args["lam_x0"] = multipliers["lam_x"] * D
     for k, v in (extra or {}).items():
         opts[f"ipopt.{k}"] = v
     solver = ca.nlpsol("ipopt_ocp", "ipopt", nlp, opts)
     build = time.perf_counter() - t0
     t1 = time.perf_counter()
-    res = solver(x0=x0 / D, lbx=lbx / D, ubx=ubx / D, lbg=lbg, ubg=ubg)
+    res = solver(**args)
     wall = time.perf_counter() - t1
     st = solver.stats()
     raw = str(st.get("return_status"))
     timing = {k: float(v) for k, v in st.items() if k.startswith("t_wall_") or k.startswith("t_proc_")}
     counts = {k: int(v) for k, v in st.items() if k.startswith("n_call_")}
-    return {"w": D * np.array(res["x"]).ravel(), "scaling": list(scaling), "status": IPOPT_STATUS.get(raw, raw.lower()), "solver_status": raw,
+    return {"w": D * np.array(res["x"]).ravel(), "lam_g": np.array(res["lam_g"]).ravel(),
+            "lam_x": np.array(res["lam_x"]).ravel() / D, "scaling": list(scaling),
+            "status": IPOPT_STATUS.get(raw, raw.lower()), "solver_status": raw,
             "iterations": int(st.get("iter_count", -1)), "wall_time_s": wall, "build_time_s": build,
             "objective_ipopt": float(res["f"]), "timing": timing, "counts": counts, "hessian": hessian,
             "solver": "ipopt", "options": {k: (v if isinstance(v, (int, float, str)) else str(type(v).__name__))
@@ -148,7 +161,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--variant", choices=["full", "tree"])
     ap.add_argument("--tree-limits", choices=["lower", "middle", "upper"])
     ap.add_argument("--model-dir", help="value of ${RH5V2_DIR} (default: $RH5V2_DIR, else ../shared/models/rh5v2)")
-    ap.add_argument("--hessian", choices=["exact", "limited-memory"], default="exact")
+    ap.add_argument("--hessian", choices=["exact", "limited-memory", "gauss-newton", "gn-exact"], default="exact",
+                    help="exact; limited-memory (IPOPT's L-BFGS); gauss-newton (cost residuals only); gn-exact: "
+                         "a Gauss-Newton phase (--gn-tol, --gn-max-iter) then exact Newton warm-started with its "
+                         "primal and dual solution")
+    ap.add_argument("--gn-tol", type=float, default=1e-6)
+    ap.add_argument("--gn-max-iter", type=int, default=500)
     ap.add_argument("--no-fallback", action="store_true",
                     help="do not retry with a limited-memory Hessian when the exact-Hessian solve fails")
     ap.add_argument("--max-iter", type=int, default=3000)
@@ -191,20 +209,28 @@ def main(argv: list[str] | None = None) -> int:
           f"{tr.ng * tr.N} constraints; start assembled to {ocp.assembly_residual:.1e} m; setup {setup_time:.2f} s")
     attempts = []
     scaling = (args.scale_u, args.scale_lambda, args.scale_a)
-    res = solve_nlp(tr, guess, args.hessian, args.max_iter, args.tol, args.derivatives, args.jit, extra,
-                    args.print_level, args.fatrop, scaling)
-    attempts.append({k: res[k] for k in ("solver", "hessian", "status", "solver_status", "iterations", "wall_time_s")})
-    if res["status"] not in ("solved", "acceptable") and args.hessian == "exact" and not args.no_fallback \
-            and not args.fatrop:
+    keys = ("solver", "hessian", "status", "solver_status", "iterations", "wall_time_s", "objective_ipopt")
+
+    def phase(hessian, start, multipliers=None, max_iter=args.max_iter, tol=args.tol):
+        r = solve_nlp(tr, start, hessian, max_iter, tol, args.derivatives, args.jit, extra, args.print_level,
+                      args.fatrop, scaling, multipliers)
+        attempts.append({k: r[k] for k in keys})
+        return r
+
+    if args.hessian == "gn-exact":
+        res = phase("gauss-newton", guess, max_iter=args.gn_max_iter, tol=args.gn_tol)
+        print(f"Gauss-Newton phase: {res['status']} after {res['iterations']} iterations, objective "
+              f"{res['objective_ipopt']:.10g}; exact-Hessian phase from there")
+        res = phase("exact", tr.unpack(res["w"]), {"lam_g": res["lam_g"], "lam_x": res["lam_x"]})
+    else:
+        res = phase(args.hessian, guess)
+    if res["status"] not in ("solved", "acceptable") and args.hessian in ("exact", "gn-exact") \
+            and not args.no_fallback and not args.fatrop:
         print(f"exact-Hessian solve ended with '{res['status']}': retrying with a limited-memory Hessian "
               f"from its last iterate")
-        res2 = solve_nlp(tr, tr.unpack(res["w"]), "limited-memory", args.max_iter, args.tol, args.derivatives,
-                         args.jit, extra, args.print_level, scaling=scaling)
-        attempts.append({k: res2[k] for k in ("solver", "hessian", "status", "solver_status", "iterations",
-                                                "wall_time_s")})
-        res2["wall_time_s"] += res["wall_time_s"]
-        res2["iterations"] += res["iterations"]
-        res = res2
+        res = phase("limited-memory", tr.unpack(res["w"]))
+    res["iterations"] = sum(a["iterations"] for a in attempts)
+    res["wall_time_s"] = sum(a["wall_time_s"] for a in attempts)
     traj = tr.unpack(res["w"])
     report = evaluate(tr, traj)
     summary = {"problem": problem.name, "problem_file": problem.path, "variant": ocp.variant,
@@ -212,7 +238,7 @@ def main(argv: list[str] | None = None) -> int:
                "solver": res["solver"], "status": res["status"], "iterations": res["iterations"],
                "wall_time_s": res["wall_time_s"], "build_time_s": res["build_time_s"] + setup_time,
                "initial_guess": args.warm_start or "default",
-               "solver_statistics": {"solver_status": res["solver_status"], "hessian": res["hessian"],
+               "solver_statistics": {"solver_status": res["solver_status"], "hessian": args.hessian,
                                      "derivatives": args.derivatives, "scaling": {"u": scaling[0], "lambda": scaling[1], "a": scaling[2]}, "objective_solver": res["objective_ipopt"],
                                      "attempts": attempts, "n_variables": tr.nw * tr.N,
                                      "n_constraints": tr.ng * tr.N, "timing": res["timing"],

@@ -33,9 +33,14 @@ def _nz_positions(sp: ca.Sparsity) -> dict:
     return {(r, c): k for k, (r, c) in enumerate(zip(rows, cols))}
 
 
-def structured_derivatives(tr: Transcription, parallel: str = "serial", jit: bool = False) -> dict:
+def structured_derivatives(tr: Transcription, parallel: str = "serial", jit: bool = False,
+                           hessian: str = "exact") -> dict:
     """Functions grad_f (x, p) -> (f, grad), jac_g (x, p) -> (g, jac), hess_lag (x, p, lam_f,
-    lam_g) -> triu Hessian, in the form nlpsol's options `grad_f`, `jac_g`, `hess_lag` expect."""
+    lam_g) -> triu Hessian, in the form nlpsol's options `grad_f`, `jac_g`, `hess_lag` expect.
+
+    hessian = "exact": the Hessian of the Lagrangian; "gauss-newton": lam_f * sum J_r^T J_r of
+    the least-squares cost residuals only (positive semidefinite; constraint curvature and the
+    tracking residual curvature left out)."""
     nv, nw, ng, N = tr.nv, tr.nw, tr.ng, tr.N
     nx = nw * N
     sizes = [("q", nv), ("v", nv), ("a", nv), ("u", tr.na), ("lam", tr.nc), ("qn", nv), ("vn", nv)]
@@ -50,7 +55,13 @@ def structured_derivatives(tr: Transcription, parallel: str = "serial", jit: boo
     mu = ca.SX.sym("mu", ng)
     jac = ca.jacobian(g, z)
     grad = ca.gradient(l, z)
-    hess = ca.triu(ca.hessian(sig * l + ca.dot(mu, g), z)[0])
+    if hessian == "exact":
+        hess = ca.triu(ca.hessian(sig * l + ca.dot(mu, g), z)[0])
+    elif hessian == "gauss-newton":
+        jr = ca.jacobian(tr.stage_residual(parts["q"], parts["v"], parts["u"]), z)
+        hess = ca.triu(sig * ca.mtimes(jr.T, jr))
+    else:
+        raise ValueError(f"unknown Hessian '{hessian}' (exact or gauss-newton)")
     fopts = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"]}} if jit else {}
     f_jac = ca.Function("stage_jac", [z], [g, l, jac.nz[:]], fopts)
     f_grad = ca.Function("stage_grad", [z], [l, grad], fopts)
@@ -58,7 +69,11 @@ def structured_derivatives(tr: Transcription, parallel: str = "serial", jit: boo
     qT, vT = ca.SX.sym("qT", nv), ca.SX.sym("vT", nv)
     zT = ca.vertcat(qT, vT)
     lT = tr.terminal(qT, vT)
-    hT = ca.triu(ca.hessian(sig * lT, zT)[0])
+    if hessian == "exact":
+        hT = ca.triu(ca.hessian(sig * lT, zT)[0])
+    else:
+        jrT = ca.jacobian(tr.terminal_residual(qT, vT), zT)
+        hT = ca.triu(sig * ca.mtimes(jrT.T, jrT))
     f_gT = ca.Function("term_grad", [zT], [lT, ca.gradient(lT, zT)])
     f_hT = ca.Function("term_hess", [zT, sig], [hT.nz[:]])
 

@@ -84,6 +84,24 @@ class Transcription:
         # cost terms (unscaled by dt) for reports: running ones at (q, v, u), terminal ones at (q, v)
         self.running_terms = ca.Function("running_terms", [q, v, u], [ca.vertcat(*terms_run)])
         self.terminal_terms = ca.Function("terminal_terms", [q, v], [ca.vertcat(*term)])
+        # the same costs as 1/2 ||r||^2 (every term is least squares), for Gauss-Newton Hessians
+        def residuals(qq, vv, uu, which):
+            out = []
+            if fk is not None:
+                pos = fk(qq)[0]
+                for k, f in enumerate(p.frames):
+                    w = f.running * dt if which == "running" else f.terminal
+                    out.append(np.sqrt(w) * (pos[:, k] - ca.DM(f.target)))
+            wp = p.posture_running * dt if which == "running" else p.posture_terminal
+            wv = p.velocity_running * dt if which == "running" else p.velocity_terminal
+            out.append(ca.sqrt(wp * c) * (qq[ii] - qref))
+            out.append(np.sqrt(wv) * vv[ii])
+            if which == "running":
+                out.append(np.sqrt(p.control_weight * dt) * W * uu)
+            return ca.vertcat(*out)
+
+        self.stage_residual = ca.Function("stage_residual", [q, v, u], [residuals(q, v, u, "running")])
+        self.terminal_residual = ca.Function("terminal_residual", [q, v], [residuals(q, v, u, "terminal")])
         self.phi = phi
         self.fk = fk
         self.id_residual = idr
