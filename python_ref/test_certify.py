@@ -1,15 +1,17 @@
 #!/usr/bin/env python3
 """Test of python_ref/certify.py: the entry point here is `main`.
 
-Solves problems/hybrid_arm_lift.toml with python_ref/solve_ipopt.py into a temporary directory,
-checks that certify.py passes on it (with --problem), then corrupts copies of the trajectory and
-checks that certify.py exits 1 and names the failing check:
+Takes a solution of problems/hybrid_arm_lift.toml: the one in --solution DIR (e.g. an `sqp-solve
+solve` result; CI passes sqp-solve's), else it solves the problem with python_ref/solve_ipopt.py into
+a temporary directory. Checks that certify.py passes on it (with --problem), then corrupts copies of
+the trajectory and checks that certify.py exits 1 and names the failing check:
   - one q entry (elbow, knot 25) moved by 1e-3 rad        -> "integration position" (and loop)
   - one u entry pushed 1 % beyond its effort limit          -> "limit: effort"
   - lambda scaled by 1.01 at every interval                 -> "dynamics residual"
   - an effort limit widened in trajectory["limits"]         -> "imposed limits = limits file"
   - a NaN in v                                              -> "finite values"
-Run from the repository root: python python_ref/test_certify.py [--keep DIR]. Exits 1 on failure.
+Run from the repository root: python python_ref/test_certify.py [--solution DIR] [--keep DIR].
+Exits 1 on failure.
 """
 
 from __future__ import annotations
@@ -27,8 +29,8 @@ ROOT = HERE.parent
 PROBLEM = ROOT / "problems" / "hybrid_arm_lift.toml"
 
 
-def run_certify(traj: Path, problem: Path | None = PROBLEM) -> tuple[int, list[str], str]:
-    out = traj.parent / "verdicts.json"
+def run_certify(traj: Path, out: Path, problem: Path | None = PROBLEM) -> tuple[int, list[str], str]:
+    out.unlink(missing_ok=True)
     cmd = [sys.executable, str(HERE / "certify.py"), str(traj), "--json", str(out)]
     if problem:
         cmd += ["--problem", str(problem)]
@@ -39,11 +41,16 @@ def run_certify(traj: Path, problem: Path | None = PROBLEM) -> tuple[int, list[s
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--keep", help="solve into this directory (and reuse its trajectory.json if present)")
+    ap.add_argument("--solution", help="result directory of hybrid_arm_lift to certify and corrupt "
+                                           "(default: solve it with solve_ipopt.py)")
+    ap.add_argument("--keep", help="work in this directory (and reuse its ipopt/trajectory.json if present)")
     args = ap.parse_args(argv)
     work = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="test_certify_"))
     work.mkdir(parents=True, exist_ok=True)
-    base = work / "ipopt"
+    base = Path(args.solution) if args.solution else work / "ipopt"
+    if args.solution and not (base / "trajectory.json").exists():
+        print(f"FAIL: no trajectory.json in {base}")
+        return 1
     if not (base / "trajectory.json").exists():
         p = subprocess.run([sys.executable, str(HERE / "solve_ipopt.py"), str(PROBLEM), "--out", str(base),
                             "--print-level", "0"], capture_output=True, text=True, cwd=ROOT)
@@ -55,8 +62,8 @@ def main(argv: list[str] | None = None) -> int:
     doc = json.loads((base / "trajectory.json").read_text())
     results = []
 
-    rc, failed, text = run_certify(base / "trajectory.json")
-    results.append(("clean IPOPT solution passes", rc == 0 and not failed, f"rc {rc}, failed {failed}"))
+    rc, failed, text = run_certify(base / "trajectory.json", work / "verdicts_clean.json")
+    results.append((f"clean solution ({base}) passes", rc == 0 and not failed, f"rc {rc}, failed {failed}"))
     if rc != 0:
         print(text)
 
@@ -91,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
         case_dir = work / label.replace(" ", "_").replace("%", "pc").replace("+", "p")
         case_dir.mkdir(exist_ok=True)
         (case_dir / "trajectory.json").write_text(json.dumps(d))
-        rc, failed, text = run_certify(case_dir / "trajectory.json")
+        rc, failed, text = run_certify(case_dir / "trajectory.json", case_dir / "verdicts.json")
         ok = rc == 1 and expected in failed
         results.append((f"{label}: fails naming '{expected}'", ok, f"rc {rc}, failed {failed}"))
         if not ok:
