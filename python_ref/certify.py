@@ -18,7 +18,7 @@ Prints a verdict table (check, max value, tolerance, PASS/FAIL, where) and exits
 
 Usage: python python_ref/certify.py DIR [--problem problems/hybrid_arm_lift.toml] [--json out.json]
        [--tol-loop 1e-9] [--tol-dynamics 1e-6] [--tol-integration 1e-9] [--tol-limits 1e-6]
-       [--tol-tracking 1e-3] [--tol-objective 1e-6] [--model-dir DIR]
+       [--tol-tracking 1e-3] [--tol-objective 1e-6] [--model-dir DIR] [--tree-limits lower|middle|upper]
 """
 
 from __future__ import annotations
@@ -224,7 +224,7 @@ def _excess(x, lo, hi):
 
 
 def certify(traj_path: str, problem_path: str | None = None, tol: dict | None = None,
-            model_dir: str | None = None) -> Verdicts:
+            model_dir: str | None = None, tree_limits: str | None = None) -> Verdicts:
     """Run every check on trajectory file `traj_path` (see the module doc)."""
     tol = dict(DEFAULT_TOL, **(tol or {}))
     vd = Verdicts()
@@ -310,6 +310,8 @@ def certify(traj_path: str, problem_path: str | None = None, tol: dict | None = 
         vd.add(f"limit: {kind} (rel.)", max(worst, 0.0), tol["limits"],
                where if worst > 0 else f"closest: {where}")
     if problem_path:
+        if tree_limits:
+            doc = dict(doc, tree_limits=tree_limits)
         _problem_checks(vd, doc, pm, loops, problem_path, tol, model_dir, Q, V, U, N, dt)
     return vd
 
@@ -429,6 +431,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("dir", help="result directory (with trajectory.json) or a trajectory.json file")
     ap.add_argument("--problem", help="problem file: also check horizon, start, tracking, limits, objective")
     ap.add_argument("--model-dir", help="value of ${RH5V2_DIR} for --problem")
+    ap.add_argument("--tree-limits", choices=["lower", "middle", "upper"],
+                    help="tree variant: the limit set the imposed limits must equal (default: the trajectory's "
+                         "'tree_limits' entry, else the set whose torques match the imposed ones)")
     ap.add_argument("--json", help="write the verdicts to this file")
     for k, v in DEFAULT_TOL.items():
         ap.add_argument(f"--tol-{k}", type=float, default=v)
@@ -437,7 +442,7 @@ def main(argv: list[str] | None = None) -> int:
     traj = path / "trajectory.json" if path.is_dir() else path
     tol = {k: getattr(args, f"tol_{k}") for k in DEFAULT_TOL}
     try:
-        vd = certify(str(traj), args.problem, tol, args.model_dir)
+        vd = certify(str(traj), args.problem, tol, args.model_dir, args.tree_limits)
     except (OSError, ValueError, KeyError, json.JSONDecodeError) as exc:
         print(f"certify: cannot check {traj}: {exc}", file=sys.stderr)
         return 2

@@ -60,10 +60,15 @@ def compare(dir_a: str, dir_b: str) -> dict:
     a, sa, pa = _load(dir_a)
     b, sb, pb = _load(dir_b)
     oa, ob = float(a["objective"]), float(b["objective"])
+
+    def solver(sdoc):  # solve_ipopt.py writes a name; sqp-solve writes its statistics table there
+        s = sdoc.get("solver")
+        return s if isinstance(s, str) or s is None else "sqp-solve"
+
     out = {"a": {"path": pa, "status": sa.get("status"), "iterations": sa.get("iterations"),
-                 "wall_time_s": sa.get("wall_time_s"), "objective": oa, "solver": sa.get("solver")},
+                 "wall_time_s": sa.get("wall_time_s"), "objective": oa, "solver": solver(sa)},
            "b": {"path": pb, "status": sb.get("status"), "iterations": sb.get("iterations"),
-                 "wall_time_s": sb.get("wall_time_s"), "objective": ob, "solver": sb.get("solver")},
+                 "wall_time_s": sb.get("wall_time_s"), "objective": ob, "solver": solver(sb)},
            "objective_abs": abs(oa - ob), "objective_rel": abs(oa - ob) / max(abs(oa), abs(ob), 1e-300)}
     for key, names, knots in (("q", "joint_names", True), ("v", "joint_names", True), ("a", "joint_names", False),
                               ("u", "actuator_names", False), ("lambda", "constraint_names", False)):

@@ -113,7 +113,7 @@ def solve_nlp(tr: Transcription, guess: dict, hessian: str = "exact", max_iter: 
     D = variable_scale(tr, *scaling)
     scaled = bool(np.any(D != 1.0))
     opts = {"ipopt.linear_solver": "mumps", "ipopt.max_iter": max_iter, "ipopt.tol": tol,
-            "ipopt.constr_viol_tol": 1e-10, "ipopt.print_level": print_level, "print_time": False,
+            "ipopt.constr_viol_tol": 1e-10, "ipopt.compl_inf_tol": tol, "ipopt.print_level": print_level, "print_time": False,
             "ipopt.hessian_approximation": "limited-memory" if hessian == "limited-memory" else "exact",
             "ipopt.sb": "yes"}
     if derivatives == "structured":
@@ -170,7 +170,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-fallback", action="store_true",
                     help="do not retry with a limited-memory Hessian when the exact-Hessian solve fails")
     ap.add_argument("--max-iter", type=int, default=3000)
-    ap.add_argument("--tol", type=float, default=1e-8)
+    ap.add_argument("--tol", type=float, default=1e-8,
+                    help="IPOPT tol (scaled NLP error) and compl_inf_tol (unscaled complementarity): IPOPT's "
+                         "gradient-based scaling divides the objective by ~165 on hybrid_arm_lift, so tol alone "
+                         "leaves a barrier error of ~1e-6 relative in the objective")
     ap.add_argument("--warm-start", metavar="TRAJECTORY_JSON")
     ap.add_argument("--derivatives", choices=["structured", "casadi"], default="structured",
                     help="per-stage SX derivatives scattered into the NLP (fast build) or CasADi's own on the "
