@@ -9,8 +9,10 @@ all matched by name. With --problem it also evaluates both trajectories under th
 recomputed here, so a difference in objective can be told apart from a difference in evaluation.
 
 Usage: python python_ref/compare.py DIR_A DIR_B [--problem PROBLEM.toml] [--rtol 1e-4] [--model-dir DIR]
-Exit status: 0 if both statuses are solved/acceptable and the objectives agree within --rtol,
-1 otherwise, 2 on bad input.
+It also checks that both results are of the same transcription (variant, horizon, names, start,
+the imposed bounds in trajectory["limits"]).
+Exit status: 0 if both statuses are solved/acceptable, the transcriptions are the same and the
+objectives agree within --rtol; 1 otherwise; 2 on bad input.
 """
 
 from __future__ import annotations
@@ -55,6 +57,40 @@ def _max_diff(a: dict, b: dict, key: str, names_key: str, knots: bool) -> tuple[
     return float(d[k, j]), f"{common[j]} at {'knot' if knots else 'interval'} {k}{extra}"
 
 
+def _same_problem(a: dict, b: dict) -> list[str]:
+    """Differences in the transcription the two results claim to solve (empty if none): variant,
+    horizon, joint / actuator / constraint-row names, the start (knot 0) and the imposed bounds."""
+    diff = []
+    for key in ("variant", "dt"):
+        if a.get(key) != b.get(key):
+            diff.append(f"{key}: {a.get(key)} vs {b.get(key)}")
+    if len(a["q"]) != len(b["q"]):
+        diff.append(f"knots: {len(a['q'])} vs {len(b['q'])}")
+    for key in ("joint_names", "actuator_names", "constraint_names"):
+        if sorted(a.get(key) or []) != sorted(b.get(key) or []):
+            diff.append(f"{key} differ ({len(set(a.get(key) or []) ^ set(b.get(key) or []))} not in both)")
+    if not diff:
+        na, nb = a["joint_names"], b["joint_names"]
+        d0 = max((abs(a["q"][0][i] - b["q"][0][nb.index(n)]) for i, n in enumerate(na)), default=0.0)
+        if d0 > 1e-9:
+            diff.append(f"start q_0 differs by {d0:.2e}")
+    la, lb = a.get("limits") or {}, b.get("limits") or {}
+    for kind in ("position", "velocity", "effort"):
+        ka, kb = la.get(kind) or {}, lb.get(kind) or {}
+        if set(ka) != set(kb):
+            diff.append(f"{kind} bounds on different variables: {sorted(set(ka) ^ set(kb))[:5]}")
+            continue
+        for n, (lo, hi) in ka.items():
+            lo2, hi2 = kb[n]
+            inf = lambda x, s: s * np.inf if x is None else x  # noqa: E731
+            pair_a, pair_b = (inf(lo, -1), inf(hi, 1)), (inf(lo2, -1), inf(hi2, 1))
+            for x, y in zip(pair_a, pair_b):
+                if not (x == y or abs(x - y) <= 1e-12 * max(abs(x), abs(y))):
+                    diff.append(f"{kind} bound of {n}: {[lo, hi]} vs {[lo2, hi2]}")
+                    break
+    return diff
+
+
 def compare(dir_a: str, dir_b: str) -> dict:
     """Differences between results A and B (see the module doc)."""
     a, sa, pa = _load(dir_a)
@@ -70,6 +106,7 @@ def compare(dir_a: str, dir_b: str) -> dict:
            "b": {"path": pb, "status": sb.get("status"), "iterations": sb.get("iterations"),
                  "wall_time_s": sb.get("wall_time_s"), "objective": ob, "solver": solver(sb)},
            "objective_abs": abs(oa - ob), "objective_rel": abs(oa - ob) / max(abs(oa), abs(ob), 1e-300)}
+    out["same_problem"] = _same_problem(a, b)
     for key, names, knots in (("q", "joint_names", True), ("v", "joint_names", True), ("a", "joint_names", False),
                               ("u", "actuator_names", False), ("lambda", "constraint_names", False)):
         out[f"max_d{key}"] = _max_diff(a, b, key, names, knots)
@@ -96,6 +133,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{tag.upper()}: {r['path']}\n   solver {r['solver']}, status {r['status']}, {r['iterations']} iterations, "
               f"{wt}, objective {r['objective']:.10g}")
     print(f"objective difference: {res['objective_abs']:.3e} absolute, {res['objective_rel']:.3e} relative")
+    same = res["same_problem"]
+    print("same transcription (variant, horizon, names, start, imposed bounds): "
+          + ("yes" if not same else "NO: " + "; ".join(same[:6])))
     for key in ("q", "v", "a", "u", "lambda"):
         val, where = res[f"max_d{key}"]
         print(f"max |d{key}| = {val:.3e}  ({where})")
@@ -114,7 +154,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
             json.dump(res, fh, indent=2)
-    ok = all(res[t]["status"] in OK_STATUS for t in "ab") and res["objective_rel"] <= args.rtol
+    ok = all(res[t]["status"] in OK_STATUS for t in "ab") and res["objective_rel"] <= args.rtol and not same
     print(f"verdict: {'AGREE' if ok else 'DIFFER'} (rtol {args.rtol:g})")
     return 0 if ok else 1
 
