@@ -121,6 +121,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--model-dir")
     ap.add_argument("--rtol", type=float, default=1e-4)
     ap.add_argument("--json")
+    ap.add_argument("--any-status", action="store_true",
+                    help="do not require solved/acceptable (e.g. to compare initial guesses)")
     args = ap.parse_args(argv)
     try:
         res = compare(args.dir_a, args.dir_b)
@@ -154,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
             json.dump(res, fh, indent=2)
-    ok = all(res[t]["status"] in OK_STATUS for t in "ab") and res["objective_rel"] <= args.rtol and not same
+    ok = (args.any_status or all(res[t]["status"] in OK_STATUS for t in "ab")) and res["objective_rel"] <= args.rtol and not same
     print(f"verdict: {'AGREE' if ok else 'DIFFER'} (rtol {args.rtol:g})")
     return 0 if ok else 1
 

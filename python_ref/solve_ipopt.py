@@ -11,7 +11,7 @@ writes DIR/trajectory.json and DIR/summary.json in the format of section 4.
 Usage (from the repository root, so that ${RH5V2_DIR} defaults to ../shared/models/rh5v2):
   python python_ref/solve_ipopt.py problems/hybrid_arm_lift.toml --out out/ipopt_arm
   python python_ref/solve_ipopt.py problems/rh5_lift_15kg.toml --variant tree --tree-limits lower --out out/t
-Options: --hessian exact|limited-memory, --max-iter, --tol, --warm-start trajectory.json,
+Options: --hessian exact|limited-memory|gauss-newton|gn-exact, --guess-only, --max-iter, --tol, --warm-start trajectory.json,
 --model-dir DIR, --derivatives structured|casadi, --jit, --fatrop (FATROP instead of IPOPT),
 --ipopt KEY=VALUE (any IPOPT option). Exit status 0 if solved (or acceptable), 1 otherwise, 2 on
 bad input.
@@ -175,6 +175,9 @@ def main(argv: list[str] | None = None) -> int:
                          "gradient-based scaling divides the objective by ~165 on hybrid_arm_lift, so tol alone "
                          "leaves a barrier error of ~1e-6 relative in the objective")
     ap.add_argument("--warm-start", metavar="TRAJECTORY_JSON")
+    ap.add_argument("--guess-only", action="store_true",
+                    help="write the initial guess (status initial_guess) without solving: compare it with "
+                         "`sqp-solve solve --max-iter 0` to check both start from the same point")
     ap.add_argument("--derivatives", choices=["structured", "casadi"], default="structured",
                     help="per-stage SX derivatives scattered into the NLP (fast build) or CasADi's own on the "
                          "SX-expanded NLP (minutes to build for RH5v2)")
@@ -220,7 +223,10 @@ def main(argv: list[str] | None = None) -> int:
         attempts.append({k: r[k] for k in keys})
         return r
 
-    if args.hessian == "gn-exact":
+    if args.guess_only:
+        res = {"w": tr.pack(guess), "solver": "none", "status": "initial_guess", "solver_status": "not solved",
+               "build_time_s": 0.0, "objective_ipopt": float("nan"), "timing": {}, "counts": {}, "options": {}}
+    elif args.hessian == "gn-exact":
         res = phase("gauss-newton", guess, max_iter=args.gn_max_iter, tol=args.gn_tol)
         print(f"Gauss-Newton phase: {res['status']} after {res['iterations']} iterations, objective "
               f"{res['objective_ipopt']:.10g}; exact-Hessian phase from there")
@@ -228,7 +234,7 @@ def main(argv: list[str] | None = None) -> int:
     else:
         res = phase(args.hessian, guess)
     if res["status"] not in ("solved", "acceptable") and args.hessian in ("exact", "gn-exact") \
-            and not args.no_fallback and not args.fatrop:
+            and not args.no_fallback and not args.fatrop and not args.guess_only:
         print(f"exact-Hessian solve ended with '{res['status']}': retrying with a limited-memory Hessian "
               f"from its last iterate")
         res = phase("limited-memory", tr.unpack(res["w"]))
@@ -255,7 +261,7 @@ def main(argv: list[str] | None = None) -> int:
           f"{cv['integration']:.2e}, loop {cv['loop']:.2e} m, bounds {cv['bounds_relative']:.1e} rel")
     print("tracking error: " + ", ".join(f"{k} {1e3 * v:.3f} mm" for k, v in report["tracking_error"].items()))
     print(f"wrote {tp} and {sp}")
-    return 0 if res["status"] in ("solved", "acceptable") else 1
+    return 0 if res["status"] in ("solved", "acceptable") or args.guess_only else 1
 
 
 if __name__ == "__main__":
