@@ -20,6 +20,7 @@ bad input.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
 from pathlib import Path
@@ -57,15 +58,35 @@ def _ipopt_value(text: str):
     return text
 
 
-def variable_scale(tr: Transcription, scale_u: float = 1.0, scale_lambda: float = 1.0, scale_a: float = 1.0) -> np.ndarray:
+def limit_scales(tr: Transcription) -> tuple[np.ndarray, float]:
+    """Per-actuator scales of u and one scale of lambda, as sqp-solve scales its QPs
+    (src/ocp/transcription.rs, `variable_scales`): max(|lo|, |hi|) of each effort bound (the largest
+    |u| of the initial guess where unbounded), at least 1; lambda by the largest of those."""
+    ocp = tr.ocp
+    guess = np.abs(np.asarray(tr.initial_guess()["u"], dtype=float)).max(axis=0) if tr.na else np.zeros(0)
+    su = np.ones(tr.na)
+    for i, n in enumerate(ocp.active):
+        lo, hi = ocp.limits["effort"].get(n, (-np.inf, np.inf))
+        m = max(abs(lo), abs(hi))
+        su[i] = max(m if np.isfinite(m) else guess[i], 1.0)
+    return su, float(max(su.max(initial=1.0), 1.0))
+
+
+def variable_scale(tr: Transcription, scale_u="limits", scale_lambda="limits", scale_a: float = 1.0) -> np.ndarray:
     """Diagonal D of the change of variables w = D w_s that IPOPT works on (the same NLP; only
-    IPOPT's regularization and scaling see the difference): u by `scale_u`, lambda by
-    `scale_lambda`, a by `scale_a`; q and v unscaled."""
+    IPOPT's regularization, barrier and scaling see the difference): u by `scale_u`, lambda by
+    `scale_lambda`, a by `scale_a` (positive numbers; "limits" for u and lambda: `limit_scales`);
+    q and v unscaled."""
     d = np.ones((tr.N, tr.nw))
-    for key, val in (("u", scale_u), ("lam", scale_lambda), ("a", scale_a)):
-        if not (np.isfinite(val) and val > 0):
-            raise ValueError(f"scale of {key} must be positive, found {val}")
+    su, sl = limit_scales(tr)
+    for key, val, auto in (("u", scale_u, su), ("lam", scale_lambda, sl), ("a", scale_a, None)):
         o0, o1 = tr.off[key]
+        if val == "limits" and auto is not None:
+            d[:, o0:o1] = auto
+            continue
+        val = float(val)
+        if not (np.isfinite(val) and val > 0):
+            raise ValueError(f"scale of {key} must be positive or 'limits', found {val}")
         d[:, o0:o1] = val
     return d.ravel()
 
@@ -97,7 +118,7 @@ def _scaled(fns: dict, nlp: dict, D: np.ndarray) -> tuple[dict, dict]:
 
 def solve_nlp(tr: Transcription, guess: dict, hessian: str = "exact", max_iter: int = 3000, tol: float = 1e-8,
               derivatives: str = "structured", jit: bool = False, extra: dict | None = None,
-              print_level: int = 5, fatrop: bool = False, scaling: tuple = (1.0, 1.0, 1.0),
+              print_level: int = 5, fatrop: bool = False, scaling: tuple = ("limits", "limits", 1.0),
               multipliers: dict | None = None) -> dict:
     """Solve the NLP of `tr` from `guess` (and, if given, `multipliers` lam_g, lam_x: IPOPT warm
     start). `hessian`: exact | limited-memory | gauss-newton. Returns w, lam_g, lam_x, status, raw
@@ -160,6 +181,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", required=True, help="output directory (trajectory.json, summary.json)")
     ap.add_argument("--variant", choices=["full", "tree"])
     ap.add_argument("--tree-limits", choices=["lower", "middle", "upper"])
+    ap.add_argument("--intervals", type=int, help="number of intervals instead of the file's (same duration), "
+                                                   "as `sqp-solve solve --intervals`")
     ap.add_argument("--model-dir", help="value of ${RH5V2_DIR} (default: $RH5V2_DIR, else ../shared/models/rh5v2)")
     ap.add_argument("--hessian", choices=["exact", "limited-memory", "gauss-newton", "gn-exact"], default="exact",
                     help="exact; limited-memory (IPOPT's L-BFGS); gauss-newton (cost residuals only); gn-exact: "
@@ -185,8 +208,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--fatrop", action="store_true", help="solve with FATROP instead of IPOPT")
     ap.add_argument("--ipopt", action="append", default=[], metavar="KEY=VALUE", help="extra IPOPT option")
     ap.add_argument("--print-level", type=int, default=5)
-    ap.add_argument("--scale-u", type=float, default=1.0, help="IPOPT works on u / SCALE_U (default 1)")
-    ap.add_argument("--scale-lambda", type=float, default=1.0, help="IPOPT works on lambda / SCALE_LAMBDA")
+    def scale(text):
+        return text if text == "limits" else float(text)
+
+    ap.add_argument("--scale-u", type=scale, default="limits",
+                    help="IPOPT works on u / SCALE_U: a number, or 'limits' (default): each actuator by its "
+                         "effort bound, as sqp-solve scales its QPs")
+    ap.add_argument("--scale-lambda", type=scale, default="limits",
+                    help="IPOPT works on lambda / SCALE_LAMBDA: a number, or 'limits' (default): the largest "
+                         "effort bound")
     ap.add_argument("--scale-a", type=float, default=1.0, help="IPOPT works on a / SCALE_A")
     args = ap.parse_args(argv)
     extra = {}
@@ -199,6 +229,10 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     try:
         problem = read_problem(args.problem, args.model_dir, args.variant, args.tree_limits)
+        if args.intervals is not None:
+            if args.intervals < 1:
+                raise ValueError(f"--intervals: expected a positive integer, found {args.intervals}")
+            problem = dataclasses.replace(problem, intervals=args.intervals)
         ocp = build_ocp(problem)
         tr = Transcription(ocp)
         if args.warm_start:

@@ -57,7 +57,7 @@ def check(label: str, problem, results: list) -> None:
             results.append((f"{label}: {name} {what}", rel(got[name][i], ref[name][i])))
     results.append((f"{label}: hess_lag (triu)", rel(got["hess_lag"], ca.triu(ref["hess_lag"]))))
     # scaled NLP: w = D w_s
-    D = variable_scale(tr, 10.0, 30.0, 2.0)
+    D = variable_scale(tr, "limits", "limits", 2.0)  # per-actuator effort bounds: a non-uniform D
     _, sc = _scaled(der, nlp, D)
     xs = x / D
     Dm = np.diag(D)
