@@ -5,13 +5,17 @@ The entry point here is `main`. It reads the same TOML problem file as `sqp-solv
 (notes/ocp_spec.md), builds the same transcription (python_ref/ocp/: variables
 [a_k, u_k, lambda_k, q_{k+1}, v_{k+1}] stage-wise, semi-implicit Euler, inverse-dynamics form with
 our CasADi RNEA, loop closure at knots 1..N, the bounds and costs of section 3, the same initial
-guess), solves it with IPOPT (exact Hessian by default, from per-stage SX derivatives; MUMPS) and
-writes DIR/trajectory.json and DIR/summary.json in the format of section 4.
+guess), solves it with IPOPT (exact Hessian by default, from per-stage SX derivatives; MUMPS;
+limited-memory fallback if the exact-Hessian solve fails) and writes DIR/trajectory.json and
+DIR/summary.json in the format of section 4. IPOPT works on u and lambda divided by the effort
+bounds (as sqp-solve scales its QPs; the NLP is the same) and stops at tol = 1e-8 with the unscaled
+complementarity also below tol (see --tol).
 
 Usage (from the repository root, so that ${RH5V2_DIR} defaults to ../shared/models/rh5v2):
   python python_ref/solve_ipopt.py problems/hybrid_arm_lift.toml --out out/ipopt_arm
   python python_ref/solve_ipopt.py problems/rh5_lift_15kg.toml --variant tree --tree-limits lower --out out/t
-Options: --hessian exact|limited-memory|gauss-newton|gn-exact, --guess-only, --max-iter, --tol, --warm-start trajectory.json,
+Options: --hessian exact|limited-memory|gauss-newton|gn-exact, --guess-only, --intervals N,
+--scale-u/--scale-lambda limits|NUMBER, --max-iter, --tol, --warm-start trajectory.json,
 --model-dir DIR, --derivatives structured|casadi, --jit, --fatrop (FATROP instead of IPOPT),
 --ipopt KEY=VALUE (any IPOPT option). Exit status 0 if solved (or acceptable), 1 otherwise, 2 on
 bad input.
