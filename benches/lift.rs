@@ -30,6 +30,8 @@ struct Row {
     qp: f64,
     qp_iterations: usize,
     derivatives: f64,
+    /// QP assembly and setup (Jacobian/Hessian scatter, scaling, backend setup).
+    assembly: f64,
 }
 
 fn run(file: &ProblemFile, variant: VariantKind, limits: Option<TreeLimitSet>, n: usize) -> Row {
@@ -58,6 +60,7 @@ fn run(file: &ProblemFile, variant: VariantKind, limits: Option<TreeLimitSet>, n
         qp: sqp.timing.qp_solve,
         qp_iterations: sqp.stats.iter().map(|s| s.qp_iterations as usize).sum(),
         derivatives: sqp.timing.evaluation + sqp.timing.hessian,
+        assembly: sqp.timing.qp_assembly + sqp.timing.qp_setup,
     }
 }
 
@@ -76,7 +79,7 @@ fn main() {
     }
     println!("RH5 lift 15 kg, structured QP backend (measured)");
     println!(
-        "{:<12} {:>4} {:<10} {:>8} {:>4} {:>9} {:>6} {:>9} {:>7} {:>11}",
+        "{:<12} {:>4} {:<10} {:>8} {:>4} {:>9} {:>6} {:>9} {:>9} {:>7} {:>11}",
         "variant",
         "N",
         "status",
@@ -85,13 +88,14 @@ fn main() {
         "qp/it[s]",
         "qp%",
         "deriv/it",
+        "asm/it",
         "ipm its",
         "ms/ipm it"
     );
     for r in &rows {
         let it = r.iterations.max(1) as f64;
         println!(
-            "{:<12} {:>4} {:<10} {:>8.3} {:>4} {:>9.4} {:>5.1}% {:>9.4} {:>7} {:>11.2}",
+            "{:<12} {:>4} {:<10} {:>8.3} {:>4} {:>9.4} {:>5.1}% {:>9.4} {:>9.4} {:>7} {:>11.2}",
             r.variant,
             r.n,
             r.status,
@@ -100,6 +104,7 @@ fn main() {
             r.qp / it,
             100.0 * r.qp / r.wall.max(1e-12),
             r.derivatives / it,
+            r.assembly / it,
             r.qp_iterations,
             1e3 * r.qp / r.qp_iterations.max(1) as f64
         );
@@ -145,6 +150,7 @@ fn main() {
                 "iterations": r.iterations,
                 "qp_s": r.qp,
                 "derivatives_s": r.derivatives,
+                "assembly_s": r.assembly,
                 "qp_iterations": r.qp_iterations,
             })
         })

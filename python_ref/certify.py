@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Independent certification of a lift-OCP solution (trajectory.json of notes/ocp_spec.md section 4).
+"""Independent certification of a lift-OCP solution (trajectory.json of the sqp-solve output format, src/ocp/solution.rs).
 
 The entry point here is `certify` (CLI: `main`). It rebuilds the model with Pinocchio from the
 trajectory's "model" entry alone (URDF, locked joints via buildReducedModel, payloads as point masses

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Compare two lift-OCP results (trajectory.json + summary.json of notes/ocp_spec.md section 4).
+"""Compare two lift-OCP results (trajectory.json + summary.json of the sqp-solve output format, src/ocp/solution.rs).
 
 The entry point here is `compare` (CLI: `main`). Prints each result's status, iterations, wall
 time and objective, the objective difference (absolute and relative), and the largest differences

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Write a Pinocchio reference file for the Rust dynamics tests (format: notes/formats.md).
+"""Write a Pinocchio reference file for the Rust dynamics tests (format: README.md and tests/data/ref/*.json).
 
 The entry point here is `main()`. For a URDF spanning tree (fixed base), optionally with joints
 locked (pin.buildReducedModel) and point-mass payloads rigidly attached to link frames, it draws
@@ -82,7 +82,7 @@ def build_model(urdf, locked, payloads):
 
 
 def sample_state(model, rng):
-    """Random (q_pin, q_by_name, v, a) per notes/formats.md."""
+    """Random (q_pin, q_by_name, v, a) per README.md and tests/data/ref/*.json."""
     q = pin.neutral(model)
     qn, vn, an = {}, {}, {}
     v = rng.uniform(-2.0, 2.0, model.nv)

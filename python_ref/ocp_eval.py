@@ -2,7 +2,7 @@
 """Evaluate any trajectory.json (sqp-solve's or solve_ipopt.py's) under a problem file.
 
 The entry point here is `evaluate_files` (CLI: `main`). For each trajectory it prints the objective
-of notes/ocp_spec.md section 3 and its terms, the constraint violations by kind (dynamics,
+of the transcription in README.md, "The OCP" and its terms, the constraint violations by kind (dynamics,
 integration, loop, bounds), the final tracking error and the start mismatch, computed with
 python_ref/ocp (CasADi functions of our own model) with vectors matched by name. Use it to show
 "both solutions' costs under each other's evaluation": the objective each solver reports next to

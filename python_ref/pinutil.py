@@ -1,7 +1,7 @@
 """Pinocchio helpers shared by the python_ref scripts.
 
 The entry point here is `LoopModel`: a URDF spanning tree loaded with Pinocchio plus the loop
-closures of a project loop file (models/*.loops.toml, format in notes/formats.md), with the loop
+closures of a project loop file (models/*.loops.toml, format in README.md and tests/data/ref/*.json), with the loop
 residual, its Jacobian and a Newton assembly that keeps chosen joints fixed.
 
 Coordinates: a "coordinate vector" x has one entry per Pinocchio velocity index (angle in rad
@@ -9,7 +9,7 @@ for revolute and continuous joints, metres for prismatic joints). Pinocchio stor
 joint as (cos, sin) (nq = 2); `LoopModel.q_pin` converts. Continuous angles are therefore not
 wrapped: following a path by continuation gives the unwrapped joint value.
 
-Loop residual (notes/formats.md): residual_i = axis_i . (R_ref^T (p_P - p_ref) - r0), metres,
+Loop residual (README.md and tests/data/ref/*.json): residual_i = axis_i . (R_ref^T (p_P - p_ref) - r0), metres,
 with P = origin of `point_frame` + `point_offset` (in point_frame), ref = `reference_frame`, axes
 in the reference frame, r0 the value at q = 0.
 """

@@ -2,7 +2,7 @@
 """Solve a lift-OCP problem file with IPOPT (CasADi): the reference for `sqp-solve solve`.
 
 The entry point here is `main`. It reads the same TOML problem file as `sqp-solve`
-(notes/ocp_spec.md), builds the same transcription (python_ref/ocp/: variables
+(README.md, "The OCP"), builds the same transcription (python_ref/ocp/: variables
 [a_k, u_k, lambda_k, q_{k+1}, v_{k+1}] stage-wise, semi-implicit Euler, inverse-dynamics form with
 our CasADi RNEA, loop closure at knots 1..N, the bounds and costs of section 3, the same initial
 guess), solves it with IPOPT (exact Hessian by default, from per-stage SX derivatives; MUMPS;

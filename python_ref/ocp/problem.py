@@ -1,4 +1,4 @@
-"""Reading a lift-OCP problem file (notes/ocp_spec.md section 1): the entry point here is `read_problem`.
+"""Reading a lift-OCP problem file (README.md, "Problem files"): the entry point here is `read_problem`.
 
 Pure data: this module parses and checks the TOML, resolves paths and `${VAR}` references and
 reads the limits file and the joint position limits file, but builds no model (see
