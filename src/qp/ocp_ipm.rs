@@ -69,6 +69,14 @@ struct Ineq {
     rows: StageRows,
 }
 
+/// Smallest initial slack of an inequality row (rows are normalized and the QP variables scaled,
+/// so 0.1 is a small distance). Measured on the RH5 lift: 1.0 took 106 (tree-upper) and 114
+/// (full) interior-point iterations per SQP solve, 0.1 takes 73 and 99 at the same optimum; 0.01
+/// costs accuracy on the test QPs (`tests/ocp_qp_backend.rs`).
+const IPM_S0: f64 = 0.1;
+/// Initial multiplier of every inequality row (so that the initial μ is about `IPM_S0 · IPM_Z0`).
+const IPM_Z0: f64 = 0.1;
+
 /// One inequality row: (state coefficients, input coefficients, bound, (is input bound, index, sign)).
 type IneqRow = (DVector<f64>, DVector<f64>, f64, (bool, usize, f64));
 
@@ -149,7 +157,8 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
     let scale_g =
         qp.stages.iter().map(|st| st.q_vec.amax().max(st.r_vec.amax())).fold(1.0f64, f64::max);
     let scale_b = qp.stages.iter().map(|st| st.b_vec.amax()).fold(1.0f64, f64::max);
-    // Start: the equality-constrained LQ solution, slacks pushed inside, unit multipliers.
+    // Start: the equality-constrained LQ solution, slacks pushed inside (at least IPM_S0),
+    // multipliers IPM_Z0.
     {
         if ric.factorize(&rows, None, 1e-10) {
             let gx: Vec<DVector<f64>> = qp.stages.iter().map(|st| st.q_vec.clone()).collect();
@@ -170,8 +179,8 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
             let g = &ineq[k];
             let gw = g.rows.mul(if k < n { &u[k] } else { &no_u }, &x[k]);
             for r in 0..g.h.len() {
-                s[k][r] = (g.h[r] - gw[r]).max(1.0);
-                z[k][r] = 1.0;
+                s[k][r] = (g.h[r] - gw[r]).max(IPM_S0);
+                z[k][r] = IPM_Z0;
             }
         }
     }
