@@ -582,6 +582,36 @@ impl EulerTranscription {
     }
 }
 
+/// Runs `f(data, k, out)` for knots k = 1..=n in parallel, `out` being knot k's slice
+/// `offsets[k-1]..offsets[k]` of `values` and `data` a per-knot workspace from `datas` (created
+/// on first use).
+fn per_knot<F>(
+    problem: &LiftProblem,
+    n: usize,
+    datas: &mut Vec<Data>,
+    values: &mut [f64],
+    offsets: &[usize],
+    f: F,
+) -> Result<(), EvalError>
+where
+    F: Fn(&mut Data, usize, &mut [f64]) -> Result<(), crate::Error> + Sync,
+{
+    let mut chunks: Vec<(usize, &mut [f64])> = Vec::with_capacity(n);
+    let mut rest = values;
+    for k in 1..=n {
+        let (head, tail) = rest.split_at_mut(offsets[k] - offsets[k - 1]);
+        chunks.push((k, head));
+        rest = tail;
+    }
+    if datas.len() != n {
+        *datas = vec![problem.model.create_data(); n];
+    }
+    chunks
+        .into_par_iter()
+        .zip(datas.par_iter_mut())
+        .try_for_each(|((k, out), data)| f(data, k, out).map_err(|e| failed("hessian", e)))
+}
+
 impl EulerTranscription {
     fn exact_hessian_values(
         &mut self,
@@ -594,23 +624,11 @@ impl EulerTranscription {
             return Err(EvalError::NotImplemented("hessian_values"));
         };
         let (curv, gn) = values.split_at_mut(plan.gn_offset);
-        let mut chunks: Vec<(usize, &mut [f64])> = Vec::with_capacity(self.layout.n);
-        let mut rest = curv;
-        for k in 1..=self.layout.n {
-            let len = plan.offsets[k] - plan.offsets[k - 1];
-            let (head, tail) = rest.split_at_mut(len);
-            chunks.push((k, head));
-            rest = tail;
-        }
         let mut datas = std::mem::take(&mut self.hessian_data);
-        if datas.len() != self.layout.n {
-            datas = vec![self.problem.model.create_data(); self.layout.n];
-        }
-        let this = &*self;
-        let result: Result<(), EvalError> =
-            chunks.into_par_iter().zip(datas.par_iter_mut()).try_for_each(|((k, out), data)| {
-                plan.knot_values(&this.problem, &this.layout, data, x, lambda, k, out)
-                    .map_err(|e| failed("hessian", e))
+        let (problem, layout) = (&self.problem, &self.layout);
+        let result =
+            per_knot(problem, layout.n, &mut datas, curv, &plan.offsets, |data, k, out| {
+                plan.knot_values(problem, layout, data, x, lambda, k, out)
             });
         self.hessian_data = datas;
         result?;
@@ -746,24 +764,12 @@ impl Nlp for EulerTranscription {
             return Err(EvalError::NotImplemented("hessian_values"));
         };
         let (curv, gn) = values.split_at_mut(plan.gn_offset);
-        let mut chunks: Vec<(usize, &mut [f64])> = Vec::with_capacity(self.layout.n);
-        let mut rest = curv;
-        for k in 1..=self.layout.n {
-            let len = plan.curvature_offsets[k] - plan.curvature_offsets[k - 1];
-            let (head, tail) = rest.split_at_mut(len);
-            chunks.push((k, head));
-            rest = tail;
-        }
         let mut datas = std::mem::take(&mut self.hessian_data);
-        if datas.len() != self.layout.n {
-            datas = vec![self.problem.model.create_data(); self.layout.n];
-        }
-        let this = &*self;
-        let result: Result<(), EvalError> =
-            chunks.into_par_iter().zip(datas.par_iter_mut()).try_for_each(|((k, out), data)| {
-                knot_curvature_values(&this.problem, plan, &this.layout, data, x, lambda, k, out)
-                    .map_err(|e| failed("hessian", e))
-            });
+        let (problem, layout) = (&self.problem, &self.layout);
+        let offsets = &plan.curvature_offsets;
+        let result = per_knot(problem, layout.n, &mut datas, curv, offsets, |data, k, out| {
+            knot_curvature_values(problem, plan, layout, data, x, lambda, k, out)
+        });
         self.hessian_data = datas;
         result?;
         self.gauss_newton_values(x, obj_factor, gn);
