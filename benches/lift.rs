@@ -3,7 +3,7 @@
 //! (structured QP backend).
 //!
 //! Rows: the full model at N = 30, 60, 120, 240 intervals (same 1.2 s duration, so dt = 1.2/N),
-//! then the tree variants (lower, middle, upper limits) at N = 120. Printed per row: status, wall
+//! then the tree variants (lower, middle, upper limits) at the same N. Printed per row: status, wall
 //! time of the solve, SQP iterations, QP solve time per iteration and its share of the wall time,
 //! derivative (evaluation + Hessian) time per iteration. The rows also go to
 //! `target/lift_bench.json`. The scaling line compares the time per SQP iteration of N = 240 and
@@ -75,7 +75,9 @@ fn main() {
         rows.push(run(&file, VariantKind::Full, None, n));
     }
     for l in [TreeLimitSet::Lower, TreeLimitSet::Middle, TreeLimitSet::Upper] {
-        rows.push(run(&file, VariantKind::Tree, Some(l), 120));
+        for n in [30, 60, 120, 240] {
+            rows.push(run(&file, VariantKind::Tree, Some(l), n));
+        }
     }
     println!("RH5 lift 15 kg, structured QP backend (measured)");
     println!(
