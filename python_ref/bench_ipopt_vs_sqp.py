@@ -6,7 +6,9 @@ share the cores), `sqp-solve solve PROBLEM --out DIR/sqp` and `solve_ipopt.py PR
 DIR/ipopt` with the same variant options, `--repeat` times each, and prints per solver the status,
 iterations, the solve time each reports in summary.json (`wall_time_s`) and the wall time of the
 whole process (model loading and NLP building included), the minimum over the repeats, and the
-ratios IPOPT / sqp-solve. Then it runs compare.py on the two results.
+ratios IPOPT / sqp-solve. Then it runs compare.py on the two results. Each solver's output goes to
+DIR/sqp.log and DIR/ipopt.log while it runs (IPOPT's iteration log with
+`--ipopt-arg=--print-level=5`).
 
 Usage (from the repository root):
   python python_ref/bench_ipopt_vs_sqp.py problems/hybrid_arm_lift.toml [--sqp-solve target/release/sqp-solve]
@@ -29,15 +31,21 @@ ROOT = HERE.parent
 
 
 def run(cmd: list[str], out: Path) -> dict:
+    """Runs `cmd` (its output streamed to OUT.log, so a long run can be watched) and reads
+    OUT/summary.json."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    log = out.parent / f"{out.name}.log"
     t0 = time.perf_counter()
-    p = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
+    with open(log, "w") as f:
+        p = subprocess.run(cmd, stdout=f, stderr=subprocess.PIPE, text=True, cwd=ROOT)
     wall = time.perf_counter() - t0
+    stdout = log.read_text()
     summ = {}
     if (out / "summary.json").exists():
         summ = json.loads((out / "summary.json").read_text())
     return {"cmd": " ".join(cmd), "rc": p.returncode, "process_s": wall, "solve_s": summ.get("wall_time_s"),
             "iterations": summ.get("iterations"), "status": summ.get("status"),
-            "objective": summ.get("objective"), "stderr": p.stderr[-2000:], "stdout": p.stdout[-3000:]}
+            "objective": summ.get("objective"), "stderr": p.stderr[-2000:], "stdout": stdout[-3000:]}
 
 
 def main(argv: list[str] | None = None) -> int:

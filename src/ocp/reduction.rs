@@ -71,6 +71,29 @@ struct StageBlocks {
 }
 
 impl StageBlocks {
+    /// Sets every entry to zero (sizes unchanged).
+    fn clear(&mut self) {
+        for m in
+            [&mut self.dq, &mut self.dv, &mut self.da, &mut self.du, &mut self.dl, &mut self.lq]
+        {
+            m.fill(0.0);
+        }
+        for v in [
+            &mut self.va,
+            &mut self.vv1,
+            &mut self.vv0,
+            &mut self.qq1,
+            &mut self.qq0,
+            &mut self.qv1,
+            &mut self.bd,
+            &mut self.bv,
+            &mut self.bq,
+            &mut self.bl,
+        ] {
+            v.fill(0.0);
+        }
+    }
+
     fn zeros(nv: usize, na: usize, nc: usize) -> Self {
         Self {
             dq: DMatrix::zeros(nv, nv),
@@ -119,8 +142,10 @@ pub struct OcpQpSolver {
     row_of: Vec<Row>,
     var_of: Vec<Var>,
     blocks: Vec<StageBlocks>,
-    /// Per knot: local index of every variable of the knot group in `[q, v, a, u, λ]` order.
-    p_blocks: Vec<DMatrix<f64>>,
+    /// Per knot: the Hessian entries `(row, column, value)` of the knot group in local indices
+    /// (`[q, v, a, u, λ]` order), both triangles, sorted by column. The cost Hessian of a knot
+    /// is sparse (tracking in q, diagonal regularization), so `P Γ` is a sparse product.
+    p_entries: Vec<Vec<(usize, usize, f64)>>,
     grad: Vec<DVector<f64>>,
     lb: Vec<f64>,
     ub: Vec<f64>,
@@ -208,9 +233,7 @@ impl OcpQpSolver {
             row_of,
             var_of,
             blocks: (0..l.n).map(|_| StageBlocks::zeros(l.nv, l.na, l.nc)).collect(),
-            p_blocks: (0..=l.n)
-                .map(|k| DMatrix::zeros(group_size(&l, k), group_size(&l, k)))
-                .collect(),
+            p_entries: vec![Vec::new(); l.n + 1],
             grad: (0..=l.n).map(|k| DVector::zeros(group_size(&l, k))).collect(),
             lb: vec![0.0; qp.n()],
             ub: vec![0.0; qp.n()],
@@ -230,7 +253,7 @@ impl OcpQpSolver {
     fn load(&mut self, qp: &SparseQp) -> Result<(), QpError> {
         let l = self.l.clone();
         for b in &mut self.blocks {
-            *b = StageBlocks::zeros(l.nv, l.na, l.nc);
+            b.clear();
         }
         let bad = |r: usize, c: usize| QpError::Invalid {
             what: "transcription QP",
@@ -278,8 +301,8 @@ impl OcpQpSolver {
                 Row::L(k, i) => self.blocks[k].bl[i] = b,
             }
         }
-        for m in &mut self.p_blocks {
-            m.fill(0.0);
+        for e in &mut self.p_entries {
+            e.clear();
         }
         for c in 0..qp.n() {
             let (kc, jc) = local_index(&l, self.var_of[c]);
@@ -287,20 +310,23 @@ impl OcpQpSolver {
                 let r = qp.P.rowval[p];
                 let (kr, jr) = local_index(&l, self.var_of[r]);
                 let v = qp.P.nzval[p];
+                if v == 0.0 {
+                    continue;
+                }
                 if kr != kc {
-                    if v == 0.0 {
-                        continue;
-                    }
                     return Err(QpError::Invalid {
                         what: "transcription QP",
                         detail: format!("Hessian entry ({r}, {c}) couples two knots"),
                     });
                 }
-                self.p_blocks[kc][(jr, jc)] += v;
+                self.p_entries[kc].push((jr, jc, v));
                 if jr != jc {
-                    self.p_blocks[kc][(jc, jr)] += v;
+                    self.p_entries[kc].push((jc, jr, v));
                 }
             }
+        }
+        for e in &mut self.p_entries {
+            e.sort_unstable_by_key(|&(r, c, _)| (c, r));
         }
         for g in &mut self.grad {
             g.fill(0.0);
@@ -315,6 +341,20 @@ impl OcpQpSolver {
         self.qp_q.copy_from_slice(&qp.q);
         Ok(())
     }
+}
+
+/// `P M` for `P` given by its entries `(row, column, value)` (rows of `P` = rows of `M`).
+fn sparse_mul(p: &[(usize, usize, f64)], m: &DMatrix<f64>) -> DMatrix<f64> {
+    let (rows, cols) = m.shape();
+    let mut out = DMatrix::zeros(rows, cols);
+    for j in 0..cols {
+        let mj = &m.as_slice()[j * rows..(j + 1) * rows];
+        let oj = &mut out.as_mut_slice()[j * rows..(j + 1) * rows];
+        for &(r, c, v) in p {
+            oj[r] += v * mj[c];
+        }
+    }
+    out
 }
 
 /// `diag(d) m` (rows of `m` scaled by `d`).
@@ -472,13 +512,17 @@ impl OcpQpSolver {
             (0..=n).into_par_iter().map(knot).collect::<Result<Vec<_>, _>>()?.into_iter().unzip();
         // Costs and bounds through the maps (per knot, in parallel).
         stages.par_iter_mut().zip(maps.par_iter_mut()).enumerate().for_each(|(k, (st, m))| {
-            let p = &self.p_blocks[k];
+            let p = &self.p_entries[k];
             let g = &self.grad[k];
             let (gam, gam0) = (&m.gamma, &m.gamma0);
-            let pg = p * gam;
+            let pg = sparse_mul(p, gam);
             // Γᵀ (P Γ) as a blocked product (nalgebra's `tr_mul` works by dot products).
             let h = gam.transpose() * &pg;
-            let lin = gam.tr_mul(&(p * gam0 + g));
+            let mut pg0 = g.clone();
+            for &(r, c, v) in p {
+                pg0[r] += v * gam0[c];
+            }
+            let lin = gam.tr_mul(&pg0);
             let nxi = gam.ncols();
             let nuk = nxi - nx;
             st.q_mat = h.view((0, 0), (nx, nx)).into_owned();

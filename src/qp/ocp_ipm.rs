@@ -14,6 +14,7 @@
 use super::ocp_qp::{OcpQp, OcpSolution};
 use super::riccati::{tr_mul, Riccati, StageRows};
 use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
 
 /// Iterations without a halving of the best KKT error after which the solve stops.
 const STALL_ITERATIONS: usize = 12;
@@ -126,6 +127,17 @@ fn inequalities(qp: &OcpQp) -> Vec<Ineq> {
         .collect()
 }
 
+/// KKT residuals of one stage (stationarity in x and u, dynamics, inequality rows) and their
+/// largest entries.
+struct StageResidual {
+    r_x: DVector<f64>,
+    r_u: Option<DVector<f64>>,
+    r_d: Option<DVector<f64>>,
+    r_s: DVector<f64>,
+    stat: f64,
+    eq: f64,
+}
+
 fn max_step(v: &DVector<f64>, dv: &DVector<f64>, tau: f64) -> f64 {
     let mut a = 1.0f64;
     for (x, d) in v.iter().zip(dv.iter()) {
@@ -143,6 +155,21 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
     let ineq = inequalities(qp);
     let rows: Vec<StageRows> = ineq.iter().map(|g| g.rows.clone()).collect();
     let mut ric = Riccati::new(qp, &rows);
+    // `HT_IPM_DEBUG` set: per-iteration residuals and refinement sweeps on stderr.
+    let debug = std::env::var_os("HT_IPM_DEBUG").is_some();
+    if debug {
+        let st = &qp.stages[n / 2];
+        let r = &ineq[n / 2].rows;
+        eprintln!(
+            "ipm: N {n}, stage {}: nx {}, nu {}, {} inequality rows ({} sparse, {} dense)",
+            n / 2,
+            st.nx(),
+            st.nu(),
+            r.rows,
+            r.sparse.len(),
+            r.dense.len()
+        );
+    }
     let no_u = DVector::zeros(0);
     let mtot: usize = ineq.iter().map(|g| g.h.len()).sum();
     // Iterates.
@@ -192,47 +219,59 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
     let mut best = (f64::INFINITY, x.clone(), u.clone(), pi.clone(), s.clone(), z.clone());
     for it in 0..=settings.max_iter {
         iterations = it;
-        // Residuals.
+        // Residuals (independent per stage: in parallel).
+        let per_stage: Vec<StageResidual> = (0..=n)
+            .into_par_iter()
+            .map(|k| {
+                let st = &qp.stages[k];
+                let g = &ineq[k];
+                let (gtz_u, gtz_x) = g.rows.tr_mul(&z[k], if k < n { st.nu() } else { 0 }, st.nx());
+                let mut r_x = &st.q_mat * &x[k] + &st.q_vec + gtz_x;
+                let (mut stat, mut eq) = (0.0f64, 0.0f64);
+                let (mut r_u, mut r_d) = (None, None);
+                if k < n {
+                    let dyn_k = ric.dynamics(k);
+                    let (nu, nx) = (st.nu(), st.nx());
+                    // [Bᵀ π; Aᵀ π] and [B A] [u; x].
+                    let mut bt = DVector::zeros(nu + nx);
+                    dyn_k.tr_mul_add(pi[k].as_slice(), bt.as_mut_slice());
+                    r_x += tr_mul(&st.s_mat, &u[k]) + bt.rows(nu, nx);
+                    let ru =
+                        &st.s_mat * &x[k] + &st.r_mat * &u[k] + &st.r_vec + bt.rows(0, nu) + gtz_u;
+                    let xi =
+                        DVector::from_iterator(nu + nx, u[k].iter().chain(x[k].iter()).copied());
+                    let mut rd = DVector::zeros(st.b_vec.len());
+                    dyn_k.mul_add(xi.as_slice(), st.b_vec.as_slice(), rd.as_mut_slice());
+                    rd -= &x[k + 1];
+                    stat = ru.amax();
+                    eq = rd.amax();
+                    r_u = Some(ru);
+                    r_d = Some(rd);
+                }
+                if k >= 1 {
+                    r_x -= &pi[k - 1];
+                    stat = stat.max(r_x.amax());
+                }
+                let r_s = g.rows.mul(if k < n { &u[k] } else { &no_u }, &x[k]) + &s[k] - &g.h;
+                eq = eq.max(r_s.amax());
+                StageResidual { r_x, r_u, r_d, r_s, stat, eq }
+            })
+            .collect();
         let mut rx = Vec::with_capacity(n + 1);
         let mut ru = Vec::with_capacity(n);
         let mut rd = Vec::with_capacity(n);
         let mut rs = Vec::with_capacity(n + 1);
         let mut res_stat = 0.0f64;
         let mut res_eq = 0.0f64;
-        for k in 0..=n {
-            let st = &qp.stages[k];
-            let g = &ineq[k];
-            let (gtz_u, gtz_x) = g.rows.tr_mul(&z[k], if k < n { st.nu() } else { 0 }, st.nx());
-            let mut r_x = &st.q_mat * &x[k] + &st.q_vec + gtz_x;
-            if k < n {
-                r_x += tr_mul(&st.s_mat, &u[k]) + tr_mul(&st.a, &pi[k]);
-                let r_u = &st.s_mat * &x[k]
-                    + &st.r_mat * &u[k]
-                    + &st.r_vec
-                    + tr_mul(&st.b, &pi[k])
-                    + gtz_u;
-                let r_d = &st.a * &x[k] + &st.b * &u[k] + &st.b_vec - &x[k + 1];
-                if std::env::var("HT_IPM_DEBUG2").is_ok() && r_u.amax() > 1e-7 {
-                    eprintln!("   stage {k} u-stat {:.2e} at {}", r_u.amax(), r_u.iamax());
-                }
-                res_stat = res_stat.max(r_u.amax());
-                res_eq = res_eq.max(r_d.amax());
-                ru.push(r_u);
-                rd.push(r_d);
+        for r in per_stage {
+            res_stat = res_stat.max(r.stat);
+            res_eq = res_eq.max(r.eq);
+            rx.push(r.r_x);
+            rs.push(r.r_s);
+            if let (Some(a), Some(b)) = (r.r_u, r.r_d) {
+                ru.push(a);
+                rd.push(b);
             }
-            if k >= 1 {
-                r_x -= &pi[k - 1];
-            }
-            if k >= 1 {
-                if std::env::var("HT_IPM_DEBUG2").is_ok() && r_x.amax() > 1e-7 {
-                    eprintln!("   stage {k} x-stat {:.2e} at {}", r_x.amax(), r_x.iamax());
-                }
-                res_stat = res_stat.max(r_x.amax());
-            }
-            let r_s = g.rows.mul(if k < n { &u[k] } else { &no_u }, &x[k]) + &s[k] - &g.h;
-            res_eq = res_eq.max(r_s.amax());
-            rx.push(r_x);
-            rs.push(r_s);
         }
         let mu = if mtot > 0 {
             s.iter().zip(&z).map(|(a, b)| a.dot(b)).sum::<f64>() / mtot as f64
@@ -242,7 +281,7 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
         let residual = (res_stat / scale_g).max(res_eq / scale_b);
         info.mu = mu;
         info.residual = residual;
-        if std::env::var("HT_IPM_DEBUG").is_ok() {
+        if debug {
             eprintln!("ipm {it:3}: stat {res_stat:.3e} eq {res_eq:.3e} mu {mu:.3e} scale_g {scale_g:.2e} scale_b {scale_b:.2e}");
         }
         if !residual.is_finite() || !mu.is_finite() {
@@ -279,7 +318,7 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
             status = IpmStatus::NumericalError;
             break;
         }
-        if std::env::var("HT_IPM_DEBUG").is_ok() && ric.reg > 0.0 {
+        if debug && ric.reg > 0.0 {
             eprintln!("      riccati regularization {:.3e}", ric.reg);
         }
         info.regularization = info.regularization.max(ric.reg);
@@ -290,32 +329,33 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
                          rdk: &[DVector<f64>],
                          rsk: &[DVector<f64>],
                          rc: &[DVector<f64>]| {
-            let mut gx = Vec::with_capacity(n + 1);
-            let mut gu = Vec::with_capacity(n);
-            for k in 0..=n {
-                let g = &ineq[k];
-                // ĝ = r + Gᵀ S⁻¹ (Z r_s − r_c)
-                let t = (z[k].component_mul(&rsk[k]) - &rc[k]).component_div(&s[k]);
-                let nuk = if k < n { ruk[k].len() } else { 0 };
-                let (tu, tx) = g.rows.tr_mul(&t, nuk, rxk[k].len());
-                gx.push(&rxk[k] + tx);
-                if k < n {
-                    gu.push(&ruk[k] + tu);
-                }
-            }
-            let (dx, du, dpi) = ric.solve(&gx, &gu, rdk);
-            let mut ds = Vec::with_capacity(n + 1);
-            let mut dz = Vec::with_capacity(n + 1);
-            for k in 0..=n {
-                let g = &ineq[k];
-                let gw = g.rows.mul(if k < n { &du[k] } else { &no_u }, &dx[k]);
-                let dsk = -&rsk[k] - gw;
-                let dzk = -(&rc[k] + z[k].component_mul(&dsk)).component_div(&s[k]);
-                ds.push(dsk);
-                dz.push(dzk);
-            }
+            // ĝ = r + Gᵀ S⁻¹ (Z r_s − r_c), per stage in parallel.
+            let (gx, gu): (Vec<DVector<f64>>, Vec<DVector<f64>>) = (0..=n)
+                .into_par_iter()
+                .map(|k| {
+                    let t = (z[k].component_mul(&rsk[k]) - &rc[k]).component_div(&s[k]);
+                    let nuk = if k < n { ruk[k].len() } else { 0 };
+                    let (tu, tx) = ineq[k].rows.tr_mul(&t, nuk, rxk[k].len());
+                    let gu = if k < n { &ruk[k] + tu } else { tu };
+                    (&rxk[k] + tx, gu)
+                })
+                .unzip();
+            let (dx, du, dpi) = ric.solve(&gx, &gu[..n], rdk);
+            let (ds, dz): (Vec<DVector<f64>>, Vec<DVector<f64>>) = (0..=n)
+                .into_par_iter()
+                .map(|k| {
+                    let gw = ineq[k].rows.mul(if k < n { &du[k] } else { &no_u }, &dx[k]);
+                    let dsk = -&rsk[k] - gw;
+                    let dzk = -(&rc[k] + z[k].component_mul(&dsk)).component_div(&s[k]);
+                    (dsk, dzk)
+                })
+                .unzip();
             (dx, du, dpi, ds, dz)
         };
+        // Refinement target: the direction only has to be accurate relative to what this
+        // iteration can gain (an inexact Newton step with forcing term 1e-3), and to the round-off
+        // floor at the end.
+        let refine_tol = (1e-3 * kkt * scale_g).max(1e-14 * scale_g);
         let direction = |rc: &[DVector<f64>], sweeps: usize| {
             let (mut dx, mut du, mut dpi, mut ds, mut dz) = solve_dir(&rx, &ru, &rd, &rs, rc);
             // Iterative refinement on the stationarity of the unreduced Newton system (the other
@@ -324,41 +364,55 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
             let zero_s: Vec<DVector<f64>> = rs.iter().map(|c| DVector::zeros(c.len())).collect();
             let mut last_worst = f64::INFINITY;
             for _ in 0..sweeps {
+                // Stationarity residual of the direction, per stage in parallel.
+                let per_stage: Vec<(DVector<f64>, DVector<f64>, f64)> = (0..=n)
+                    .into_par_iter()
+                    .map(|k| {
+                        let st = &qp.stages[k];
+                        let nuk = if k < n { st.nu() } else { 0 };
+                        let (dzu, dzx) = ineq[k].rows.tr_mul(&dz[k], nuk, st.nx());
+                        let mut e = &st.q_mat * &dx[k] + dzx + &rx[k];
+                        let mut worst = 0.0f64;
+                        let mut r = DVector::zeros(0);
+                        if k < n {
+                            let nu = st.nu();
+                            let mut bt = DVector::zeros(nu + st.nx());
+                            ric.dynamics(k).tr_mul_add(dpi[k].as_slice(), bt.as_mut_slice());
+                            e += tr_mul(&st.s_mat, &du[k]) + bt.rows(nu, st.nx());
+                            r = &st.r_mat * &du[k]
+                                + &st.s_mat * &dx[k]
+                                + bt.rows(0, nu)
+                                + dzu
+                                + &ru[k];
+                            for i in 0..r.len() {
+                                r[i] += 1e-14 * (1.0 + st.r_mat[(i, i)].abs()) * du[k][i];
+                            }
+                            worst = r.amax();
+                        }
+                        if k >= 1 {
+                            e -= &dpi[k - 1];
+                            worst = worst.max(e.amax());
+                        } else {
+                            e.fill(0.0);
+                        }
+                        (e, r, worst)
+                    })
+                    .collect();
                 let mut ex = Vec::with_capacity(n + 1);
                 let mut eu = Vec::with_capacity(n);
                 let mut worst = 0.0f64;
-                for k in 0..=n {
-                    let st = &qp.stages[k];
-                    let g = &ineq[k];
-                    let (dzu, dzx) =
-                        g.rows.tr_mul(&dz[k], if k < n { st.nu() } else { 0 }, st.nx());
-                    let mut e = &st.q_mat * &dx[k] + dzx + &rx[k];
+                for (k, (e, r, w)) in per_stage.into_iter().enumerate() {
+                    worst = worst.max(w);
+                    ex.push(e);
                     if k < n {
-                        e += tr_mul(&st.s_mat, &du[k]) + tr_mul(&st.a, &dpi[k]);
-                        let mut r = &st.r_mat * &du[k]
-                            + &st.s_mat * &dx[k]
-                            + tr_mul(&st.b, &dpi[k])
-                            + dzu
-                            + &ru[k];
-                        for i in 0..r.len() {
-                            r[i] += 1e-14 * (1.0 + st.r_mat[(i, i)].abs()) * du[k][i];
-                        }
-                        worst = worst.max(r.amax());
                         eu.push(r);
                     }
-                    if k >= 1 {
-                        e -= &dpi[k - 1];
-                        worst = worst.max(e.amax());
-                    } else {
-                        e.fill(0.0);
-                    }
-                    ex.push(e);
                 }
-                if std::env::var("HT_IPM_DEBUG3").is_ok() {
+                if debug {
                     eprintln!("      refinement residual {worst:.3e}");
                 }
                 // Converged, or stagnating (a further sweep would not gain a digit).
-                if worst <= 1e-14 * scale_g || worst > 0.5 * last_worst {
+                if worst <= refine_tol || worst > 0.5 * last_worst {
                     break;
                 }
                 last_worst = worst;
@@ -383,8 +437,8 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
             direction(&rc_aff, 4)
         } else {
             // The affine direction only sets the centering and the corrector's second-order
-            // term (any value of which gives a valid Newton system): one refinement sweep.
-            let (_, _, _, ds_a, dz_a) = direction(&rc_aff, 1);
+            // term (any value of which gives a valid Newton system): no refinement.
+            let (_, _, _, ds_a, dz_a) = direction(&rc_aff, 0);
             let mut a_aff = 1.0f64;
             for k in 0..=n {
                 a_aff =

@@ -109,6 +109,101 @@ impl StageRows {
     }
 }
 
+/// The dynamics matrix `[B A]` of one stage (rows: next state, columns: `ξ = [u; x]`), split
+/// into selection rows (a single entry 1: the next state copies a current one, as the shifted
+/// states of a multistep integrator do) and the other rows, kept dense.
+#[derive(Clone, Debug)]
+pub(crate) struct StageDynamics {
+    /// (row, column) of every selection row.
+    sel: Vec<(usize, usize)>,
+    /// Indices of the dense rows.
+    dense_rows: Vec<usize>,
+    /// The dense rows (`dense_rows.len()` × (nu + nx)).
+    dense: DMatrix<f64>,
+    rows: usize,
+}
+
+impl StageDynamics {
+    /// Splits `ba` (nx_next × (nu + nx)).
+    pub fn new(ba: &DMatrix<f64>) -> Self {
+        let mut sel = Vec::new();
+        let mut dense_rows = Vec::new();
+        for r in 0..ba.nrows() {
+            let mut nz = (0..ba.ncols()).filter(|&j| ba[(r, j)] != 0.0);
+            match (nz.next(), nz.next()) {
+                (Some(j), None) if ba[(r, j)] == 1.0 => sel.push((r, j)),
+                _ => dense_rows.push(r),
+            }
+        }
+        let dense = DMatrix::from_fn(dense_rows.len(), ba.ncols(), |i, j| ba[(dense_rows[i], j)]);
+        Self { sel, dense_rows, dense, rows: ba.nrows() }
+    }
+
+    /// `out = [B A] ξ + c`.
+    pub fn mul_add(&self, xi: &[f64], c: &[f64], out: &mut [f64]) {
+        out.copy_from_slice(c);
+        let (nd, d) = self.dense.shape();
+        let a = self.dense.as_slice();
+        let mut t = vec![0.0; nd];
+        for (j, &x) in xi.iter().enumerate().take(d) {
+            if x != 0.0 {
+                for (ti, aij) in t.iter_mut().zip(&a[j * nd..(j + 1) * nd]) {
+                    *ti += aij * x;
+                }
+            }
+        }
+        for (i, &r) in self.dense_rows.iter().enumerate() {
+            out[r] += t[i];
+        }
+        for &(r, j) in &self.sel {
+            out[r] += xi[j];
+        }
+    }
+
+    /// `out += [B A]ᵀ w`.
+    pub fn tr_mul_add(&self, w: &[f64], out: &mut [f64]) {
+        let nd = self.dense_rows.len();
+        if nd > 0 {
+            let wd: Vec<f64> = self.dense_rows.iter().map(|&r| w[r]).collect();
+            let a = self.dense.as_slice();
+            for (j, o) in out.iter_mut().enumerate().take(self.dense.ncols()) {
+                *o += dot(&a[j * nd..(j + 1) * nd], &wd);
+            }
+        }
+        for &(r, j) in &self.sel {
+            out[j] += w[r];
+        }
+    }
+
+    /// `T = Lᵀ [B A]` for the lower-triangular `l` (rows × rows): the dense rows by one matrix
+    /// product, each selection row (r, j) adds row r of `L` to column j.
+    fn lt_mul(&self, l: MatRef<'_, f64>, t: &mut DMatrix<f64>, scratch: &mut DMatrix<f64>) {
+        let nd = self.dense_rows.len();
+        let nx = self.rows;
+        if scratch.shape() != (nd, nx) {
+            *scratch = DMatrix::zeros(nd, nx);
+        }
+        for (i, &r) in self.dense_rows.iter().enumerate() {
+            for c in 0..nx {
+                scratch[(i, c)] = if c <= r { l[(r, c)] } else { 0.0 };
+            }
+        }
+        faer::linalg::matmul::matmul(
+            view_mut(t),
+            Accum::Replace,
+            view(scratch).transpose(),
+            view(&self.dense),
+            1.0,
+            Par::Seq,
+        );
+        for &(r, j) in &self.sel {
+            for c in 0..=r {
+                t[(c, j)] += l[(r, c)];
+            }
+        }
+    }
+}
+
 /// Riccati factorization workspace of one [`OcpQp`] (sizes fixed at construction).
 pub(crate) struct Riccati {
     nu: Vec<usize>,
@@ -118,13 +213,17 @@ pub(crate) struct Riccati {
     /// `[[R, S], [Sᵀ, Q]]` per stage (symmetrized).
     h: Vec<DMatrix<f64>>,
     /// `[B A]` per stage k < N.
-    ba: Vec<DMatrix<f64>>,
+    ba: Vec<StageDynamics>,
+    /// Rows of `L_{k+1}` for the dense rows of `[B A]` (scratch of the factorization).
+    l_rows: DMatrix<f64>,
     /// `L_{k+1}ᵀ [B A]` per stage k < N.
     t: Vec<DMatrix<f64>>,
     /// `Σ^{1/2} G` of the dense rows per stage.
     w: Vec<DMatrix<f64>>,
     /// Copy of a stage matrix for a retry with a diagonal shift.
     backup: Vec<f64>,
+    /// Scratch memory of the Cholesky factorizations.
+    chol_stack: faer::dyn_stack::MemBuffer,
     /// Largest relative diagonal shift of the last factorization.
     pub reg: f64,
 }
@@ -136,6 +235,22 @@ fn view(m: &DMatrix<f64>) -> MatRef<'_, f64> {
 fn view_mut(m: &mut DMatrix<f64>) -> MatMut<'_, f64> {
     let (r, c) = m.shape();
     MatMut::from_column_major_slice_mut(m.as_mut_slice(), r, c)
+}
+
+/// `M += Xᵀ X` on the lower triangle of `M` only (the Cholesky factorization reads no more).
+fn syrk_lower(m: MatMut<'_, f64>, x: MatRef<'_, f64>) {
+    use faer::linalg::matmul::triangular::{matmul, BlockStructure};
+    matmul(
+        m,
+        BlockStructure::TriangularLower,
+        Accum::Add,
+        x.transpose(),
+        BlockStructure::Rectangular,
+        x,
+        BlockStructure::Rectangular,
+        1.0,
+        Par::Seq,
+    );
 }
 
 /// `aᵀ b` with four independent accumulators (vectorizes, unlike a plain `sum`).
@@ -174,33 +289,35 @@ pub(crate) fn tr_mul(m: &DMatrix<f64>, v: &DVector<f64>) -> DVector<f64> {
 }
 
 /// In-place lower Cholesky factor of the column-major n × n matrix `a` (lower triangle read,
-/// upper triangle zeroed); false if a pivot is not positive.
-fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
-    for j in 0..n {
-        let (head, tail) = a.split_at_mut(j * n);
-        let colj = &mut tail[..n];
-        for k in 0..j {
-            let ljk = head[k * n + j];
-            if ljk != 0.0 {
-                let colk = &head[k * n + j..k * n + n];
-                for (x, y) in colj[j..].iter_mut().zip(colk) {
-                    *x -= ljk * y;
-                }
-            }
+/// upper triangle zeroed) by faer's blocked factorization; false if a pivot is not positive.
+/// `stack` is scratch memory of at least [`cholesky_scratch`]`(n)`.
+fn cholesky_in_place(a: &mut [f64], n: usize, stack: &mut faer::dyn_stack::MemBuffer) -> bool {
+    let m = MatMut::from_column_major_slice_mut(a, n, n);
+    let ok = faer::linalg::cholesky::llt::factor::cholesky_in_place(
+        m,
+        Default::default(),
+        Par::Seq,
+        faer::dyn_stack::MemStack::new(stack),
+        Default::default(),
+    )
+    .is_ok();
+    if ok {
+        for j in 1..n {
+            a[j * n..j * n + j].fill(0.0);
         }
-        let d = colj[j];
-        if !(d > 0.0 && d.is_finite()) {
-            return false;
-        }
-        let d = d.sqrt();
-        colj[j] = d;
-        let inv = 1.0 / d;
-        for x in &mut colj[j + 1..] {
-            *x *= inv;
-        }
-        colj[..j].fill(0.0);
+        ok && (0..n).all(|j| a[j * n + j].is_finite())
+    } else {
+        false
     }
-    true
+}
+
+/// Scratch size of [`cholesky_in_place`] for an n × n matrix.
+fn cholesky_scratch(n: usize) -> faer::dyn_stack::StackReq {
+    faer::linalg::cholesky::llt::factor::cholesky_in_place_scratch::<f64>(
+        n,
+        Par::Seq,
+        Default::default(),
+    )
 }
 
 /// `out = Lᵀ x` for the lower-triangular block of `a` (leading dimension `ld`) at `(o, o)`.
@@ -257,9 +374,11 @@ impl Riccati {
             m: Vec::with_capacity(n + 1),
             h: Vec::with_capacity(n + 1),
             ba: Vec::with_capacity(n),
+            l_rows: DMatrix::zeros(0, 0),
             t: Vec::with_capacity(n),
             w: Vec::with_capacity(n + 1),
             backup: Vec::new(),
+            chol_stack: faer::dyn_stack::MemBuffer::new(faer::dyn_stack::StackReq::EMPTY),
             reg: 0.0,
         };
         for (k, st) in qp.stages.iter().enumerate() {
@@ -278,7 +397,7 @@ impl Riccati {
                 let mut ba = DMatrix::zeros(nxn, d);
                 ba.view_mut((0, 0), (nxn, nu)).copy_from(&st.b);
                 ba.view_mut((0, nu), (nxn, nx)).copy_from(&st.a);
-                s.ba.push(ba);
+                s.ba.push(StageDynamics::new(&ba));
                 s.t.push(DMatrix::zeros(nxn, d));
             }
             s.m.push(DMatrix::zeros(d, d));
@@ -287,6 +406,8 @@ impl Riccati {
             s.nu.push(nu);
             s.nx.push(nx);
         }
+        let dmax = s.nu.iter().zip(&s.nx).map(|(a, b)| a + b).max().unwrap_or(0);
+        s.chol_stack = faer::dyn_stack::MemBuffer::new(cholesky_scratch(dmax));
         s
     }
 
@@ -329,14 +450,7 @@ impl Riccati {
                         }
                     }
                     let wv = view(w);
-                    faer::linalg::matmul::matmul(
-                        view_mut(mk),
-                        Accum::Add,
-                        wv.transpose(),
-                        wv,
-                        1.0,
-                        Par::Seq,
-                    );
+                    syrk_lower(view_mut(mk), wv);
                 }
             }
         });
@@ -349,30 +463,16 @@ impl Riccati {
                 let (nun, nxn) = (self.nu[k + 1], self.nx[k + 1]);
                 let lv = view(next).submatrix(nun, nun, nxn, nxn);
                 let tk = &mut self.t[k];
-                faer::linalg::matmul::matmul(
-                    view_mut(tk),
-                    Accum::Replace,
-                    lv.transpose(),
-                    view(&self.ba[k]),
-                    1.0,
-                    Par::Seq,
-                );
+                self.ba[k].lt_mul(lv, tk, &mut self.l_rows);
                 let tv = view(tk);
-                faer::linalg::matmul::matmul(
-                    view_mut(mk),
-                    Accum::Add,
-                    tv.transpose(),
-                    tv,
-                    1.0,
-                    Par::Seq,
-                );
+                syrk_lower(view_mut(mk), tv);
             }
             // Cholesky, with a diagonal shift relative to each diagonal entry on failure.
             self.backup.clear();
             self.backup.extend_from_slice(mk.as_slice());
             let scale = (0..d).fold(0.0f64, |a, i| a.max(mk[(i, i)].abs())).max(1e-300);
             let mut reg = 0.0;
-            while !cholesky_in_place(mk.as_mut_slice(), d) {
+            while !cholesky_in_place(mk.as_mut_slice(), d, &mut self.chol_stack) {
                 reg = if reg == 0.0 { 1e-13 } else { reg * 100.0 };
                 if reg > 1e6 {
                     return false;
@@ -386,6 +486,11 @@ impl Riccati {
             self.reg = self.reg.max(reg);
         }
         true
+    }
+
+    /// The dynamics `[B A]` of stage `k < N`, split by structure.
+    pub fn dynamics(&self, k: usize) -> &StageDynamics {
+        &self.ba[k]
     }
 
     /// Solves the LQ problem of the last factorization with gradients `(gx, gu)` and dynamics
@@ -419,7 +524,7 @@ impl Riccati {
             let mut rs = DVector::zeros(d);
             rs.rows_mut(0, nu).copy_from(&gu[k]);
             rs.rows_mut(nu, nx).copy_from(&gx[k]);
-            tr_mul_add(&self.ba[k], w.as_slice(), rs.as_mut_slice());
+            self.ba[k].tr_mul_add(w.as_slice(), rs.as_mut_slice());
             let mk = self.m[k].as_slice();
             // t = Lr⁻¹ r̂;  v_k = ŝ − Ls t.
             let mut t = rs.rows(0, nu).into_owned();
@@ -454,8 +559,8 @@ impl Riccati {
             let mut xi = DVector::zeros(d);
             xi.rows_mut(0, nu).copy_from(&u);
             xi.rows_mut(nu, nx).copy_from(x);
-            let mut xn = c[k].clone();
-            xn.gemv(1.0, &self.ba[k], &xi, 1.0);
+            let mut xn = DVector::zeros(c[k].len());
+            self.ba[k].mul_add(xi.as_slice(), c[k].as_slice(), xn.as_mut_slice());
             // π_{k+1} = L Lᵀ x_{k+1} + v_{k+1}.
             let (nun, nxn) = (self.nu[k + 1], self.nx[k + 1]);
             let next = self.m[k + 1].as_slice();
