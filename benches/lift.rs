@@ -6,8 +6,13 @@
 //! then the tree variants (lower, middle, upper limits) at the same N. Printed per row: status, wall
 //! time of the solve, SQP iterations, QP solve time per iteration and its share of the wall time,
 //! derivative (evaluation + Hessian) time per iteration. The rows also go to
-//! `target/lift_bench.json`. The scaling line compares the time per SQP iteration of N = 240 and
-//! N = 30 (linear growth: ratio ≤ 8).
+//! `target/lift_bench.json`. The scaling lines compare N = 240 with N = 30 per variant (linear
+//! growth: ratio ≤ 8) for the time per SQP iteration, per QP solve and per interior-point
+//! iteration.
+//!
+//! Each row is the fastest of `LIFT_BENCH_REPEATS` solves (default 3; the machine is shared, and
+//! the minimum is the least disturbed measurement); the JSON rows also carry every repeat's wall
+//! time (`wall_s_all`).
 //!
 //! The Crocoddyl figures printed at the end are cited, not measured here: the reference paper
 //! (`../shared/reference/paper.md`) reports 412 ms per iteration and about 1.5 h in total for the
@@ -29,6 +34,8 @@ struct Row {
     iterations: usize,
     qp: f64,
     qp_iterations: usize,
+    qp_solves: usize,
+    wall_all: Vec<f64>,
     derivatives: f64,
     /// QP assembly and setup (Jacobian/Hessian scatter, scaling, backend setup).
     assembly: f64,
@@ -59,6 +66,8 @@ fn run(file: &ProblemFile, variant: VariantKind, limits: Option<TreeLimitSet>, n
         iterations: sqp.iterations,
         qp: sqp.timing.qp_solve,
         qp_iterations: sqp.stats.iter().map(|s| s.qp_iterations as usize).sum(),
+        qp_solves: sqp.counts.qp_solves,
+        wall_all: vec![wall],
         derivatives: sqp.timing.evaluation + sqp.timing.hessian,
         assembly: sqp.timing.qp_assembly + sqp.timing.qp_setup,
     }
@@ -70,15 +79,40 @@ fn main() {
     std::env::set_current_dir(&root).expect("repository root");
     let file = ProblemFile::from_file(root.join("problems/rh5_lift_15kg.toml"))
         .expect("problems/rh5_lift_15kg.toml");
-    let mut rows = Vec::new();
+    let repeats: usize = std::env::var("LIFT_BENCH_REPEATS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .filter(|&r| r >= 1)
+        .unwrap_or(3);
+    let mut cases = Vec::new();
     for n in [30, 60, 120, 240] {
-        rows.push(run(&file, VariantKind::Full, None, n));
+        cases.push((VariantKind::Full, None, n));
     }
     for l in [TreeLimitSet::Lower, TreeLimitSet::Middle, TreeLimitSet::Upper] {
         for n in [30, 60, 120, 240] {
-            rows.push(run(&file, VariantKind::Tree, Some(l), n));
+            cases.push((VariantKind::Tree, Some(l), n));
         }
     }
+    // Repeats interleaved over the cases (a slow phase of the machine does not hit one case only);
+    // per case the fastest repeat is kept.
+    let mut best: Vec<Option<Row>> = cases.iter().map(|_| None).collect();
+    for _ in 0..repeats {
+        for (i, &(variant, limits, n)) in cases.iter().enumerate() {
+            let r = run(&file, variant, limits, n);
+            best[i] = Some(match best[i].take() {
+                None => r,
+                Some(mut b) => {
+                    let mut all = std::mem::take(&mut b.wall_all);
+                    all.push(r.wall);
+                    let mut keep = if r.wall < b.wall { r } else { b };
+                    keep.wall_all = all;
+                    keep
+                }
+            });
+        }
+    }
+    let rows: Vec<Row> = best.into_iter().flatten().collect();
+    println!("(fastest of {repeats} solves per row)");
     println!("RH5 lift 15 kg, structured QP backend (measured)");
     println!(
         "{:<12} {:>4} {:<10} {:>8} {:>4} {:>9} {:>6} {:>9} {:>9} {:>7} {:>11}",
@@ -111,24 +145,24 @@ fn main() {
             1e3 * r.qp / r.qp_iterations.max(1) as f64
         );
     }
-    let per_it = |n: usize| {
-        rows.iter()
-            .find(|r| r.variant == "full" && r.n == n)
-            .map(|r| r.wall / r.iterations.max(1) as f64)
-            .unwrap_or(f64::NAN)
-    };
-    let per_ipm = |n: usize| {
-        rows.iter()
-            .find(|r| r.variant == "full" && r.n == n)
-            .map(|r| r.qp / r.qp_iterations.max(1) as f64)
-            .unwrap_or(f64::NAN)
-    };
-    println!(
-        "scaling N=240 / N=30 (linear growth: <= 8): time per SQP iteration {:.2}, QP time per \
-         interior-point iteration {:.2}",
-        per_it(240) / per_it(30),
-        per_ipm(240) / per_ipm(30)
-    );
+    let find = |v: &str, n: usize| rows.iter().find(|r| r.variant == v && r.n == n);
+    for v in ["full", "tree-lower", "tree-middle", "tree-upper"] {
+        if let (Some(a), Some(b)) = (find(v, 30), find(v, 240)) {
+            let per = |count: usize, t: f64| t / count.max(1) as f64;
+            println!(
+                "scaling {v} N=240 / N=30 (linear growth: <= 8): per SQP iteration {:.2}, per QP \
+                 solve {:.2}, per interior-point iteration {:.2} (QP solves {} / {}, \
+                 interior-point iterations per QP {:.1} / {:.1})",
+                per(b.iterations, b.wall) / per(a.iterations, a.wall),
+                per(b.qp_solves, b.wall) / per(a.qp_solves, a.wall),
+                per(b.qp_iterations, b.qp) / per(a.qp_iterations, a.qp),
+                a.qp_solves,
+                b.qp_solves,
+                a.qp_iterations as f64 / a.qp_solves.max(1) as f64,
+                b.qp_iterations as f64 / b.qp_solves.max(1) as f64,
+            );
+        }
+    }
     let full120 = rows.iter().find(|r| r.variant == "full" && r.n == 120);
     if let Some(r) = full120 {
         println!(
@@ -154,6 +188,8 @@ fn main() {
                 "derivatives_s": r.derivatives,
                 "assembly_s": r.assembly,
                 "qp_iterations": r.qp_iterations,
+                "qp_solves": r.qp_solves,
+                "wall_s_all": r.wall_all,
             })
         })
         .collect();

@@ -13,7 +13,7 @@
 
 use super::ocp_qp::{OcpQp, OcpSolution};
 use super::riccati::{tr_mul, Riccati, StageRows};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DVector;
 use rayon::prelude::*;
 
 /// Iterations without a halving of the best KKT error after which the solve stops.
@@ -78,55 +78,6 @@ const IPM_S0: f64 = 0.1;
 /// Initial multiplier of every inequality row (so that the initial μ is about `IPM_S0 · IPM_Z0`).
 const IPM_Z0: f64 = 0.1;
 
-/// One inequality row: (state coefficients, input coefficients, bound, (is input bound, index, sign)).
-type IneqRow = (DVector<f64>, DVector<f64>, f64, (bool, usize, f64));
-
-fn inequalities(qp: &OcpQp) -> Vec<Ineq> {
-    qp.stages
-        .iter()
-        .map(|st| {
-            let (nx, nu) = (st.nx(), st.nu());
-            let mut rows: Vec<IneqRow> = Vec::new();
-            for i in 0..nu {
-                let mut e = DVector::zeros(nu);
-                if st.ubu[i].is_finite() {
-                    e[i] = 1.0;
-                    rows.push((DVector::zeros(nx), e.clone(), st.ubu[i], (true, i, 1.0)));
-                }
-                if st.lbu[i].is_finite() {
-                    e[i] = -1.0;
-                    rows.push((DVector::zeros(nx), e.clone(), -st.lbu[i], (true, i, -1.0)));
-                }
-            }
-            for g in 0..st.ng() {
-                let cx: DVector<f64> = st.c.row(g).transpose();
-                let du: DVector<f64> = st.d.row(g).transpose();
-                if st.ug[g].is_finite() {
-                    rows.push((cx.clone(), du.clone(), st.ug[g], (false, g, 1.0)));
-                }
-                if st.lg[g].is_finite() {
-                    rows.push((-cx, -du, -st.lg[g], (false, g, -1.0)));
-                }
-            }
-            let m = rows.len();
-            let mut gx = DMatrix::zeros(m, nx);
-            let mut gu = DMatrix::zeros(m, nu);
-            let mut h = DVector::zeros(m);
-            let mut origin = Vec::with_capacity(m);
-            for (r, (x, u, hv, o)) in rows.into_iter().enumerate() {
-                gx.set_row(r, &x.transpose());
-                gu.set_row(r, &u.transpose());
-                h[r] = hv;
-                origin.push(o);
-            }
-            let mut g = DMatrix::zeros(m, nu + nx);
-            g.view_mut((0, 0), (m, nu)).copy_from(&gu);
-            g.view_mut((0, nu), (m, nx)).copy_from(&gx);
-            Ineq { h, origin, rows: StageRows::new(&g) }
-        })
-        .collect()
-}
-
 /// KKT residuals of one stage (stationarity in x and u, dynamics, inequality rows) and their
 /// largest entries.
 struct StageResidual {
@@ -136,6 +87,58 @@ struct StageResidual {
     r_s: DVector<f64>,
     stat: f64,
     eq: f64,
+}
+
+fn inequalities(qp: &OcpQp) -> Vec<Ineq> {
+    qp.stages
+        .iter()
+        .map(|st| {
+            let (nx, nu) = (st.nx(), st.nu());
+            let mut h = Vec::new();
+            let mut origin = Vec::new();
+            // Rows of [Gu Gx] (ξ = [u; x]): control bounds as single entries, general rows
+            // `lg ≤ C x + D u ≤ ug` as ±[D C].
+            let mut general: Vec<(usize, f64)> = Vec::new(); // (row g, sign)
+            let mut sparse_u: Vec<(usize, f64)> = Vec::new(); // (control i, sign)
+            for i in 0..nu {
+                if st.ubu[i].is_finite() {
+                    sparse_u.push((i, 1.0));
+                    h.push(st.ubu[i]);
+                    origin.push((true, i, 1.0));
+                }
+                if st.lbu[i].is_finite() {
+                    sparse_u.push((i, -1.0));
+                    h.push(-st.lbu[i]);
+                    origin.push((true, i, -1.0));
+                }
+            }
+            for g in 0..st.ng() {
+                if st.ug[g].is_finite() {
+                    general.push((g, 1.0));
+                    h.push(st.ug[g]);
+                    origin.push((false, g, 1.0));
+                }
+                if st.lg[g].is_finite() {
+                    general.push((g, -1.0));
+                    h.push(-st.lg[g]);
+                    origin.push((false, g, -1.0));
+                }
+            }
+            let nb = sparse_u.len();
+            let coef = |r: usize, j: usize| -> f64 {
+                let (g, sign) = general[r];
+                sign * if j < nu { st.d[(g, j)] } else { st.c[(g, j - nu)] }
+            };
+            let rows = StageRows::from_parts(
+                sparse_u.iter().map(|&(i, sign)| vec![(i, sign)]).collect(),
+                general.len(),
+                nb,
+                nu + nx,
+                coef,
+            );
+            Ineq { h: DVector::from_vec(h), origin, rows }
+        })
+        .collect()
 }
 
 fn max_step(v: &DVector<f64>, dv: &DVector<f64>, tau: f64) -> f64 {
@@ -517,6 +520,7 @@ mod tests {
     use crate::model::sample::SplitMix64;
     use crate::qp::ocp_qp::OcpStage;
     use crate::qp::{ClarabelQp, QpSettings, QpSolver};
+    use nalgebra::DMatrix;
 
     fn random_qp(seed: u64, n: usize, nx: usize, nu: usize, ng: usize) -> OcpQp {
         let mut rng = SplitMix64::new(seed);

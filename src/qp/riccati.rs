@@ -36,25 +36,35 @@ pub(crate) struct StageRows {
 }
 
 impl StageRows {
-    /// Splits `g = [Gu Gx]` (rows × (nu + nx)): rows with at most `max(2, cols / 8)` nonzeros
-    /// are kept sparse.
-    pub fn new(g: &DMatrix<f64>) -> Self {
-        let limit = (g.ncols() / 8).max(2);
-        let mut sparse = Vec::new();
+    /// The rows of a stage with `sparse_rows` (rows 0.. of the stage, each with its nonzeros)
+    /// followed by `n_general` rows `offset..` whose coefficient in column j is `coef(i, j)`,
+    /// split by structure: rows with at most `max(2, cols / 8)` nonzeros are kept
+    /// sparse.
+    pub fn from_parts(
+        sparse_rows: Vec<Vec<(usize, f64)>>,
+        n_general: usize,
+        offset: usize,
+        cols: usize,
+        coef: impl Fn(usize, usize) -> f64,
+    ) -> Self {
+        let limit = (cols / 8).max(2);
+        let mut sparse: Vec<(usize, Vec<(usize, f64)>)> =
+            sparse_rows.into_iter().enumerate().filter(|(_, r)| !r.is_empty()).collect();
         let mut dense = Vec::new();
-        for r in 0..g.nrows() {
+        for i in 0..n_general {
             let nz: Vec<(usize, f64)> =
-                (0..g.ncols()).filter(|&j| g[(r, j)] != 0.0).map(|j| (j, g[(r, j)])).collect();
+                (0..cols).map(|j| (j, coef(i, j))).filter(|&(_, v)| v != 0.0).collect();
             if nz.len() <= limit {
                 if !nz.is_empty() {
-                    sparse.push((r, nz));
+                    sparse.push((offset + i, nz));
                 }
             } else {
-                dense.push(r);
+                dense.push(i);
             }
         }
-        let g_dense = DMatrix::from_fn(dense.len(), g.ncols(), |i, j| g[(dense[i], j)]);
-        Self { sparse, dense, g_dense, rows: g.nrows() }
+        let g_dense = DMatrix::from_fn(dense.len(), cols, |i, j| coef(dense[i], j));
+        let dense = dense.into_iter().map(|i| offset + i).collect();
+        Self { sparse, dense, g_dense, rows: offset + n_general }
     }
 
     /// `G [u; x]` (`u` empty on the last stage).
