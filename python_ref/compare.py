@@ -58,10 +58,10 @@ def _max_diff(a: dict, b: dict, key: str, names_key: str, knots: bool) -> tuple[
 
 
 def _same_problem(a: dict, b: dict) -> list[str]:
-    """Differences in the transcription the two results claim to solve (empty if none): variant,
-    horizon, joint / actuator / constraint-row names, the start (knot 0) and the imposed bounds."""
+    """Differences in the transcription the two results claim to solve (empty if none): variant
+    (and tree limit set), horizon, joint / actuator / constraint-row names, the start (knot 0) and the imposed bounds."""
     diff = []
-    for key in ("variant", "dt"):
+    for key in ("variant", "tree_limits", "dt"):
         if a.get(key) != b.get(key):
             diff.append(f"{key}: {a.get(key)} vs {b.get(key)}")
     if len(a["q"]) != len(b["q"]):

@@ -42,7 +42,8 @@ def trajectory_doc(tr: Transcription, traj: dict, objective: float, loop_residua
              "gravity": list(p.gravity)}
     lim = {kind: {n: [lo, hi] for n, (lo, hi) in d.items()} for kind, d in ocp.limits.items()}
     rows = lambda a: [[float(x) for x in r] for r in np.asarray(a)]  # noqa: E731
-    return {"problem": p.name, "variant": ocp.variant, "dt": tr.dt,
+    extra = {"tree_limits": p.tree_limits} if ocp.variant == "tree" else {}
+    return {"problem": p.name, "variant": ocp.variant, **extra, "dt": tr.dt,
             "t": [k * tr.dt for k in range(tr.N + 1)], "joint_names": list(ocp.joint_names),
             "q": rows(traj["q"]), "v": rows(traj["v"]), "a": rows(traj["a"]), "u": rows(traj["u"]),
             "lambda": rows(traj["lam"]), "actuator_names": list(ocp.active),

@@ -7,6 +7,7 @@ use super::layout::Layout;
 use super::problem::{LiftProblem, ModelSource};
 use crate::algorithms::{forward_kinematics, frame_placement, loop_residual, rnea};
 use crate::io::problem_file::VariantKind;
+use crate::model::TreeLimitSet;
 use crate::Error;
 use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
@@ -30,6 +31,9 @@ pub struct Trajectory {
     pub problem: String,
     /// `full` or `tree`.
     pub variant: String,
+    /// The joint-space limit set of the tree variant (absent for `full`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tree_limits: Option<TreeLimitSet>,
     /// Interval length (s).
     pub dt: f64,
     /// Knot times (s), N + 1.
@@ -139,6 +143,7 @@ impl Trajectory {
                 VariantKind::Full => "full".into(),
                 VariantKind::Tree => "tree".into(),
             },
+            tree_limits: (problem.variant == VariantKind::Tree).then_some(problem.tree_limits),
             dt: problem.dt,
             t: (0..=n).map(|k| k as f64 * problem.dt).collect(),
             joint_names: model.joint_names(),
@@ -188,6 +193,9 @@ pub struct Summary {
     pub problem: String,
     /// `full` or `tree`.
     pub variant: String,
+    /// The joint-space limit set of the tree variant (absent for `full`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tree_limits: Option<TreeLimitSet>,
     /// Solver status (`solved`, `acceptable`, `max_iterations`, ...).
     pub status: String,
     /// SQP iterations.
@@ -303,6 +311,7 @@ impl Summary {
         Ok(Summary {
             problem: problem.name.clone(),
             variant: traj.variant.clone(),
+            tree_limits: traj.tree_limits,
             status: status.into(),
             iterations,
             wall_time_s,
