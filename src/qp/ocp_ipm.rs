@@ -5,7 +5,10 @@
 //! problem with Hessians `H_k + G_kᵀ Σ_k G_k` (Σ = z/s), solved by a backward Riccati
 //! factorization and a forward pass, so the cost per iteration is O(N (nx³ + nu³)) instead of a
 //! sparse factorization of the whole KKT matrix. The factorization (`riccati.rs`, square-root form) is done
-//! once per iteration and shared by the predictor, the corrector and the refinement sweeps. A
+//! once per iteration and shared by the predictor, the corrector and the refinement sweeps
+//! (iterative refinement of the corrector only, and only until its residual is below 1e-3 of the
+//! iteration's KKT error: an inexact Newton step that costs nothing in iterations). Per-stage
+//! residuals and right-hand sides are computed in parallel over the stages (rayon). A
 //! stage matrix that is not numerically positive definite is regularized by a diagonal shift
 //! relative to each diagonal entry (reported in [`IpmInfo::regularization`]). A solve whose best
 //! KKT error has not halved for 12 iterations stops (status by the best iterate): a QP without a

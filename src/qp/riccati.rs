@@ -14,7 +14,11 @@
 //! the factor `L_k` of the next cost-to-go Hessian, so `V_k` stays positive semidefinite in
 //! floating point and neither `V_k` nor the feedback `K_k = −Lr⁻ᵀ Lsᵀ` is ever formed. Barrier
 //! rows with few nonzeros (box bounds) are added entry by entry; the other rows enter as one
-//! matrix product `WᵀW` with `W = Σ^{1/2} G` (faer's matmul, no allocation per iteration).
+//! product `WᵀW` with `W = Σ^{1/2} G`. Both `WᵀW` and `T_kᵀ T_k` are formed on the lower
+//! triangle only (faer's triangular matmul) and factored by faer's Cholesky. The dynamics
+//! `[B A]` are split ([`StageDynamics`]) into selection rows (the shifted states of the reduced
+//! transcription: `x_{k+1}` copies part of `x_k`) and dense rows, so `T_k` and the products with
+//! `[B A]` cost only the dense rows.
 
 use super::ocp_qp::OcpQp;
 use faer::{Accum, MatMut, MatRef, Par};
