@@ -16,7 +16,7 @@ Usage (from the repository root, so that ${RH5V2_DIR} defaults to ../shared/mode
   python python_ref/solve_ipopt.py problems/rh5_lift_15kg.toml --variant tree --tree-limits lower --out out/t
 Options: --hessian exact|limited-memory|gauss-newton|gn-exact, --guess-only, --intervals N,
 --scale-u/--scale-lambda limits|NUMBER, --max-iter, --tol, --warm-start trajectory.json,
---model-dir DIR, --derivatives structured|casadi, --jit, --fatrop (FATROP instead of IPOPT),
+--model-dir DIR, --derivatives structured|casadi, --jit,
 --ipopt KEY=VALUE (any IPOPT option). Exit status 0 if solved (or acceptable), 1 otherwise, 2 on
 bad input.
 """
@@ -122,7 +122,7 @@ def _scaled(fns: dict, nlp: dict, D: np.ndarray) -> tuple[dict, dict]:
 
 def solve_nlp(tr: Transcription, guess: dict, hessian: str = "exact", max_iter: int = 3000, tol: float = 1e-8,
               derivatives: str = "structured", jit: bool = False, extra: dict | None = None,
-              print_level: int = 5, fatrop: bool = False, scaling: tuple = ("limits", "limits", 1.0),
+              print_level: int = 5, scaling: tuple = ("limits", "limits", 1.0),
               multipliers: dict | None = None) -> dict:
     """Solve the NLP of `tr` from `guess` (and, if given, `multipliers` lam_g, lam_x: IPOPT warm
     start). `hessian`: exact | limited-memory | gauss-newton. Returns w, lam_g, lam_x, status, raw
@@ -130,10 +130,6 @@ def solve_nlp(tr: Transcription, guess: dict, hessian: str = "exact", max_iter: 
     t0 = time.perf_counter()
     lbx, ubx, lbg, ubg = tr.bounds()
     x0 = tr.pack(guess)
-    if fatrop:
-        from ocp.fatrop import solve_fatrop  # only imported on request
-
-        return solve_fatrop(tr, x0, max_iter=max_iter, tol=tol, extra=extra, print_level=print_level)
     nlp = tr.nlp()
     D = variable_scale(tr, *scaling)
     scaled = bool(np.any(D != 1.0))
@@ -209,7 +205,6 @@ def main(argv: list[str] | None = None) -> int:
                     help="per-stage SX derivatives scattered into the NLP (fast build) or CasADi's own on the "
                          "SX-expanded NLP (minutes to build for RH5v2)")
     ap.add_argument("--jit", action="store_true", help="compile the stage derivative functions with gcc (slow build)")
-    ap.add_argument("--fatrop", action="store_true", help="solve with FATROP instead of IPOPT")
     ap.add_argument("--ipopt", action="append", default=[], metavar="KEY=VALUE", help="extra IPOPT option")
     ap.add_argument("--print-level", type=int, default=5)
     def scale(text):
@@ -257,7 +252,7 @@ def main(argv: list[str] | None = None) -> int:
 
     def phase(hessian, start, multipliers=None, max_iter=args.max_iter, tol=args.tol):
         r = solve_nlp(tr, start, hessian, max_iter, tol, args.derivatives, args.jit, extra, args.print_level,
-                      args.fatrop, scaling, multipliers)
+                      scaling, multipliers)
         attempts.append({k: r[k] for k in keys})
         return r
 
@@ -272,7 +267,7 @@ def main(argv: list[str] | None = None) -> int:
     else:
         res = phase(args.hessian, guess)
     if res["status"] not in ("solved", "acceptable") and args.hessian in ("exact", "gn-exact") \
-            and not args.no_fallback and not args.fatrop and not args.guess_only:
+            and not args.no_fallback and not args.guess_only:
         print(f"exact-Hessian solve ended with '{res['status']}': retrying with a limited-memory Hessian "
               f"from its last iterate")
         res = phase("limited-memory", tr.unpack(res["w"]))

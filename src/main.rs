@@ -16,8 +16,8 @@ use hybrid_trajopt::io::{
 };
 use hybrid_trajopt::model::{LimitsFile, Model, ModelOptions, TreeLimitSet};
 use hybrid_trajopt::ocp::{
-    compare_variants, problem_settings, solve_problem, LiftProblem, OcpResult, ProblemOptions,
-    SolveOptions, Summary, Trajectory,
+    compare_variants, problem_settings, solve_problem, LiftProblem, OcpHessian, OcpResult,
+    ProblemOptions, SolveOptions, Summary, Trajectory,
 };
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -85,9 +85,18 @@ struct SolveArgs {
     /// SQP iteration limit instead of the file's.
     #[arg(long)]
     max_iter: Option<usize>,
-    /// QP backend instead of the file's: `clarabel` or `osqp`.
+    /// How the QP subproblems are solved: `structured` (default: exact elimination to stage
+    /// coordinates and a Riccati interior point) or `sparse` (the unreduced QP, by the file's
+    /// `[solver] backend` or `--backend`).
+    #[arg(long)]
+    qp: Option<String>,
+    /// Sparse QP backend instead of the file's: `clarabel` or `osqp` (implies `--qp sparse`).
     #[arg(long)]
     backend: Option<String>,
+    /// QP Hessian: `gauss-newton` (default) or `loop-curvature` (plus the projected curvature of
+    /// the loop closures; slower on the problems measured).
+    #[arg(long)]
+    hessian: Option<String>,
     /// No iteration log.
     #[arg(long)]
     quiet: bool,
@@ -142,11 +151,27 @@ impl SolveArgs {
             }
             None => None,
         };
+        let structured_qp = match (self.qp.as_deref(), &self.backend) {
+            (None, None) | (Some("structured"), None) => true,
+            (None, Some(_)) | (Some("sparse"), _) => false,
+            (Some("structured"), Some(b)) => {
+                bail!("--backend {b} applies to the sparse QP: use it with --qp sparse")
+            }
+            (Some(other), _) => bail!("--qp: expected `structured` or `sparse`, got `{other}`"),
+        };
+        let hessian = match self.hessian.as_deref() {
+            None | Some("gauss-newton") => OcpHessian::GaussNewton,
+            Some("loop-curvature") => OcpHessian::LoopCurvature,
+            Some(other) => {
+                bail!("--hessian: expected `gauss-newton` or `loop-curvature`, got `{other}`")
+            }
+        };
         Ok(SolveOptions {
             settings: Some(settings),
             warm_start,
             log: !self.quiet,
-            ..SolveOptions::default()
+            structured_qp,
+            hessian,
         })
     }
 }

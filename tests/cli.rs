@@ -266,3 +266,43 @@ fn solve_writes_outputs_and_warm_starts() {
     let f2 = ft["objective"].as_f64().unwrap();
     assert!((f0 - f2).abs() <= 1e-6 * f0.abs(), "{f0} vs {f2}");
 }
+
+/// `--qp sparse` (and `--backend`, which implies it) solves the unreduced QP with the sparse
+/// backend and reaches the structured backend's optimum; contradictory or unknown QP options are
+/// rejected by name.
+#[test]
+fn qp_choice_is_honoured_and_checked() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let dir = std::env::temp_dir().join(format!("cli_qp_{}", std::process::id()));
+    let p = format!("{root}/problems/hybrid_arm_lift.toml");
+    let out = |name: &str| dir.join(name).to_string_lossy().into_owned();
+    let objective = |d: &str| -> f64 {
+        let s: Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.join(d).join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(s["status"], "solved", "{d}");
+        s["objective"].as_f64().unwrap()
+    };
+    let (ok, log, err) = run(&["solve", &p, "--out", &out("structured"), "--max-iter", "50"]);
+    let log = format!("{log}{err}");
+    assert!(ok && log.contains("QP backend riccati"), "{log}");
+    let (ok, log, err) = run(&["solve", &p, "--out", &out("sparse"), "--qp", "sparse"]);
+    let log = format!("{log}{err}");
+    assert!(ok && log.contains("QP backend clarabel"), "{log}");
+    let (ok, _, err) =
+        run(&["solve", &p, "--quiet", "--out", &out("backend"), "--backend", "clarabel"]);
+    assert!(ok, "{err}");
+    let f = objective("structured");
+    for d in ["sparse", "backend"] {
+        let g = objective(d);
+        assert!((f - g).abs() <= 1e-6 * f.abs(), "{d}: {f} vs {g}");
+    }
+    let (ok, _, err) = run(&["solve", &p, "--qp", "structured", "--backend", "osqp"]);
+    assert!(!ok && err.contains("--qp sparse"), "{err}");
+    let (ok, _, err) = run(&["solve", &p, "--qp", "dense"]);
+    assert!(!ok && err.contains("--qp") && err.contains("`dense`"), "{err}");
+    let (ok, _, err) = run(&["solve", &p, "--hessian", "exact"]);
+    assert!(!ok && err.contains("--hessian") && err.contains("`exact`"), "{err}");
+    assert!(!err.contains("panicked"));
+}

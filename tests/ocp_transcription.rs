@@ -42,7 +42,7 @@ fn noise(state: &mut u64) -> f64 {
 fn check_at_random_point(problem: LiftProblem, exact_hessian: bool, seed: u64) {
     let name = format!("{} {:?}", problem.name, problem.variant);
     let mut nlp = EulerTranscription::new(problem, None).unwrap();
-    nlp.set_exact_hessian(exact_hessian);
+    nlp.set_exact_hessian(exact_hessian, false);
     let (n, m) = (nlp.num_variables(), nlp.num_constraints());
     let mut x = vec![0.0; n];
     nlp.initial_point(&mut x);

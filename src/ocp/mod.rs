@@ -35,5 +35,5 @@ pub use compare::{compare_variants, Comparison, ComparisonRow};
 pub use layout::Layout;
 pub use problem::{Bounds, FrameTarget, LiftProblem, ModelSource, ProblemOptions};
 pub use solution::{ActuatorUsage, ImposedLimits, Summary, Trajectory};
-pub use solve::{problem_settings, solve_problem, OcpResult, SolveOptions};
+pub use solve::{problem_settings, solve_problem, OcpHessian, OcpResult, SolveOptions};
 pub use transcription::EulerTranscription;

@@ -20,13 +20,35 @@ pub struct SolveOptions {
     pub log: bool,
     /// Solve the QP subproblems with the structure-exploiting backend (exact elimination to
     /// minimal stage coordinates + Riccati interior point, [`super::reduction`]) instead of the
-    /// settings' general sparse backend. Default true.
+    /// settings' general sparse backend (`SqpSettings::backend`: Clarabel or OSQP, on the
+    /// unreduced QP). Default true.
     pub structured_qp: bool,
+    /// Curvature of the QP subproblems. Default [`OcpHessian::GaussNewton`].
+    pub hessian: OcpHessian,
+}
+
+/// The QP Hessian of the lift OCP.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum OcpHessian {
+    /// Gauss-Newton Hessian of the cost residuals (positive semidefinite, no constraint
+    /// curvature). The default: fastest on every problem measured.
+    #[default]
+    GaussNewton,
+    /// Gauss-Newton plus the projected curvature of the loop-closure terms
+    /// ([`super::hessian`]); slower on the problems measured (58 instead of 7 SQP iterations on
+    /// `hybrid_arm_lift`), kept for experiments. Same as Gauss-Newton on models without loops.
+    LoopCurvature,
 }
 
 impl Default for SolveOptions {
     fn default() -> Self {
-        Self { settings: None, warm_start: None, log: false, structured_qp: true }
+        Self {
+            settings: None,
+            warm_start: None,
+            log: false,
+            structured_qp: true,
+            hessian: OcpHessian::GaussNewton,
+        }
     }
 }
 
@@ -73,14 +95,18 @@ pub fn solve_problem(problem: LiftProblem, options: SolveOptions) -> Result<OcpR
         None => None,
     };
     let mut nlp = EulerTranscription::new(problem, x0)?;
+    nlp.set_loop_curvature(options.hessian == OcpHessian::LoopCurvature);
     let start = std::time::Instant::now();
     let mut solver = Solver::new(&nlp, settings)?;
-    if options.structured_qp && std::env::var("HT_QP").as_deref() != Ok("sparse") {
+    if options.structured_qp {
         let layout = nlp.layout().clone();
-        solver.set_qp_factory(Box::new(move |qp| {
-            Ok(Box::new(super::reduction::OcpQpSolver::new(&layout, qp)?)
-                as Box<dyn crate::qp::QpSolver>)
-        }));
+        solver.set_qp_factory(
+            "riccati",
+            Box::new(move |qp| {
+                Ok(Box::new(super::reduction::OcpQpSolver::new(&layout, qp)?)
+                    as Box<dyn crate::qp::QpSolver>)
+            }),
+        );
     }
     let sqp = solver.solve(&mut nlp)?;
     let wall = start.elapsed().as_secs_f64();

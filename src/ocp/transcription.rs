@@ -136,17 +136,11 @@ impl EulerTranscription {
         };
         t.build_jacobian_pattern();
         t.build_least_squares_pattern();
-        if std::env::var("HT_HESSIAN").as_deref() == Ok("exact") {
-            t.set_exact_hessian(true);
-        } else if t.layout.nc > 0 && std::env::var("HT_LOOP_CURVATURE").is_ok() {
-            t.set_loop_curvature(true);
-        }
         Ok(t)
     }
 
-    /// Use the Hessian with projected loop curvature, or (the default; environment variable
-    /// `HT_LOOP_CURVATURE` set: projected loop curvature) the plain Gauss-Newton Hessian of the
-    /// residuals, which converges faster (see [`super::hessian`]).
+    /// Use the Hessian with projected loop curvature, or (the default) the plain Gauss-Newton
+    /// Hessian of the residuals, which converges faster (see [`super::hessian`]).
     pub fn set_loop_curvature(&mut self, on: bool) {
         if !on || self.layout.nc == 0 {
             self.hessian = None;
@@ -157,13 +151,15 @@ impl EulerTranscription {
     }
 
     /// Use the exact Lagrangian Hessian (constraint curvature by central differences of the
-    /// analytic derivatives; indefinite, convexified by the SQP).
-    pub fn set_exact_hessian(&mut self, on: bool) {
+    /// analytic derivatives; indefinite, convexified by the SQP; `project`: each knot block
+    /// projected onto the positive semidefinite cone instead). Checked against finite
+    /// differences (`tests/ocp_transcription.rs`), but not a good SQP Hessian on the lift
+    /// problems: the RH5 tree variants do not converge in 500 iterations with it.
+    pub fn set_exact_hessian(&mut self, on: bool, project: bool) {
         self.hessian = None;
         self.exact = None;
         if on {
             self.gn_pattern = self.gauss_newton_pattern();
-            let project = std::env::var("HT_PROJECT").is_ok();
             self.exact = Some(ExactHessianPlan::new(
                 &self.patterns,
                 &self.layout,

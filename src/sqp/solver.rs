@@ -81,6 +81,8 @@ pub struct Solver {
     pub(crate) log: IterationLog,
     callback: Option<ProgressCallback>,
     pub(crate) qp_factory: Option<QpFactory>,
+    /// Name of the factory's backend (for the log).
+    qp_factory_name: Option<&'static str>,
     start: Instant,
     finite_kinds: Vec<(bool, bool)>,
 }
@@ -140,6 +142,7 @@ impl Solver {
             log,
             callback: None,
             qp_factory: None,
+            qp_factory_name: None,
             start: Instant::now(),
             finite_kinds: Vec::new(),
             settings,
@@ -157,9 +160,11 @@ impl Solver {
         self.log.set_level(self.settings.print_level);
     }
 
-    /// Uses `factory` to build the backend of the main QP instead of the settings' backend.
-    pub fn set_qp_factory(&mut self, factory: QpFactory) {
+    /// Uses `factory` (a backend called `name` in the log) to build the backend of the main QP
+    /// instead of the settings' backend; elastic QPs keep the settings' backend.
+    pub fn set_qp_factory(&mut self, name: &'static str, factory: QpFactory) {
         self.qp_factory = Some(factory);
+        self.qp_factory_name = Some(name);
     }
 
     /// Installs a progress callback (see [`ProgressCallback`]).
@@ -238,7 +243,11 @@ impl Solver {
         self.nu = self.settings.penalty.initial;
         self.radius = self.initial_radius();
         self.hess.bfgs_reset();
-        self.log.header(n, m, self.settings.backend.name(), self.hess.describe());
+        let backend = match self.qp_factory_name {
+            Some(name) => format!("{name} (elastic QPs: {})", self.settings.backend.name()),
+            None => self.settings.backend.name().to_string(),
+        };
+        self.log.header(n, m, &backend, self.hess.describe());
 
         let w = &mut self.w;
         let first = self
