@@ -557,12 +557,42 @@ mod tests {
         OcpQp { stages, x0: DVector::from_fn(nx, |_, _| r(-0.3, 0.3)) }
     }
 
+    /// A random QP whose state is `x = (y_k, y_{k−1})` as in the reduced transcription: the
+    /// lower half of the next state copies the upper half of the current one (selection rows of
+    /// `[B A]`, handled apart from the dense rows by the factorization).
+    fn shifted_state_qp(seed: u64) -> OcpQp {
+        let mut qp = random_qp(seed, 12, 6, 3, 2);
+        let n = qp.horizon();
+        for st in &mut qp.stages[..n] {
+            for i in 3..6 {
+                for j in 0..6 {
+                    st.a[(i, j)] = if j == i - 3 { 1.0 } else { 0.0 };
+                }
+                for j in 0..3 {
+                    st.b[(i, j)] = 0.0;
+                }
+                st.b_vec[i] = 0.0;
+            }
+        }
+        qp
+    }
+
     /// The Riccati IPM and Clarabel agree on random constrained OCP-QPs (primal, objective, and
-    /// the dynamics multipliers).
+    /// the dynamics multipliers), with dense dynamics and with shifted states.
     #[test]
     fn riccati_ipm_matches_clarabel_on_random_ocp_qps() {
-        for seed in 0..6 {
-            let qp = random_qp(seed, 12, 5, 3, 2);
+        for seed in 0..10 {
+            let qp = if seed < 6 { random_qp(seed, 12, 5, 3, 2) } else { shifted_state_qp(seed) };
+            if seed >= 6 {
+                let dynamics = super::super::riccati::StageDynamics::new(&{
+                    let st = &qp.stages[0];
+                    let mut ba = DMatrix::zeros(6, 9);
+                    ba.view_mut((0, 0), (6, 3)).copy_from(&st.b);
+                    ba.view_mut((0, 3), (6, 6)).copy_from(&st.a);
+                    ba
+                });
+                assert_eq!(dynamics.selection_rows(), 3, "seed {seed}");
+            }
             let (sol, status, _) = solve_ocp_qp(&qp, &IpmSettings::default());
             assert_eq!(status, IpmStatus::Solved, "seed {seed}");
             let sp = qp.to_sparse();

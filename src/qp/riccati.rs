@@ -153,6 +153,12 @@ impl StageDynamics {
         Self { sel, dense_rows, dense, rows: ba.nrows() }
     }
 
+    /// Number of selection rows.
+    #[cfg(test)]
+    pub fn selection_rows(&self) -> usize {
+        self.sel.len()
+    }
+
     /// `out = [B A] ξ + c`.
     pub fn mul_add(&self, xi: &[f64], c: &[f64], out: &mut [f64]) {
         out.copy_from_slice(c);
