@@ -19,6 +19,9 @@
 //! recovered from the stationarity of the original QP by a backward pass over the stages. For
 //! RH5 (55 joints, 30 loop rows) the Riccati recursion works on 50 states instead of 25,000
 //! coupled variables.
+//!
+//! Diagnostics: with the environment variable `HT_QP_TIMING` set, each solve prints the time of
+//! the reduction, the interior-point solve and the recovery to stderr.
 
 use super::layout::Layout;
 use crate::qp::ocp_ipm::{solve_ocp_qp, IpmSettings, IpmStatus};

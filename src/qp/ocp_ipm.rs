@@ -13,6 +13,9 @@
 //! relative to each diagonal entry (reported in [`IpmInfo::regularization`]). A solve whose best
 //! KKT error has not halved for 12 iterations stops (status by the best iterate): a QP without a
 //! strictly feasible point otherwise runs into the iteration limit with growing multipliers.
+//!
+//! Diagnostics: with the environment variable `HT_IPM_DEBUG` set, each solve prints its stage
+//! sizes, per-iteration residuals and refinement sweeps to stderr.
 
 use super::ocp_qp::{OcpQp, OcpSolution};
 use super::riccati::{tr_mul, Riccati, StageRows};
