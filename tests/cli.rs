@@ -21,6 +21,13 @@ fn json(args: &[&str]) -> Value {
     serde_json::from_str(&out).unwrap_or_else(|e| panic!("not JSON ({e}): {out}"))
 }
 
+/// `DIR/summary.json` of a `solve --out DIR`.
+fn summary_in(dir: &std::path::Path) -> Value {
+    let path = dir.join("summary.json");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
 #[test]
 fn model_prints_counts_names_and_constraints_for_rh5v2() {
     let urdf = format!("{RH5}/RH5v2.urdf");
@@ -217,9 +224,7 @@ fn solve_with_infeasible_limits_reports_the_active_limits() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("NOT SOLVED"), "{err}");
     assert!(err.contains("limits at their bounds") && err.contains("elbow_act effort"), "{err}");
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("out/summary.json")).unwrap())
-            .unwrap();
+    let summary = summary_in(&dir.join("out"));
     assert_ne!(summary["status"], "solved");
 }
 
@@ -241,10 +246,7 @@ fn solve_writes_outputs_and_warm_starts() {
         .filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "svg"))
         .count();
     assert!(svgs >= 4, "{svgs} plots");
-    let summary = |d: &str| -> Value {
-        serde_json::from_str(&std::fs::read_to_string(dir.join(d).join("summary.json")).unwrap())
-            .unwrap()
-    };
+    let summary = |d: &str| summary_in(&dir.join(d));
     let cold = summary("cold");
     assert_eq!(cold["status"], "solved");
     let traj = format!("{}/trajectory.json", out("cold"));
@@ -277,14 +279,11 @@ fn qp_choice_is_honoured_and_checked() {
     let p = format!("{root}/problems/hybrid_arm_lift.toml");
     let out = |name: &str| dir.join(name).to_string_lossy().into_owned();
     let objective = |d: &str| -> f64 {
-        let s: Value = serde_json::from_str(
-            &std::fs::read_to_string(dir.join(d).join("summary.json")).unwrap(),
-        )
-        .unwrap();
+        let s = summary_in(&dir.join(d));
         assert_eq!(s["status"], "solved", "{d}");
         s["objective"].as_f64().unwrap()
     };
-    let (ok, log, err) = run(&["solve", &p, "--out", &out("structured"), "--max-iter", "50"]);
+    let (ok, log, err) = run(&["solve", &p, "--out", &out("structured")]);
     let log = format!("{log}{err}");
     assert!(ok && log.contains("QP backend riccati"), "{log}");
     let (ok, log, err) = run(&["solve", &p, "--out", &out("sparse"), "--qp", "sparse"]);

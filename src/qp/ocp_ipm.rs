@@ -17,8 +17,9 @@
 //! Diagnostics: with the environment variable `HT_IPM_DEBUG` set, each solve prints its stage
 //! sizes, per-iteration residuals and refinement sweeps to stderr.
 
+use super::ocp_qp::OcpStage;
 use super::ocp_qp::{OcpQp, OcpSolution};
-use super::riccati::{tr_mul, Riccati, StageRows};
+use super::riccati::{tr_mul, Riccati, StageDynamics, StageRows};
 use nalgebra::DVector;
 use rayon::prelude::*;
 
@@ -83,6 +84,36 @@ struct Ineq {
 const IPM_S0: f64 = 0.1;
 /// Initial multiplier of every inequality row (so that the initial μ is about `IPM_S0 · IPM_Z0`).
 const IPM_Z0: f64 = 0.1;
+
+/// Stationarity of stage k in x and u at `(x, u, z)` with costates `(π_k, π_{k−1})` (`None` on
+/// the last / first stage) plus the offsets `(q_off, r_off)`:
+/// `(Q x + Sᵀu + Aᵀπ_k − π_{k−1} + Gxᵀz + q_off,  S x + R u + Bᵀπ_k + Guᵀz + r_off)`
+/// (the u part is empty on the last stage). Shared by the KKT residuals (offsets: the linear
+/// costs) and the refinement of a Newton direction (offsets: the residuals it solves for).
+fn stationarity(
+    st: &OcpStage,
+    rows: &StageRows,
+    dynamics: Option<&StageDynamics>,
+    (x, u, z): (&DVector<f64>, &DVector<f64>, &DVector<f64>),
+    (pi, pi_prev): (Option<&DVector<f64>>, Option<&DVector<f64>>),
+    (q_off, r_off): (&DVector<f64>, &DVector<f64>),
+) -> (DVector<f64>, DVector<f64>) {
+    let (nu, nx) = (u.len(), x.len());
+    let (gtz_u, gtz_x) = rows.tr_mul(z, nu, nx);
+    let mut r_x = &st.q_mat * x + q_off + gtz_x;
+    let mut r_u = DVector::zeros(0);
+    if let (Some(dyn_k), Some(pi)) = (dynamics, pi) {
+        // [Bᵀ π; Aᵀ π] in one pass over [B A].
+        let mut bt = DVector::zeros(nu + nx);
+        dyn_k.tr_mul_add(pi.as_slice(), bt.as_mut_slice());
+        r_x += tr_mul(&st.s_mat, u) + bt.rows(nu, nx);
+        r_u = &st.s_mat * x + &st.r_mat * u + r_off + bt.rows(0, nu) + gtz_u;
+    }
+    if let Some(p) = pi_prev {
+        r_x -= p;
+    }
+    (r_x, r_u)
+}
 
 /// KKT residuals of one stage (stationarity in x and u, dynamics, inequality rows) and their
 /// largest entries.
@@ -234,33 +265,31 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
             .map(|k| {
                 let st = &qp.stages[k];
                 let g = &ineq[k];
-                let (gtz_u, gtz_x) = g.rows.tr_mul(&z[k], if k < n { st.nu() } else { 0 }, st.nx());
-                let mut r_x = &st.q_mat * &x[k] + &st.q_vec + gtz_x;
-                let (mut stat, mut eq) = (0.0f64, 0.0f64);
-                let (mut r_u, mut r_d) = (None, None);
-                if k < n {
-                    let dyn_k = ric.dynamics(k);
-                    let (nu, nx) = (st.nu(), st.nx());
-                    // [Bᵀ π; Aᵀ π] and [B A] [u; x].
-                    let mut bt = DVector::zeros(nu + nx);
-                    dyn_k.tr_mul_add(pi[k].as_slice(), bt.as_mut_slice());
-                    r_x += tr_mul(&st.s_mat, &u[k]) + bt.rows(nu, nx);
-                    let ru =
-                        &st.s_mat * &x[k] + &st.r_mat * &u[k] + &st.r_vec + bt.rows(0, nu) + gtz_u;
-                    let xi =
-                        DVector::from_iterator(nu + nx, u[k].iter().chain(x[k].iter()).copied());
+                let dyn_k = (k < n).then(|| ric.dynamics(k));
+                let (r_x, r_u) = stationarity(
+                    st,
+                    &g.rows,
+                    dyn_k,
+                    (&x[k], u.get(k).unwrap_or(&no_u), &z[k]),
+                    (pi.get(k), k.checked_sub(1).map(|j| &pi[j])),
+                    (&st.q_vec, &st.r_vec),
+                );
+                let mut stat = if k >= 1 { r_x.amax() } else { 0.0 };
+                let (mut eq, mut r_d) = (0.0f64, None);
+                if let Some(dyn_k) = dyn_k {
+                    // [B A] [u; x] + b − x_{k+1}.
+                    let xi = DVector::from_iterator(
+                        st.nu() + st.nx(),
+                        u[k].iter().chain(x[k].iter()).copied(),
+                    );
                     let mut rd = DVector::zeros(st.b_vec.len());
                     dyn_k.mul_add(xi.as_slice(), st.b_vec.as_slice(), rd.as_mut_slice());
                     rd -= &x[k + 1];
-                    stat = ru.amax();
+                    stat = stat.max(r_u.amax());
                     eq = rd.amax();
-                    r_u = Some(ru);
                     r_d = Some(rd);
                 }
-                if k >= 1 {
-                    r_x -= &pi[k - 1];
-                    stat = stat.max(r_x.amax());
-                }
+                let r_u = (k < n).then_some(r_u);
                 let r_s = g.rows.mul(if k < n { &u[k] } else { &no_u }, &x[k]) + &s[k] - &g.h;
                 eq = eq.max(r_s.amax());
                 StageResidual { r_x, r_u, r_d, r_s, stat, eq }
@@ -378,28 +407,20 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
                     .into_par_iter()
                     .map(|k| {
                         let st = &qp.stages[k];
-                        let nuk = if k < n { st.nu() } else { 0 };
-                        let (dzu, dzx) = ineq[k].rows.tr_mul(&dz[k], nuk, st.nx());
-                        let mut e = &st.q_mat * &dx[k] + dzx + &rx[k];
-                        let mut worst = 0.0f64;
-                        let mut r = DVector::zeros(0);
-                        if k < n {
-                            let nu = st.nu();
-                            let mut bt = DVector::zeros(nu + st.nx());
-                            ric.dynamics(k).tr_mul_add(dpi[k].as_slice(), bt.as_mut_slice());
-                            e += tr_mul(&st.s_mat, &du[k]) + bt.rows(nu, st.nx());
-                            r = &st.r_mat * &du[k]
-                                + &st.s_mat * &dx[k]
-                                + bt.rows(0, nu)
-                                + dzu
-                                + &ru[k];
-                            for i in 0..r.len() {
-                                r[i] += 1e-14 * (1.0 + st.r_mat[(i, i)].abs()) * du[k][i];
-                            }
-                            worst = r.amax();
+                        let (mut e, mut r) = stationarity(
+                            st,
+                            &ineq[k].rows,
+                            (k < n).then(|| ric.dynamics(k)),
+                            (&dx[k], du.get(k).unwrap_or(&no_u), &dz[k]),
+                            (dpi.get(k), k.checked_sub(1).map(|j| &dpi[j])),
+                            (&rx[k], ru.get(k).unwrap_or(&no_u)),
+                        );
+                        // The control shift of the factorization is part of the Newton matrix.
+                        for i in 0..r.len() {
+                            r[i] += 1e-14 * (1.0 + st.r_mat[(i, i)].abs()) * du[k][i];
                         }
+                        let mut worst = if r.is_empty() { 0.0 } else { r.amax() };
                         if k >= 1 {
-                            e -= &dpi[k - 1];
                             worst = worst.max(e.amax());
                         } else {
                             e.fill(0.0);
