@@ -79,11 +79,13 @@ fn main() {
     std::env::set_current_dir(&root).expect("repository root");
     let file = ProblemFile::from_file(root.join("problems/rh5_lift_15kg.toml"))
         .expect("problems/rh5_lift_15kg.toml");
-    let repeats: usize = std::env::var("LIFT_BENCH_REPEATS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .filter(|&r| r >= 1)
-        .unwrap_or(3);
+    let repeats: usize = match std::env::var("LIFT_BENCH_REPEATS") {
+        Err(_) => 3,
+        Ok(v) => match v.parse() {
+            Ok(r) if r >= 1 => r,
+            _ => panic!("LIFT_BENCH_REPEATS: expected a positive integer, found `{v}`"),
+        },
+    };
     let mut cases = Vec::new();
     for n in [30, 60, 120, 240] {
         cases.push((VariantKind::Full, None, n));

@@ -122,6 +122,28 @@ pub struct LiftProblem {
     pub solver: Option<toml::Table>,
 }
 
+/// `"JOINT = value outside [lo, hi]"` for every joint whose `value` lies outside its bounds (by
+/// more than 1e-9 relative).
+fn outside(
+    model: &Model,
+    value: &DVector<f64>,
+    lo: &DVector<f64>,
+    hi: &DVector<f64>,
+) -> Vec<String> {
+    model
+        .joints()
+        .iter()
+        .enumerate()
+        .filter(|&(j, _)| {
+            let tol = 1e-9 * (1.0 + value[j].abs());
+            value[j] < lo[j] - tol || value[j] > hi[j] + tol
+        })
+        .map(|(j, joint)| {
+            format!("{} = {:.6} outside [{:.6}, {:.6}]", joint.name, value[j], lo[j], hi[j])
+        })
+        .collect()
+}
+
 fn io_err(file: &ProblemFile, reason: String) -> Error {
     crate::io::IoError::Format { path: file.path.display().to_string(), reason }.into()
 }
@@ -262,15 +284,7 @@ impl LiftProblem {
             position_limits.as_ref(),
         )?;
         // The start must respect the bounds it will be held to (it is fixed: the NLP cannot move it).
-        let mut violations = Vec::new();
-        for (j, joint) in model.joints().iter().enumerate() {
-            let (lo, hi) = (bounds.q_lower[j], bounds.q_upper[j]);
-            let tol = 1e-9 * (1.0 + q0[j].abs());
-            if q0[j] < lo - tol || q0[j] > hi + tol {
-                violations
-                    .push(format!("{} = {:.6} outside [{lo:.6}, {hi:.6}]", joint.name, q0[j]));
-            }
-        }
+        let violations = outside(&model, &q0, &bounds.q_lower, &bounds.q_upper);
         if !violations.is_empty() {
             return Err(io_err(
                 file,
@@ -281,14 +295,7 @@ impl LiftProblem {
                 ),
             ));
         }
-        for (j, joint) in model.joints().iter().enumerate() {
-            let (lo, hi) = (bounds.v_lower[j], bounds.v_upper[j]);
-            let tol = 1e-9 * (1.0 + v0[j].abs());
-            if v0[j] < lo - tol || v0[j] > hi + tol {
-                violations
-                    .push(format!("{} = {:.6} outside [{lo:.6}, {hi:.6}]", joint.name, v0[j]));
-            }
-        }
+        let violations = outside(&model, &v0, &bounds.v_lower, &bounds.v_upper);
         if !violations.is_empty() {
             return Err(io_err(
                 file,
