@@ -319,8 +319,8 @@ fn qp_choice_is_honoured_and_checked() {
     let (ok, _, err) = run(&["solve", &p, "--qp", "structured", "--backend", "osqp"]);
     assert!(!ok && err.contains("--qp sparse"), "{err}");
     let (ok, _, err) = run(&["solve", &p, "--qp", "dense"]);
-    assert!(!ok && err.contains("--qp") && err.contains("`dense`"), "{err}");
+    assert!(!ok && err.contains("--qp") && err.contains("'dense'"), "{err}");
     let (ok, _, err) = run(&["solve", &p, "--hessian", "exact"]);
-    assert!(!ok && err.contains("--hessian") && err.contains("`exact`"), "{err}");
+    assert!(!ok && err.contains("--hessian") && err.contains("'exact'"), "{err}");
     assert!(!err.contains("panicked"));
 }

@@ -1,0 +1,83 @@
+//! Arguments shared by several subcommands: how a model ([`ModelArgs`]) and a problem
+//! ([`SolveArgs`]) are named on the command line.
+
+use super::options::{BackendArg, HessianArg, QpArg, TreeLimitsArg, VariantArg};
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use hybrid_trajopt::model::{Model, ModelOptions};
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+/// How to load a model.
+#[derive(Args)]
+pub struct ModelArgs {
+    /// URDF spanning tree.
+    #[arg(long)]
+    pub urdf: PathBuf,
+    /// Loop-closure description: the makers' submechanisms.yml or our .toml format.
+    #[arg(long)]
+    pub loops: Option<PathBuf>,
+    /// Joints to lock, `NAME=VALUE,...` (rad or m).
+    #[arg(long, value_delimiter = ',')]
+    pub lock: Vec<String>,
+}
+
+impl ModelArgs {
+    /// Loads the model with the locked joints.
+    pub fn load(&self) -> Result<Model> {
+        let mut locked = BTreeMap::new();
+        for item in &self.lock {
+            let Some((name, value)) = item.split_once('=') else {
+                bail!("--lock expects NAME=VALUE, got `{item}`");
+            };
+            let value: f64 = value
+                .trim()
+                .parse()
+                .with_context(|| format!("--lock {name}: bad value `{value}`"))?;
+            locked.insert(name.trim().to_string(), value);
+        }
+        let options = ModelOptions { locked, ..ModelOptions::default() };
+        Ok(Model::from_files(&self.urdf, self.loops.as_deref(), options)?)
+    }
+}
+
+/// Which problem to solve and how.
+#[derive(Args)]
+pub struct SolveArgs {
+    /// Problem file (TOML).
+    pub problem: PathBuf,
+    /// Directory that `${RH5V2_DIR}` in the problem file stands for (default: the environment
+    /// variable RH5V2_DIR, else ../shared/models/rh5v2).
+    #[arg(long)]
+    pub model_dir: Option<PathBuf>,
+    /// Solve this variant instead of the file's.
+    #[arg(long, value_enum)]
+    pub variant: Option<VariantArg>,
+    /// Tree limit set instead of the file's.
+    #[arg(long, value_enum)]
+    pub tree_limits: Option<TreeLimitsArg>,
+    /// Number of intervals instead of the file's (same duration).
+    #[arg(long)]
+    pub intervals: Option<usize>,
+    /// Start from a previous solution (trajectory.json).
+    #[arg(long)]
+    pub warm_start: Option<PathBuf>,
+    /// SQP iteration limit instead of the file's.
+    #[arg(long)]
+    pub max_iter: Option<usize>,
+    /// How the QP subproblems are solved: `structured` (default: exact elimination to stage
+    /// coordinates and a Riccati interior point) or `sparse` (the unreduced QP, by the file's
+    /// `[solver] backend` or `--backend`).
+    #[arg(long, value_enum)]
+    pub qp: Option<QpArg>,
+    /// Sparse QP backend instead of the file's (implies `--qp sparse`).
+    #[arg(long, value_enum)]
+    pub backend: Option<BackendArg>,
+    /// QP Hessian: `gauss-newton` (default) or `loop-curvature` (plus the projected curvature of
+    /// the loop closures; slower on the problems measured).
+    #[arg(long, value_enum)]
+    pub hessian: Option<HessianArg>,
+    /// No iteration log.
+    #[arg(long)]
+    pub quiet: bool,
+}

@@ -1,0 +1,62 @@
+//! The subcommands of `sqp-solve`, one file each, over the shared pieces: [`args`] (how a model
+//! and a problem are named on the command line), [`options`] (the choices as `clap::ValueEnum`s
+//! and their translation into library options) and [`output`] (the files and the summary a solve
+//! writes).
+//!
+//! The entry point here is [`Cli`]. A new subcommand is one new file with an `Args` struct and
+//! a `run` method, plus one variant of [`Command`] and its arm in [`Command::run`].
+
+pub mod args;
+pub mod compare;
+pub mod dynamics;
+pub mod model;
+pub mod options;
+pub mod output;
+pub mod solve;
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// `sqp-solve`'s command line.
+#[derive(Parser)]
+#[command(name = "sqp-solve", version, about = "Trajectory optimization for closed-loop robots")]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+impl Cli {
+    /// Runs the chosen subcommand; the exit code says how it ended (errors are `Err`).
+    pub fn run(self) -> Result<ExitCode> {
+        self.command.run()
+    }
+}
+
+/// The subcommands.
+#[derive(Subcommand)]
+pub enum Command {
+    /// Solve a lift problem file and write trajectory.json, summary.json and SVG plots.
+    Solve(solve::SolveCommand),
+    /// Solve the full model and the tree abstraction (lower, middle, upper limit sets), map the
+    /// tree plans into actuator space and print and write the comparison (compare.json,
+    /// compare.md).
+    Compare(compare::CompareCommand),
+    /// Print the model's structure as JSON; optionally assemble the loops, sweep a joint, or
+    /// print the Table II-style limits table.
+    Model(model::ModelCommand),
+    /// Evaluate dynamics and frame placements at states given in a JSON file.
+    Dynamics(dynamics::DynamicsCommand),
+}
+
+impl Command {
+    /// Runs the subcommand.
+    pub fn run(self) -> Result<ExitCode> {
+        match self {
+            Self::Solve(c) => c.run(),
+            Self::Compare(c) => c.run(),
+            Self::Model(c) => c.run(),
+            Self::Dynamics(c) => c.run(),
+        }
+    }
+}

@@ -1,0 +1,154 @@
+//! The command line's choices as [`clap::ValueEnum`]s, and their translation into the library's
+//! problem and solve options ([`SolveArgs::options`], [`SolveArgs::solve_options`]).
+
+use super::args::SolveArgs;
+use anyhow::{bail, Context, Result};
+use clap::ValueEnum;
+use hybrid_trajopt::io::problem_file::{ProblemFile, VariantKind};
+use hybrid_trajopt::model::TreeLimitSet;
+use hybrid_trajopt::ocp::{
+    problem_settings, LiftProblem, OcpHessian, ProblemOptions, SolveOptions, Trajectory,
+};
+use hybrid_trajopt::qp::QpBackend;
+
+/// `--variant`.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum VariantArg {
+    /// The full closed-loop model with actuator limits.
+    Full,
+    /// The tree abstraction with joint-space limits.
+    Tree,
+}
+
+impl From<VariantArg> for VariantKind {
+    fn from(v: VariantArg) -> Self {
+        match v {
+            VariantArg::Full => Self::Full,
+            VariantArg::Tree => Self::Tree,
+        }
+    }
+}
+
+/// `--tree-limits`.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum TreeLimitsArg {
+    /// The lowest capacity over the range of motion.
+    Lower,
+    /// The mean of lower and upper.
+    Middle,
+    /// The highest capacity.
+    Upper,
+}
+
+impl From<TreeLimitsArg> for TreeLimitSet {
+    fn from(v: TreeLimitsArg) -> Self {
+        match v {
+            TreeLimitsArg::Lower => Self::Lower,
+            TreeLimitsArg::Middle => Self::Middle,
+            TreeLimitsArg::Upper => Self::Upper,
+        }
+    }
+}
+
+/// `--qp`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum QpArg {
+    /// Exact elimination to stage coordinates and a Riccati interior point.
+    Structured,
+    /// The unreduced QP, by the sparse backend.
+    Sparse,
+}
+
+/// `--backend`.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum BackendArg {
+    /// Clarabel interior point.
+    Clarabel,
+    /// OSQP ADMM (cargo feature `osqp`).
+    Osqp,
+}
+
+impl From<BackendArg> for QpBackend {
+    fn from(v: BackendArg) -> Self {
+        match v {
+            BackendArg::Clarabel => Self::Clarabel,
+            BackendArg::Osqp => Self::Osqp,
+        }
+    }
+}
+
+/// `--hessian`.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum HessianArg {
+    /// Gauss-Newton Hessian of the cost residuals.
+    GaussNewton,
+    /// Gauss-Newton plus the projected curvature of the loop closures.
+    LoopCurvature,
+}
+
+impl From<HessianArg> for OcpHessian {
+    fn from(v: HessianArg) -> Self {
+        match v {
+            HessianArg::GaussNewton => Self::GaussNewton,
+            HessianArg::LoopCurvature => Self::LoopCurvature,
+        }
+    }
+}
+
+impl SolveArgs {
+    /// The problem options given on the command line (variant, limit set, model directory,
+    /// intervals).
+    pub fn options(&self) -> ProblemOptions {
+        ProblemOptions {
+            variant: self.variant.map(Into::into),
+            tree_limits: self.tree_limits.map(Into::into),
+            model_dir: self.model_dir.clone(),
+            intervals: self.intervals,
+        }
+    }
+
+    /// Reads the problem file and resolves it with [`Self::options`].
+    pub fn load(&self) -> Result<(ProblemFile, LiftProblem)> {
+        let file = ProblemFile::from_file(&self.problem)?;
+        let problem = LiftProblem::from_file(&file, &self.options())?;
+        Ok((file, problem))
+    }
+
+    /// The solve options: the problem's `[solver]` settings with the command line's overrides,
+    /// the warm start, the QP path and the Hessian.
+    pub fn solve_options(&self, problem: &LiftProblem) -> Result<SolveOptions> {
+        let mut settings = problem_settings(problem)?;
+        if let Some(m) = self.max_iter {
+            settings.max_iter = m;
+        }
+        if let Some(b) = self.backend {
+            settings.backend = b.into();
+        }
+        let warm_start = match &self.warm_start {
+            Some(p) => {
+                let text = std::fs::read_to_string(p)
+                    .with_context(|| format!("cannot read {}", p.display()))?;
+                Some(
+                    serde_json::from_str::<Trajectory>(&text)
+                        .with_context(|| format!("{} is not a trajectory.json", p.display()))?,
+                )
+            }
+            None => None,
+        };
+        let structured_qp = match (self.qp, self.backend) {
+            (None | Some(QpArg::Structured), None) => true,
+            (None | Some(QpArg::Sparse), _) => false,
+            (Some(QpArg::Structured), Some(b)) => {
+                let name = QpBackend::from(b).name();
+                bail!("--backend {name} applies to the sparse QP: use it with --qp sparse")
+            }
+        };
+        Ok(SolveOptions {
+            settings: Some(settings),
+            warm_start,
+            log: !self.quiet,
+            structured_qp,
+            hessian: self.hessian.map_or(OcpHessian::GaussNewton, Into::into),
+        })
+    }
+}

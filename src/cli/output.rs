@@ -1,0 +1,85 @@
+//! What a solve writes: the output files ([`write_outputs`]) and the summary on stderr
+//! ([`print_summary`]).
+
+use anyhow::{Context, Result};
+use hybrid_trajopt::io::plots::write_plots;
+use hybrid_trajopt::ocp::{LiftProblem, OcpResult, Summary};
+use hybrid_trajopt::sqp::SqpSettings;
+use std::path::Path;
+
+/// Writes `trajectory.json`, `summary.json` and the SVG plots of `r` into `dir`.
+pub fn write_outputs(dir: &Path, problem: &LiftProblem, r: &OcpResult) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    std::fs::write(dir.join("trajectory.json"), serde_json::to_string(&r.trajectory)?)?;
+    std::fs::write(dir.join("summary.json"), serde_json::to_string_pretty(&r.summary)?)?;
+    write_plots(dir, problem, &r.trajectory)?;
+    Ok(())
+}
+
+/// Prints the summary of a solve to stderr: status, violations, tracking errors, actuator usage,
+/// the limits at their bounds, and for a solve that did not converge what the best iterate is.
+pub fn print_summary(s: &Summary) {
+    eprintln!(
+        "\n{} ({}): {} after {} iterations, {:.2} s; objective {:.6e}",
+        s.problem, s.variant, s.status, s.iterations, s.wall_time_s, s.objective
+    );
+    let cv: Vec<String> =
+        s.constraint_violation.iter().map(|(k, v)| format!("{k} {v:.2e}")).collect();
+    eprintln!("  max constraint violation: {}", cv.join(", "));
+    for (f, e) in &s.tracking_error {
+        eprintln!("  final tracking error {f}: {:.3} mm", e * 1000.0);
+    }
+    for a in &s.actuators {
+        let r = |x: Option<f64>| x.map_or("-".to_string(), |x| format!("{:.3}", x));
+        eprintln!(
+            "  {:<16} max |u|/limit {:>6}  max |v|/limit {:>6}",
+            a.name,
+            r(a.effort_ratio),
+            r(a.speed_ratio)
+        );
+    }
+    eprintln!("  loop residual max: {:.2e} m", s.loop_residual_max);
+    print_active_limits(s);
+    if s.status != "solved" {
+        print_not_solved(s);
+    }
+}
+
+/// The limits at their bounds, if any.
+fn print_active_limits(s: &Summary) {
+    let mut active = Vec::new();
+    for a in &s.actuators {
+        if !a.effort_active_knots.is_empty() {
+            active.push(format!("{} effort ({} intervals)", a.name, a.effort_active_knots.len()));
+        }
+        if !a.speed_active_knots.is_empty() {
+            active.push(format!("{} speed ({} knots)", a.name, a.speed_active_knots.len()));
+        }
+    }
+    if !active.is_empty() {
+        eprintln!("  limits at their bounds: {}", active.join(", "));
+    }
+}
+
+/// What the best iterate of an unconverged solve is: feasible but not optimal, or infeasible.
+fn print_not_solved(s: &Summary) {
+    let measure = |k: &str| s.solver.get(k).and_then(|v| v.as_f64());
+    match (measure("inf_pr"), measure("inf_du")) {
+        // Feasible to the acceptable tolerance but not optimal: no constraint conflict.
+        (Some(pr), Some(du)) if pr <= SqpSettings::default().acceptable_tol_primal => {
+            eprintln!(
+                "  NOT SOLVED ({}): the trajectory written is the best iterate; it is feasible \
+                 (violation {pr:.1e}) but not optimal to tolerance (dual infeasibility {du:.1e}). \
+                 With limits at their bounds on many intervals the Gauss-Newton Hessian converges \
+                 slowly or not at all (README: \"Where the Gauss-Newton SQP is weak\"); more \
+                 iterations (--max-iter) or a warm start (--warm-start) may help",
+                s.status
+            )
+        }
+        _ => eprintln!(
+            "  NOT SOLVED ({}): the trajectory written is the best iterate; the violations and \
+             the limits at their bounds above say which constraints conflict",
+            s.status
+        ),
+    }
+}

@@ -1,0 +1,40 @@
+//! `sqp-solve solve PROBLEM.toml`: solve a lift problem and write its outputs.
+
+use super::args::SolveArgs;
+use super::output::{print_summary, write_outputs};
+use anyhow::Result;
+use clap::Args;
+use hybrid_trajopt::io::problem_file::VariantKind;
+use hybrid_trajopt::ocp::solve_problem;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// `solve`'s arguments.
+#[derive(Args)]
+pub struct SolveCommand {
+    #[command(flatten)]
+    args: SolveArgs,
+    /// Output directory (default `out/<problem>-<variant>`).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+impl SolveCommand {
+    /// Solves, writes `trajectory.json`, `summary.json` and the plots, prints the summary; exit
+    /// code 2 if the solve did not converge.
+    pub fn run(self) -> Result<ExitCode> {
+        let (_, problem) = self.args.load()?;
+        let options = self.args.solve_options(&problem)?;
+        let variant = match problem.variant {
+            VariantKind::Full => "full".to_string(),
+            VariantKind::Tree => format!("tree-{:?}", problem.tree_limits).to_lowercase(),
+        };
+        let dir =
+            self.out.unwrap_or_else(|| PathBuf::from(format!("out/{}-{variant}", problem.name)));
+        let result = solve_problem(problem.clone(), options)?;
+        write_outputs(&dir, &problem, &result)?;
+        print_summary(&result.summary);
+        eprintln!("  wrote {}/{{trajectory.json, summary.json, *.svg}}", dir.display());
+        Ok(if result.sqp.status.is_success() { ExitCode::SUCCESS } else { ExitCode::from(2) })
+    }
+}
