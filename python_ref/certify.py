@@ -344,11 +344,17 @@ def _problem_checks(vd, doc, pm, loops, problem_path, tol, model_dir, Q, V, U, N
     expect = []
     if doc.get("variant") == "tree":
         tree = {j: g for g in p.limits.tree for j in g.joints}
+        motors = {j: g for g in p.limits.motor for j in g.joints}
         for n in names:
             g = tree.get(n)
-            tq, sp = g.capacity(doc.get("tree_limits") or _tree_set(doc, p, g, n)) if g else (p.tree_default_torque,
-                                                                                               p.tree_default_speed)
-            expect += [("effort", n, tq), ("velocity", n, sp)]
+            if g:
+                tq, sp = g.capacity(doc.get("tree_limits") or _tree_set(doc, p, g, n))
+            elif n in motors:  # a serial motor keeps its own limits in the tree abstraction
+                tq = motors[n].effort if fl["motor_effort"] else p.tree_default_torque
+                sp = p.tree_default_speed if not fl["motor_speed"] else motors[n].speed
+            else:
+                tq, sp = p.tree_default_torque, p.tree_default_speed
+            expect += [("effort", n, tq)] + ([("velocity", n, sp)] if sp is not None else [])
     else:
         for g in p.limits.linear:
             for n in g.joints:

@@ -167,6 +167,32 @@ fn hybrid_arm_lift_full_solves_within_the_actuator_limits() {
     assert!((f1 - f2).abs() <= 1e-6 * f2.abs(), "objectives {f1} (structured) vs {f2} (Clarabel)");
 }
 
+/// The tree abstraction replaces closed loops only: a serial motor keeps its own effort limit
+/// (problems/hybrid_arm_limits.toml: shoulder pitch 40, roll 30, yaw 15 N m), not the tree default
+/// of 400 N m, in every limit set.
+#[test]
+fn tree_abstraction_keeps_the_serial_motors_effort_limits() {
+    for set in [TreeLimitSet::Lower, TreeLimitSet::Middle, TreeLimitSet::Upper] {
+        let o = ProblemOptions {
+            variant: Some(VariantKind::Tree),
+            tree_limits: Some(set),
+            ..Default::default()
+        };
+        let tree = load("hybrid_arm_lift.toml", o);
+        for (joint, effort) in
+            [("shoulder_pitch", 40.0), ("shoulder_roll", 30.0), ("shoulder_yaw", 15.0)]
+        {
+            let j = tree.model.joint_index(joint).unwrap();
+            let a = tree.model.active_joints().iter().position(|&x| x == j).unwrap();
+            assert_eq!(
+                (tree.bounds.u_lower[a], tree.bounds.u_upper[a]),
+                (-effort, effort),
+                "{set:?}: {joint}"
+            );
+        }
+    }
+}
+
 /// The paper's result on the 15 kg lift: the full model with actuator limits plans a lift that
 /// uses the elbow actuators up to their force limit; the tree abstraction with the upper limit
 /// set plans one that needs more force than the actuators have.

@@ -116,6 +116,21 @@ def _check_patterns(patterns: dict, names: list, where: str) -> None:
             raise ProblemError(f"{where}: '{pat}' matches none of {names}")
 
 
+
+def _serial_tree_limit(problem, m, j: str) -> tuple[float, float]:
+    """(torque, speed) bound of tree joint `j` without a tree limit group: a serial motor keeps its own
+    effort (and its speed when motor speeds are limited); other joints get the tree defaults."""
+    fl = problem.flags
+    motor = next((g for g in problem.limits.motor if j in g.joints), None)
+    if motor is None:
+        return problem.tree_default_torque, problem.tree_default_speed
+    tq = motor.effort if fl["motor_effort"] else problem.tree_default_torque
+    sp = problem.tree_default_speed
+    if fl["motor_speed"]:
+        sp = motor.speed if motor.speed is not None else m.joints[m.index(j)].velocity
+    return tq, sp
+
+
 def _position_limit(problem: Problem, model, name: str):
     """joint_position_limits entry of `name`, else its URDF limits (None if unbounded)."""
     if name in problem.joint_position_limits:
@@ -229,8 +244,7 @@ def build_ocp(problem: Problem) -> Ocp:
                     if lim[0] > lim[1]:
                         raise ProblemError(f"{problem.path}: joint '{j}': empty position range {lim}")
                     pos[j] = lim
-            tq, sp = g.capacity(problem.tree_limits) if g is not None else (problem.tree_default_torque,
-                                                                               problem.tree_default_speed)
+            tq, sp = g.capacity(problem.tree_limits) if g is not None else _serial_tree_limit(problem, m, j)
             eff[j] = (-tq, tq)
             vel[j] = (-sp, sp)
     limits = {"position": {n: pos[n] for n in names if n in pos},

@@ -226,9 +226,11 @@ pub struct LimitsSection {
     pub serial_positions: bool,
     /// Tree: independent joints within position limits ∩ the limits file's ranges. Default true.
     pub tree_positions: bool,
-    /// Tree: |torque| bound of joints without tree limits (N m). Default 400.
+    /// Tree: |torque| bound of joints with neither tree limits nor a motor (N m; a serial motor
+    /// keeps its effort limit). Default 400.
     pub tree_default_torque: f64,
-    /// Tree: |speed| bound of joints without tree limits (rad/s). Default 3.14.
+    /// Tree: |speed| bound of joints without tree limits (rad/s; a serial motor's own speed limit
+    /// when `motor_speed`). Default 3.14.
     pub tree_default_speed: f64,
 }
 

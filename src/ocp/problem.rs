@@ -509,6 +509,7 @@ fn make_bounds(
                 Some(l) if full.loops().iter().count() > 0 => crate::io::limits_table(full, l, 60)?,
                 _ => Vec::new(),
             };
+            let motor = |fj: usize| limits.and_then(|l| l.actuator(fj)).filter(|m| !m.linear);
             for j in 0..n {
                 let name = model.joints()[j].name.clone();
                 let fj = full.joint_index(&name)?;
@@ -521,8 +522,14 @@ fn make_bounds(
                         }
                         t.capacity(set)
                     }
-                    None => match computed.iter().find(|r| r.joint == name) {
-                        Some(row) => {
+                    // A serial motor keeps its own effort limit (and its speed limit when motor
+                    // speeds are limited): the tree abstraction only replaces closed loops.
+                    None => match (motor(fj), computed.iter().find(|r| r.joint == name)) {
+                        (Some(m), _) => (
+                            if sec.motor_effort { m.effort } else { sec.tree_default_torque },
+                            if sec.motor_speed { m.speed } else { sec.tree_default_speed },
+                        ),
+                        (None, Some(row)) => {
                             let t = row.implied_torque.unwrap_or([sec.tree_default_torque; 2]);
                             let s = row.implied_speed.unwrap_or([sec.tree_default_speed; 2]);
                             let tl = crate::model::TreeJointLimit {
@@ -533,7 +540,7 @@ fn make_bounds(
                             };
                             tl.capacity(set)
                         }
-                        None => (sec.tree_default_torque, sec.tree_default_speed),
+                        (None, None) => (sec.tree_default_torque, sec.tree_default_speed),
                     },
                 };
                 if sec.tree_positions {
