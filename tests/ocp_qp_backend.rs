@@ -2,10 +2,11 @@
 //! QPs like Clarabel does on the unreduced QP: same steps and the same multipliers.
 
 use hybrid_trajopt::io::problem_file::ProblemFile;
-use hybrid_trajopt::nlp::{GaussNewtonPlan, Nlp};
+use hybrid_trajopt::nlp::Nlp;
 use hybrid_trajopt::ocp::reduction::OcpQpSolver;
 use hybrid_trajopt::ocp::{EulerTranscription, Layout, LiftProblem, ProblemOptions};
 use hybrid_trajopt::qp::{ClarabelQp, CscMatrix, QpSettings, QpSolver, SparseQp};
+use hybrid_trajopt::sqp::GaussNewtonPlan;
 
 /// The QP of the SQP at `x`: P the problem's Hessian (or Gauss-Newton), A the Jacobian,
 /// equality rows `A d = −c`, bounds `x_l − x ≤ d ≤ x_u − x`.

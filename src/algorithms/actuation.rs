@@ -171,7 +171,7 @@ pub fn compute_actuation_map(
 ) -> Result<ActuationMap, Error> {
     compute_loop_jacobian(model, data, q)?;
     let ind = model.independent_joints();
-    let dep = super::dependent_joints(model);
+    let dep = model.dependent_joints();
     let rows = model.n_loop_rows();
     let mut g = DMatrix::zeros(model.nv(), ind.len());
     for (k, &j) in ind.iter().enumerate() {

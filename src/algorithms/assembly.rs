@@ -78,11 +78,6 @@ pub struct AssemblyError {
     pub joints: String,
 }
 
-/// Dependent joints: movable joints that are not independent.
-pub fn dependent_joints(model: &Model) -> Vec<usize> {
-    (0..model.nv()).filter(|j| !model.independent_joints().contains(j)).collect()
-}
-
 /// Assembles the loops with the independent joints at `q_independent` (one value per entry of
 /// [`Model::independent_joints`], in that order).
 ///
@@ -110,7 +105,7 @@ pub fn assemble(
         }
         .into());
     }
-    let dep = dependent_joints(model);
+    let dep = model.dependent_joints();
     let mut solver = Newton::new(model, &dep, settings);
     if let Some(w) = warm_start {
         model.check_size("warm start", w.len())?;

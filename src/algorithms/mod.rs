@@ -4,8 +4,12 @@
 //! [`update_frame_placements`] for placements, [`compute_joint_jacobians`] + [`frame_jacobian`]
 //! for Jacobians, [`crba`] for the mass matrix and [`compute_rnea_derivatives`] for ∂τ/∂q and
 //! ∂τ/∂v. Every algorithm writes its results into [`crate::model::Data`] and allocates nothing.
+//! Above them, [`assemble`] closes the loops, [`compute_actuation_map`] maps independent joints to
+//! actuators, and [`sweep_report`] / [`limits_table`] give the joint capacities the actuators imply
+//! over a range of motion.
 
 mod actuation;
+mod actuation_sweep;
 mod assembly;
 mod closure;
 mod closure_derivatives;
@@ -19,7 +23,8 @@ pub use actuation::{
     compute_actuation_map, implied_joint_limits, map_independent_trajectory, ActuationBlock,
     ActuationError, ActuationMap, ActuatorTrajectory, ImpliedJointLimit,
 };
-pub use assembly::{assemble, dependent_joints, Assembly, AssemblyError, AssemblySettings};
+pub use actuation_sweep::{limits_table, sweep_report, LimitsTableRow, SweepPoint, SweepReport};
+pub use assembly::{assemble, Assembly, AssemblyError, AssemblySettings};
 pub use closure::{compute_loop_jacobian, loop_residual, loop_velocity_and_drift};
 pub use closure_derivatives::compute_loop_jacobian_transpose_derivative;
 pub use crba::crba;

@@ -9,10 +9,8 @@ pub mod problem_file;
 mod reports;
 mod states;
 
-pub use actuation_report::{
-    assembly_report, limits_table, limits_table_markdown, sweep_report, AssemblyReport,
-    LimitsTableRow, NamedMatrix, SweepPoint, SweepReport,
-};
+pub use crate::algorithms::{limits_table, sweep_report, LimitsTableRow, SweepPoint, SweepReport};
+pub use actuation_report::{assembly_report, limits_table_markdown, AssemblyReport, NamedMatrix};
 pub use reports::{
     dynamics_report, model_report, ConstraintInfo, DynamicsCase, DynamicsReport, FrameOut,
     ModelCounts, ModelReport, SubmechanismInfo,

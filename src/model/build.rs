@@ -319,7 +319,7 @@ impl Model {
     /// independent joints keep their names, so tree and full solutions can be compared by name.
     pub fn tree_abstraction(&self) -> Result<Model, ModelError> {
         let mut options = self.options.clone();
-        for j in super::super::algorithms::dependent_joints(self) {
+        for j in self.dependent_joints() {
             options.locked.insert(self.joints[j].name.clone(), 0.0);
         }
         options.keep_loops = false;

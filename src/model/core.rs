@@ -194,6 +194,11 @@ impl Model {
         &self.independent
     }
 
+    /// Dependent joints: movable joints that are not independent, in model order.
+    pub fn dependent_joints(&self) -> Vec<usize> {
+        (0..self.nv()).filter(|j| !self.independent.contains(j)).collect()
+    }
+
     /// The raw kinematic tree the model was built from.
     #[inline]
     pub fn tree(&self) -> &KinematicTree {

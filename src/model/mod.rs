@@ -14,10 +14,8 @@ mod core;
 mod data;
 pub mod limits;
 pub mod loops;
-mod loops_toml;
 mod payload;
 pub mod sample;
-mod submechanisms_yml;
 pub mod tree;
 pub mod urdf;
 

@@ -85,7 +85,7 @@ axes = [[1.0, 1.0, 0.0], "z"]
 /// physically meaningful mechanism).
 pub fn branched_tree_with_loop() -> Result<Model, ModelError> {
     let (tree, _) = super::urdf::tree_from_str(BRANCHED_TREE, "sample::branched_tree")?;
-    let loops = super::loops_toml::parse(BRANCHED_TREE_LOOPS, "sample::BRANCHED_TREE_LOOPS")?;
+    let loops = super::loops::parse_toml(BRANCHED_TREE_LOOPS, "sample::BRANCHED_TREE_LOOPS")?;
     Model::build(tree, Some(loops), ModelOptions::default())
 }
 

@@ -24,7 +24,7 @@
 //! - Least-squares residuals (optional): if `f(x) = ½ Σₖ wₖ rₖ(x)² + (terms without curvature)`,
 //!   the problem may give the residual Jacobian instead ([`Nlp::least_squares_pattern`] /
 //!   [`Nlp::least_squares_values`]) and the solver forms `σ Jᵣᵀ W Jᵣ` itself
-//!   ([`GaussNewtonPlan`]).
+//!   ([`crate::sqp::GaussNewtonPlan`]).
 //! - No second derivatives at all: the solver uses damped BFGS (dense; small problems only).
 //!
 //! # Multipliers
@@ -44,10 +44,8 @@
 //! `NumericalError` and the last good iterate.
 
 mod check;
-mod gauss_newton;
 
 pub use check::{check_derivatives, DerivativeCheck};
-pub use gauss_newton::GaussNewtonPlan;
 
 use thiserror::Error;
 

@@ -506,7 +506,9 @@ fn make_bounds(
         VariantKind::Tree => {
             // Capacities computed from the actuators for closed-loop joints the file leaves out.
             let computed = match limits {
-                Some(l) if full.loops().iter().count() > 0 => crate::io::limits_table(full, l, 60)?,
+                Some(l) if full.loops().iter().count() > 0 => {
+                    crate::algorithms::limits_table(full, l, 60)?
+                }
                 _ => Vec::new(),
             };
             let motor = |fj: usize| limits.and_then(|l| l.actuator(fj)).filter(|m| !m.linear);

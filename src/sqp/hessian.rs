@@ -30,11 +30,10 @@
 
 use super::bfgs::Bfgs;
 use super::eval::Evaluator;
+use super::gauss_newton::GaussNewtonPlan;
 use super::settings::{HessianMode, InertiaCheck, RegularizationSettings};
 use super::SqpError;
-use crate::nlp::{
-    EvalError, GaussNewtonPlan, HessianKind, LeastSquaresPattern, Nlp, SparsityPattern,
-};
+use crate::nlp::{EvalError, HessianKind, LeastSquaresPattern, Nlp, SparsityPattern};
 use crate::qp::CscMatrix;
 use clarabel::algebra::CscMatrix as ClCsc;
 use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettings};

@@ -139,6 +139,7 @@ mod assemble;
 mod bfgs;
 mod eval;
 mod filter;
+mod gauss_newton;
 mod hessian;
 mod kkt;
 mod log;
@@ -149,6 +150,7 @@ mod status;
 mod step;
 mod work;
 
+pub use gauss_newton::GaussNewtonPlan;
 pub use settings::{
     DualStep, FilterSettings, Globalization, HessianMode, InertiaCheck, LineSearchSettings,
     PenaltySettings, RegularizationSettings, SettingsError, SqpSettings, StepBox,

@@ -2,8 +2,9 @@
 //!
 //! The entry point here is [`LoopDescription::from_file`], which reads either the robot makers'
 //! `submechanisms.yml` (as shipped with RH5v2) or our own TOML format (see `models/*.loops.toml`),
-//! chosen by the file extension. A description holds names only; [`crate::model::Model`] resolves
-//! them into [`LoopConstraint`]s and [`Submechanism`]s.
+//! chosen by the file extension, one reader per format (`loops_toml.rs`, `submechanisms_yml.rs`).
+//! A description holds names only; [`crate::model::Model`] resolves them into
+//! [`LoopConstraint`]s and [`Submechanism`]s.
 //!
 //! Convention (verified for RH5v2, see `../shared/models/rh5v2/NOTES.md`): the URDF spanning tree
 //! is assembled at q = 0. A loop constraint holds the position of a point P (origin of
@@ -11,6 +12,11 @@
 //! value at q = 0, along each listed axis (unit vectors in the reference frame):
 //!
 //! `phi_i(q) = a_i · (R_ref(q)ᵀ (p_P(q) − p_ref(q)) − r0)` (metres), with `r0` its q = 0 value.
+
+mod loops_toml;
+mod submechanisms_yml;
+
+pub(crate) use loops_toml::parse as parse_toml;
 
 use super::ModelError;
 use nalgebra::Vector3;
@@ -70,8 +76,8 @@ impl LoopDescription {
         let text = std::fs::read_to_string(path)
             .map_err(|e| ModelError::Io { path: source.clone(), reason: e.to_string() })?;
         match path.extension().and_then(|e| e.to_str()) {
-            Some("yml") | Some("yaml") => super::submechanisms_yml::parse(&text, &source),
-            Some("toml") => super::loops_toml::parse(&text, &source),
+            Some("yml") | Some("yaml") => submechanisms_yml::parse(&text, &source),
+            Some("toml") => loops_toml::parse(&text, &source),
             other => Err(ModelError::LoopFile {
                 file: source,
                 reason: format!(

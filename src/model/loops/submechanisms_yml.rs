@@ -6,8 +6,8 @@
 //! Only linear axes occur in practice; an angular axis is rejected with an error.
 //! `baumgarte_stabilization_parameter` is read and ignored (position-level closure needs none).
 
-use super::loops::{LoopDescription, LoopSpec, SubmechanismSpec};
-use super::ModelError;
+use super::{LoopDescription, LoopSpec, SubmechanismSpec};
+use crate::model::ModelError;
 use nalgebra::Vector3;
 use serde::Deserialize;
 

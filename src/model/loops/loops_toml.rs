@@ -19,8 +19,8 @@
 //! Unknown keys are errors. Constraint rows are named `<loop>/<axis>`, with `a0`, `a1`, ... for
 //! axes given as vectors.
 
-use super::loops::{named_axis, LoopDescription, LoopSpec, SubmechanismSpec};
-use super::ModelError;
+use super::{named_axis, LoopDescription, LoopSpec, SubmechanismSpec};
+use crate::model::ModelError;
 use nalgebra::Vector3;
 use serde::Deserialize;
 

@@ -5,7 +5,7 @@
 //! the values column by column with a dense accumulator (Gustavson's algorithm), in
 //! `O(flops of the product)` time and without allocating.
 
-use super::{LeastSquaresPattern, NlpError, SparsityPattern};
+use crate::nlp::{LeastSquaresPattern, NlpError, SparsityPattern};
 use crate::qp::CscMatrix;
 
 /// Precomputed structure of `Jᵣᵀ W Jᵣ` (upper triangle).
