@@ -22,6 +22,7 @@
 pub mod algorithms;
 pub mod error;
 pub mod io;
+pub mod ipm;
 pub mod model;
 pub mod nlp;
 pub mod numdiff;

@@ -1,0 +1,422 @@
+//! The feasibility restoration phase (IPOPT's restoration problem on the relaxable rows).
+//!
+//! The entry point here is [`Run::restore`]. From the iterate `x_R` where the line search
+//! failed it solves, by the same interior-point iteration,
+//!
+//! ```text
+//!   min  ρ Σ_{i∈R} (p_i + n_i) + ζ/2 ‖D_R (x − x_R)‖²
+//!   s.t. c_i(x) − p_i + n_i = 0 (i ∈ R),   c_i(x) = 0 (i ∉ R),   x_l ≤ x ≤ x_u,  p, n ≥ 0
+//! ```
+//!
+//! with `R` the backend's relaxable rows, `ζ = √μ_R`, `D_R = diag(min(1, 1/|x_R|))`. `p, n` and
+//! their multipliers are eliminated from each Newton system, which leaves the original KKT
+//! structure with the diagonal `P Z_p⁻¹ + N Z_n⁻¹` on the relaxed rows and `ζ D_R²` in `Σ`.
+//! The phase ends when the original filter accepts a point with `θ ≤ required_reduction · θ_R`
+//! (the multipliers are then reset by least squares), or when it converges at a violation above
+//! `infeasibility_tol`: a stationary point of the weighted l1 violation, i.e. local
+//! infeasibility.
+
+#![allow(clippy::needless_range_loop)] // index loops over several parallel vectors
+
+use super::backend::{KktBackend, KktPoint};
+use super::filter::{Acceptance, Filter, LineSearchPoint};
+use super::solver::{amax, asum, max_step_positive, monotone_next, Run};
+use crate::nlp::Nlp;
+use std::time::Instant;
+
+/// How the restoration phase ended.
+pub(super) enum Restored {
+    /// Back to the main iteration at an acceptable point.
+    Returned,
+    /// Converged at a positive violation (the message names the worst rows).
+    Infeasible(String),
+    /// The wall-time limit was reached.
+    TimeLimit,
+    /// It could not make progress (the message says why).
+    Failed(String),
+}
+
+/// The restoration iterate beyond `x`: slacks of the relaxed rows and all multipliers.
+struct State {
+    /// Relaxed rows.
+    rows: Vec<usize>,
+    p: Vec<f64>,
+    nn: Vec<f64>,
+    zp: Vec<f64>,
+    zn: Vec<f64>,
+    lam: Vec<f64>,
+    zl: Vec<f64>,
+    zu: Vec<f64>,
+    x_ref: Vec<f64>,
+    /// `D_R²`.
+    d2: Vec<f64>,
+    mu: f64,
+    zeta: f64,
+}
+
+impl State {
+    /// Restoration constraint values `c − p + n` on the relaxed rows, `c` elsewhere.
+    fn constraint_values(&self, c: &[f64], p: &[f64], nn: &[f64]) -> Vec<f64> {
+        let mut cr = c.to_vec();
+        for (k, &i) in self.rows.iter().enumerate() {
+            cr[i] += nn[k] - p[k];
+        }
+        cr
+    }
+}
+
+impl<P, B> Run<'_, P, B>
+where
+    P: Nlp + ?Sized,
+    B: KktBackend<P>,
+{
+    /// Runs the restoration phase from the current iterate.
+    pub(super) fn restore(&mut self) -> Result<Restored, String> {
+        let relax = self.backend.relaxable_rows();
+        let rows: Vec<usize> = (0..self.m).filter(|&i| relax[i]).collect();
+        if rows.is_empty() {
+            return Ok(Restored::Failed(
+                "the line search failed and the KKT backend has no relaxable rows".into(),
+            ));
+        }
+        let rs = self.s.restoration.clone();
+        let ls = self.s.line_search.clone();
+        let (sl0, su0) = self.bounds.slacks(&self.x);
+        let theta_start = asum(&self.c);
+        let phi_start = self.f + self.bounds.barrier(self.mu, &sl0, &su0);
+        self.filter.augment(&ls, theta_start, phi_start);
+        if self.s.print_level > 0 {
+            let line = format!(
+                "     restoration phase: {} relaxed rows, violation {theta_start:.3e}",
+                rows.len()
+            );
+            self.log(&line);
+        }
+        let mu = self.mu.max(amax(&self.c));
+        let rho = rs.rho;
+        let mut p = Vec::with_capacity(rows.len());
+        let mut nn = Vec::with_capacity(rows.len());
+        for &i in &rows {
+            let ci = self.c[i];
+            let a = (mu - rho * ci) / (2.0 * rho);
+            let n_i = a + (a * a + mu * ci / (2.0 * rho)).max(0.0).sqrt();
+            nn.push(n_i.max(1e-30));
+            p.push((ci + n_i).max(1e-30));
+        }
+        let zp = p.iter().map(|v| mu / v).collect();
+        let zn = nn.iter().map(|v| mu / v).collect();
+        let x_ref = self.x.clone();
+        let d2 = x_ref.iter().map(|v| (1.0f64).min(1.0 / v.abs().max(1e-300)).powi(2)).collect();
+        let zl = self.zl.iter().map(|z| z.min(rho)).collect();
+        let zu = self.zu.iter().map(|z| z.min(rho)).collect();
+        let mut st = State {
+            rows,
+            p,
+            nn,
+            zp,
+            zn,
+            lam: vec![0.0; self.m],
+            zl,
+            zu,
+            x_ref,
+            d2,
+            mu,
+            zeta: mu.sqrt(),
+        };
+        let theta_r0 = asum(&st.constraint_values(&self.c, &st.p, &st.nn));
+        let mut filter = Filter::new(&ls, theta_r0);
+        let mut it = 0usize;
+        loop {
+            let e_mu = self.restoration_error(&st, st.mu);
+            if it > 0 {
+                let (sl, su) = self.bounds.slacks(&self.x);
+                let theta = asum(&self.c);
+                let phi = self.f + self.bounds.barrier(self.mu, &sl, &su);
+                if theta <= rs.required_reduction * theta_start
+                    && self.filter.acceptable(theta, phi)
+                {
+                    self.leave_restoration(&st);
+                    return Ok(Restored::Returned);
+                }
+                let floor = self.s.mu_floor();
+                if st.mu <= floor * 1.0001 && e_mu <= self.s.kappa_eps * floor.max(self.s.tol) {
+                    let viol = amax(&self.c);
+                    if viol > rs.infeasibility_tol {
+                        return Ok(Restored::Infeasible(self.infeasibility_message(viol)));
+                    }
+                    return Ok(Restored::Failed(format!(
+                        "the restoration phase converged at violation {viol:.2e}, but the \
+                         filter does not accept the point"
+                    )));
+                }
+            }
+            if self.elapsed() >= self.s.max_time {
+                return Ok(Restored::TimeLimit);
+            }
+            if it >= rs.max_iter || self.iter >= self.s.max_iter {
+                return Ok(Restored::Failed(format!(
+                    "restoration phase: no acceptable point after {it} iterations"
+                )));
+            }
+            let mut e = e_mu;
+            let mut changed = false;
+            while e <= self.s.kappa_eps * st.mu && st.mu > self.s.mu_floor() {
+                st.mu = monotone_next(self.s, st.mu);
+                st.zeta = st.mu.sqrt();
+                changed = true;
+                e = self.restoration_error(&st, st.mu);
+            }
+            if changed {
+                filter.reset();
+            }
+            if !self.restoration_step(&mut st, &mut filter)? {
+                return Ok(Restored::Failed(
+                    "the line search of the restoration phase failed".into(),
+                ));
+            }
+            it += 1;
+            self.iter += 1;
+            self.counts.restoration_iterations += 1;
+            let meas = self.measures(self.mu);
+            self.record(&meas);
+        }
+    }
+
+    /// The barrier error of the restoration problem at parameter `mu`.
+    fn restoration_error(&self, st: &State, mu: f64) -> f64 {
+        let (sl, su) = self.bounds.slacks(&self.x);
+        let jtl = self.jt_mul(&st.lam);
+        let mut du = 0.0f64;
+        for i in 0..self.n {
+            let g = st.zeta * st.d2[i] * (self.x[i] - st.x_ref[i]) + jtl[i] - st.zl[i] + st.zu[i];
+            du = du.max(g.abs());
+        }
+        let rho = self.s.restoration.rho;
+        let mut co = 0.0f64;
+        for (k, &i) in st.rows.iter().enumerate() {
+            du = du.max((rho - st.lam[i] - st.zp[k]).abs()).max((rho + st.lam[i] - st.zn[k]).abs());
+            co = co.max((st.p[k] * st.zp[k] - mu).abs()).max((st.nn[k] * st.zn[k] - mu).abs());
+        }
+        for i in 0..self.n {
+            if self.bounds.has_lo[i] {
+                co = co.max((sl[i] * st.zl[i] - mu).abs());
+            }
+            if self.bounds.has_hi[i] {
+                co = co.max((su[i] * st.zu[i] - mu).abs());
+            }
+        }
+        let pr = amax(&st.constraint_values(&self.c, &st.p, &st.nn));
+        let nb = self.bounds.count() + 2 * st.rows.len();
+        let zsum = asum(&st.zl) + asum(&st.zu) + asum(&st.zp) + asum(&st.zn);
+        let smax = 100.0f64;
+        let s_d = smax.max((asum(&st.lam) + zsum) / (self.m + nb).max(1) as f64) / smax;
+        let s_c = smax.max(zsum / nb.max(1) as f64) / smax;
+        (du / s_d).max(pr).max(co / s_c)
+    }
+
+    /// The barrier objective of the restoration problem.
+    fn restoration_phi(&self, st: &State, x: &[f64], p: &[f64], nn: &[f64]) -> f64 {
+        let (sl, su) = self.bounds.slacks(x);
+        let rho = self.s.restoration.rho;
+        let mut phi = self.bounds.barrier(st.mu, &sl, &su);
+        for k in 0..p.len() {
+            phi += rho * (p[k] + nn[k]) - st.mu * (p[k].ln() + nn[k].ln());
+        }
+        for i in 0..self.n {
+            let d = x[i] - st.x_ref[i];
+            phi += 0.5 * st.zeta * st.d2[i] * d * d;
+        }
+        phi
+    }
+
+    /// One Newton step with line search on the restoration problem; false if the line search
+    /// fails.
+    fn restoration_step(&mut self, st: &mut State, filter: &mut Filter) -> Result<bool, String> {
+        let rho = self.s.restoration.rho;
+        let ls = self.s.line_search.clone();
+        let mu = st.mu;
+        let tau = self.s.tau_min.max(1.0 - mu);
+        let t_update = Instant::now();
+        let hm = self.hessian_multipliers(&st.lam);
+        let point = KktPoint {
+            x: &self.x,
+            jacobian: &self.jac,
+            obj_factor: 0.0,
+            lambda: &hm,
+            hessian: true,
+        };
+        self.backend.update(self.nlp, &point).map_err(|e| e.to_string())?;
+        self.timing.kkt_update += t_update.elapsed().as_secs_f64();
+        let (sl, su) = self.bounds.slacks(&self.x);
+        let sigma: Vec<f64> =
+            (0..self.n).map(|i| st.zl[i] / sl[i] + st.zu[i] / su[i] + st.zeta * st.d2[i]).collect();
+        let mut rdiag = vec![0.0; self.m];
+        for (k, &i) in st.rows.iter().enumerate() {
+            rdiag[i] = st.p[k] / st.zp[k] + st.nn[k] / st.zn[k];
+        }
+        let (delta, t_factor) = self.factor_corrected(&sigma, Some(&rdiag))?;
+        let jtl = self.jt_mul(&st.lam);
+        let grad_x: Vec<f64> = (0..self.n)
+            .map(|i| {
+                let mut g = st.zeta * st.d2[i] * (self.x[i] - st.x_ref[i]);
+                if self.bounds.has_lo[i] {
+                    g -= mu / sl[i];
+                }
+                if self.bounds.has_hi[i] {
+                    g += mu / su[i];
+                }
+                g
+            })
+            .collect();
+        let rx: Vec<f64> = (0..self.n).map(|i| grad_x[i] + jtl[i]).collect();
+        let cr = st.constraint_values(&self.c, &st.p, &st.nn);
+        let mut rc = cr.clone();
+        for (k, &i) in st.rows.iter().enumerate() {
+            let (p, n, l) = (st.p[k], st.nn[k], st.lam[i]);
+            rc[i] -= p / st.zp[k] * (l - rho + mu / p) + n / st.zn[k] * (mu / n - rho - l);
+        }
+        let t_solve = Instant::now();
+        let (dx, dlam) = self.solve_kkt(&rx, &rc)?;
+        self.note_linear_solve(t_factor + t_solve.elapsed().as_secs_f64());
+        let nr = st.rows.len();
+        let mut dp = vec![0.0; nr];
+        let mut dn = vec![0.0; nr];
+        let mut dzp = vec![0.0; nr];
+        let mut dzn = vec![0.0; nr];
+        for (k, &i) in st.rows.iter().enumerate() {
+            let (p, n, l) = (st.p[k], st.nn[k], st.lam[i]);
+            dp[k] = p / st.zp[k] * (dlam[i] + l - rho + mu / p);
+            dn[k] = n / st.zn[k] * (mu / n - rho - l - dlam[i]);
+            dzp[k] = (mu - p * st.zp[k] - st.zp[k] * dp[k]) / p;
+            dzn[k] = (mu - n * st.zn[k] - st.zn[k] * dn[k]) / n;
+        }
+        let mut dzl = vec![0.0; self.n];
+        let mut dzu = vec![0.0; self.n];
+        for i in 0..self.n {
+            if self.bounds.has_lo[i] {
+                dzl[i] = mu / sl[i] - st.zl[i] - st.zl[i] / sl[i] * dx[i];
+            }
+            if self.bounds.has_hi[i] {
+                dzu[i] = mu / su[i] - st.zu[i] + st.zu[i] / su[i] * dx[i];
+            }
+        }
+        let all = vec![true; nr];
+        let alpha_max = self
+            .bounds
+            .max_step(&sl, &su, &dx, tau)
+            .min(max_step_positive(&st.p, &dp, &all, tau))
+            .min(max_step_positive(&st.nn, &dn, &all, tau));
+        let alpha_z = max_step_positive(&st.zl, &dzl, &self.bounds.has_lo, tau)
+            .min(max_step_positive(&st.zu, &dzu, &self.bounds.has_hi, tau))
+            .min(max_step_positive(&st.zp, &dzp, &all, tau))
+            .min(max_step_positive(&st.zn, &dzn, &all, tau));
+        let mut slope: f64 = (0..self.n).map(|i| grad_x[i] * dx[i]).sum();
+        for k in 0..nr {
+            slope += (rho - mu / st.p[k]) * dp[k] + (rho - mu / st.nn[k]) * dn[k];
+        }
+        let cur = LineSearchPoint {
+            theta: asum(&cr),
+            phi: self.restoration_phi(st, &self.x, &st.p, &st.nn),
+            slope,
+        };
+        let alpha_min = filter.min_step(&ls, &cur);
+        let mut alpha = alpha_max;
+        let mut trials = 0u32;
+        loop {
+            if alpha < alpha_min {
+                return Ok(false);
+            }
+            trials += 1;
+            let xt: Vec<f64> = (0..self.n).map(|i| self.x[i] + alpha * dx[i]).collect();
+            let pt: Vec<f64> = (0..nr).map(|k| st.p[k] + alpha * dp[k]).collect();
+            let nt: Vec<f64> = (0..nr).map(|k| st.nn[k] + alpha * dn[k]).collect();
+            if let Some((ft, ct)) = self.eval_fc(&xt) {
+                let theta_t = asum(&st.constraint_values(&ct, &pt, &nt));
+                let phi_t = self.restoration_phi(st, &xt, &pt, &nt);
+                if let Some(acc) = filter.accepts_trial(&ls, &cur, alpha, alpha, theta_t, phi_t) {
+                    if acc != Acceptance::Armijo {
+                        filter.augment(&ls, cur.theta, cur.phi);
+                    }
+                    self.x = xt;
+                    self.f = ft;
+                    self.c = ct;
+                    st.p = pt;
+                    st.nn = nt;
+                    for i in 0..self.m {
+                        st.lam[i] += alpha * dlam[i];
+                    }
+                    for i in 0..self.n {
+                        st.zl[i] += alpha_z * dzl[i];
+                        st.zu[i] += alpha_z * dzu[i];
+                    }
+                    for k in 0..nr {
+                        st.zp[k] += alpha_z * dzp[k];
+                        st.zn[k] += alpha_z * dzn[k];
+                    }
+                    self.safeguard_restoration(st);
+                    self.last_step.step_norm = amax(&dx);
+                    self.last_step.alpha_primal = alpha;
+                    self.last_step.alpha_dual = alpha_z;
+                    self.last_step.trials = trials;
+                    self.last_step.regularization = delta;
+                    self.last_step.restoration = true;
+                    self.last_step.soc = false;
+                    self.eval_derivatives()?;
+                    return Ok(true);
+                }
+            }
+            if self.elapsed() >= self.s.max_time {
+                // Report the time limit from the caller's next check.
+                return Ok(true);
+            }
+            alpha *= ls.alpha_red;
+        }
+    }
+
+    /// IPOPT's safeguard of the bound multipliers, for the restoration variables.
+    fn safeguard_restoration(&self, st: &mut State) {
+        let k = self.s.kappa_sigma;
+        let mu = st.mu;
+        let (sl, su) = self.bounds.slacks(&self.x);
+        let clip = |z: f64, s: f64| z.min(k * mu / s).max(mu / (k * s));
+        for i in 0..self.n {
+            if self.bounds.has_lo[i] {
+                st.zl[i] = clip(st.zl[i], sl[i]);
+            }
+            if self.bounds.has_hi[i] {
+                st.zu[i] = clip(st.zu[i], su[i]);
+            }
+        }
+        for j in 0..st.rows.len() {
+            st.zp[j] = clip(st.zp[j], st.p[j]);
+            st.zn[j] = clip(st.zn[j], st.nn[j]);
+        }
+    }
+
+    /// Back to the main iteration: bound multipliers from the restoration problem, constraint
+    /// multipliers by least squares.
+    fn leave_restoration(&mut self, st: &State) {
+        self.zl.clone_from(&st.zl);
+        self.zu.clone_from(&st.zu);
+        self.safeguard_bound_multipliers();
+        self.reset_multipliers();
+        if self.s.print_level > 0 {
+            let line = format!("     restoration phase left at violation {:.3e}", asum(&self.c));
+            self.log(&line);
+        }
+    }
+
+    /// "locally infeasible" with the worst rows.
+    fn infeasibility_message(&self, viol: f64) -> String {
+        let mut worst: Vec<(usize, f64)> =
+            self.c.iter().enumerate().map(|(i, &v)| (i, (v / self.sc[i]).abs())).collect();
+        worst.sort_by(|a, b| b.1.total_cmp(&a.1));
+        let list: Vec<String> =
+            worst.iter().take(5).map(|(i, v)| format!("row {i}: {v:.3e}")).collect();
+        format!(
+            "the restoration phase converged to a stationary point of the constraint violation \
+             (max {viol:.3e} scaled; largest unscaled residuals {})",
+            list.join(", ")
+        )
+    }
+}
