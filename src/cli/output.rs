@@ -1,19 +1,15 @@
 //! What a solve writes: the output files ([`write_outputs`]) and the summary on stderr
 //! ([`print_summary`]).
 
-use anyhow::{Context, Result};
-use hybrid_trajopt::io::plots::write_plots;
+use anyhow::Result;
+use hybrid_trajopt::io::write_solution;
 use hybrid_trajopt::ocp::{LiftProblem, OcpResult, Summary};
 use hybrid_trajopt::sqp::SqpSettings;
 use std::path::Path;
 
 /// Writes `trajectory.json`, `summary.json` and the SVG plots of `r` into `dir`.
 pub fn write_outputs(dir: &Path, problem: &LiftProblem, r: &OcpResult) -> Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    std::fs::write(dir.join("trajectory.json"), serde_json::to_string(&r.trajectory)?)?;
-    std::fs::write(dir.join("summary.json"), serde_json::to_string_pretty(&r.summary)?)?;
-    write_plots(dir, problem, &r.trajectory)?;
-    Ok(())
+    Ok(write_solution(dir, problem, &r.trajectory, &r.summary)?)
 }
 
 /// Prints the summary of a solve to stderr: status, violations, tracking errors, actuator usage,
