@@ -15,3 +15,7 @@ done
   --payload GLBase_Link:7.5:0,0,0.10 --payload GRBase_Link:7.5:0,0,0.10 \
   --cases 10 --seed 2 --out $out/rh5v2_payload.json
 "$PY" python_ref/check_closed_forms.py --out $out/closed_forms.json
+"$PY" python_ref/gen_constrained_reference.py --urdf $RH5/RH5v2.urdf --loops $RH5/submechanisms.yml \
+  --locked 'Head*=0' --payload GLBase_Link:7.5:0,0,0.10 --payload GRBase_Link:7.5:0,0,0.10 \
+  --start ALShoulder1=-0.5,ARShoulder1=-0.5,ALShoulder3=-1.5708,ARShoulder3=-1.5708,ALElbow=-0.35,ARElbow=-0.35 \
+  --force-frame GLBase_Link --cases 12 --seed 3 --out $out/rh5v2_constrained.json

@@ -21,6 +21,9 @@ pub enum Error {
     /// An actuation map is not defined at this configuration.
     #[error(transparent)]
     Actuation(#[from] crate::algorithms::ActuationError),
+    /// Constrained dynamics or a loop projection failed at a configuration.
+    #[error(transparent)]
+    ConstrainedDynamics(#[from] crate::algorithms::ConstrainedDynamicsError),
     /// A problem definition is inconsistent.
     #[error(transparent)]
     Nlp(#[from] crate::nlp::NlpError),

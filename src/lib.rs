@@ -10,6 +10,8 @@
 //! - [`algorithms`]: free functions on `(&Model, &mut Data, ...)`: forward kinematics, frame
 //!   Jacobians, RNEA and its analytical derivatives, CRBA.
 //! - [`spatial`]: the spatial algebra underneath (`Se3`, `Motion`, `Force`, `Inertia`).
+//! - [`sim`]: the plant simulator (constrained forward dynamics of the closed-loop model,
+//!   projected onto its loop manifold, with model mismatch and disturbances).
 //! - [`nlp`], [`qp`], [`sqp`]: the sparse NLP interface, the QP backends and the SQP solver.
 //! - [`ocp`]: the lift optimal control problem (explicit position-level loop closures,
 //!   actuator-space limits), its transcription and [`ocp::solve_problem`]; [`io`]: problem files
@@ -28,6 +30,7 @@ pub mod nlp;
 pub mod numdiff;
 pub mod ocp;
 pub mod qp;
+pub mod sim;
 pub mod spatial;
 pub mod sqp;
 

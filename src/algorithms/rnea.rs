@@ -32,17 +32,10 @@ pub fn rnea_with_external_forces<'d>(
     a: &[f64],
     f_ext: &[Force],
 ) -> Result<&'d DVector<f64>, Error> {
-    if f_ext.len() != model.nv() {
-        return Err(Error::Dimension {
-            what: "external forces (one per joint)",
-            expected: model.nv(),
-            got: f_ext.len(),
-        });
-    }
     rnea_impl(model, data, q, v, a, Some(f_ext))
 }
 
-fn rnea_impl<'d>(
+pub(crate) fn rnea_impl<'d>(
     model: &Model,
     data: &'d mut Data,
     q: &[f64],
@@ -53,6 +46,15 @@ fn rnea_impl<'d>(
     model.check_size("q", q.len())?;
     model.check_size("v", v.len())?;
     model.check_size("a", a.len())?;
+    if let Some(f) = f_ext {
+        if f.len() != model.nv() {
+            return Err(Error::Dimension {
+                what: "external forces (one per joint)",
+                expected: model.nv(),
+                got: f.len(),
+            });
+        }
+    }
     let a0 = Motion::new(-model.gravity, nalgebra::Vector3::zeros());
     let joints = model.joints();
     for (i, joint) in joints.iter().enumerate() {

@@ -57,6 +57,22 @@ pub struct Data {
     pub loop_drift: DVector<f64>,
     /// ∂(J_cᵀ λ)/∂q, nv × nv, symmetric (closure derivatives).
     pub djtl_dq: DMatrix<f64>,
+    /// Joint accelerations q̈ (constrained forward dynamics), nv.
+    pub ddq: DVector<f64>,
+    /// Loop-closure forces λ (constrained forward dynamics), one per loop row, with
+    /// `M q̈ + b = τ + J_cᵀ λ` (N, or N m for rows of rotational joints' loops).
+    pub lambda_c: DVector<f64>,
+    /// Cholesky factor of the mass matrix, lower triangle (constrained forward dynamics).
+    pub(crate) mass_chol: DMatrix<f64>,
+    /// `M⁻¹ J_cᵀ`, nv × rows (constrained forward dynamics, loop projection).
+    pub(crate) minv_jt: DMatrix<f64>,
+    /// Cholesky factor of the Delassus matrix `J_c M⁻¹ J_cᵀ`, rows × rows (constrained forward
+    /// dynamics, loop projection).
+    pub(crate) delassus_chol: DMatrix<f64>,
+    /// Loop-row scratch vector.
+    pub(crate) scratch_rows: DVector<f64>,
+    /// Joint-space scratch vector (loop projection).
+    pub(crate) scratch_nv: DVector<f64>,
     /// Per-joint 3-vector scratch (loop closure).
     pub(crate) scratch3: Vec<Vector3<f64>>,
     /// Joint-index scratch (loop closure).
@@ -92,6 +108,13 @@ impl Data {
             loop_velocity: DVector::zeros(model.n_loop_rows()),
             loop_drift: DVector::zeros(model.n_loop_rows()),
             djtl_dq: DMatrix::zeros(n, n),
+            ddq: DVector::zeros(n),
+            lambda_c: DVector::zeros(model.n_loop_rows()),
+            mass_chol: DMatrix::zeros(n, n),
+            minv_jt: DMatrix::zeros(n, model.n_loop_rows()),
+            delassus_chol: DMatrix::zeros(model.n_loop_rows(), model.n_loop_rows()),
+            scratch_rows: DVector::zeros(model.n_loop_rows()),
+            scratch_nv: DVector::zeros(n),
             scratch3: vec![Vector3::zeros(); n],
             scratch_joints: Vec::with_capacity(n),
         }
