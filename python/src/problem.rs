@@ -49,6 +49,13 @@ impl ProblemInput {
         }
     }
 
+    /// A copy with `extra` entries over the file's `[solver]` table.
+    pub(crate) fn with_solver_table(&self, extra: toml::Table) -> Self {
+        let mut input = self.clone();
+        input.file.solver.get_or_insert_with(toml::Table::new).extend(extra);
+        input
+    }
+
     pub(crate) fn resolve(mut self) -> PyResult<Problem> {
         self.file.dir = self.dir.clone();
         self.file.path = self.path.clone();

@@ -71,11 +71,12 @@ pub fn solve(
         return Err(value_error(format!("solver: expected `sqp`, got `{solver}`")));
     }
     let p = problem.get();
-    let mut lift = (*p.problem).clone();
-    if let Some(s) = settings {
-        let extra: toml::Table = from_python(s, "settings")?;
-        lift.solver.get_or_insert_with(toml::Table::new).extend(extra);
-    }
+    // Settings over the file's [solver] table: the table edited, the problem resolved again (so
+    // the settings are read and checked exactly as a problem file's).
+    let lift = match settings {
+        None => p.problem.clone(),
+        Some(s) => p.input.with_solver_table(from_python(s, "settings")?).resolve()?.problem,
+    };
     let mut sqp = problem_settings(&lift).map_err(to_py)?;
     if let Some(m) = max_iter {
         sqp.max_iter = m;
@@ -85,6 +86,7 @@ pub fn solve(
     }
     let warm_start = warm_start.filter(|w| !w.is_none()).map(warm_start_trajectory).transpose()?;
     let options = SolveOptions { settings: Some(sqp), warm_start, log, ..SolveOptions::default() };
+    let lift = (*lift).clone();
     let r = py.detach(move || solve_problem(lift, options)).map_err(to_py)?;
     let state = ResultState {
         input: p.input.clone(),
