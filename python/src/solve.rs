@@ -36,6 +36,13 @@ struct ResultState {
     success: bool,
 }
 
+/// Whether a solve's status (`Summary::status`, the solver status's name) is a converged one:
+/// `solved` or `acceptable_solved` (`SqpStatus::is_success`). Read from the summary rather than
+/// the solver's own result, which differs between solvers.
+fn is_success(status: &str) -> bool {
+    matches!(status, "solved" | "acceptable_solved")
+}
+
 /// The warm start of `solve`: a previous `Result`, or the path of a `trajectory.json`.
 fn warm_start_trajectory(w: &Bound<'_, PyAny>) -> PyResult<Trajectory> {
     if let Ok(r) = w.cast::<SolveResult>() {
@@ -88,11 +95,12 @@ pub fn solve(
     let options = SolveOptions { settings: Some(sqp), warm_start, log, ..SolveOptions::default() };
     let lift = (*lift).clone();
     let r = py.detach(move || solve_problem(lift, options)).map_err(to_py)?;
+    let success = is_success(&r.summary.status);
     let state = ResultState {
         input: p.input.clone(),
         trajectory: r.trajectory,
         summary: r.summary,
-        success: r.sqp.status.is_success(),
+        success,
     };
     Ok(SolveResult { state, problem: OnceLock::from(p.problem.clone()) })
 }
