@@ -3,9 +3,10 @@
 use super::args::SolveArgs;
 use anyhow::Result;
 use clap::Args;
+use hybrid_trajopt::io::plots::write_compare_plots;
 use hybrid_trajopt::io::problem_file::ProblemFile;
 use hybrid_trajopt::io::IoError;
-use hybrid_trajopt::ocp::{compare_variants, LiftProblem, SolveOptions};
+use hybrid_trajopt::ocp::{compare_variants_with_plans, LiftProblem, SolveOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -20,7 +21,8 @@ pub struct CompareCommand {
 }
 
 impl CompareCommand {
-    /// Solves the variants, prints the comparison and writes `compare.json` and `compare.md`.
+    /// Solves the variants, prints the comparison and writes `compare.json`, `compare.md` and
+    /// `elbow_forces.svg`.
     pub fn run(self) -> Result<ExitCode> {
         let args = &self.args;
         let file = ProblemFile::from_file(&args.problem)?;
@@ -35,12 +37,14 @@ impl CompareCommand {
                 })
             })
         };
-        let c = compare_variants(&file, &base, &make)?;
-        std::fs::write(dir.join("compare.json"), serde_json::to_string_pretty(&c)?)?;
+        let plans = compare_variants_with_plans(&file, &base, &make)?;
+        let c = &plans.comparison;
+        std::fs::write(dir.join("compare.json"), serde_json::to_string_pretty(c)?)?;
+        write_compare_plots(&dir, &plans.full_problem, &plans.plans)?;
         let md = c.markdown();
         std::fs::write(dir.join("compare.md"), &md)?;
         println!("{md}");
-        eprintln!("wrote {}/compare.{{json,md}}", dir.display());
+        eprintln!("wrote {}/{{compare.json, compare.md, elbow_forces.svg}}", dir.display());
         Ok(ExitCode::SUCCESS)
     }
 }

@@ -4,10 +4,12 @@
 //! [`dynamics_report`] (the JSON of `sqp-solve dynamics`).
 
 mod actuation_report;
+pub mod groups;
 mod outputs;
 pub mod plots;
 pub mod problem_file;
 mod reports;
+pub mod scene;
 mod states;
 
 pub use crate::algorithms::{limits_table, sweep_report, LimitsTableRow, SweepPoint, SweepReport};

@@ -1,16 +1,18 @@
-//! The output directory of a solve: `trajectory.json`, `summary.json` and the SVG plots.
+//! The output directory of a solve: `trajectory.json`, `summary.json`, the SVG plots and
+//! `poses.svg`.
 //!
 //! The entry point here is [`write_solution`], shared by every front end that writes a solve's
 //! results (the CLI's `solve --out DIR`, the Python bindings' `Result.save(dir)`).
 
-use super::plots::write_plots;
+use super::plots::{poses, write_plots, write_poses};
 use super::IoError;
-use crate::ocp::{LiftProblem, Summary, Trajectory};
+use crate::ocp::{actuator_plan, LiftProblem, Summary, Trajectory};
 use std::path::Path;
 
-/// Writes `trajectory.json`, `summary.json` (pretty-printed) and the SVG plots of
-/// [`write_plots`] into `dir`, creating it if needed. Errors name the file that could not be
-/// written.
+/// Writes `trajectory.json`, `summary.json` (pretty-printed), the SVG plots of [`write_plots`]
+/// and `poses.svg` ([`write_poses`], the plan drawn on the full model) into `dir`, creating it if
+/// needed. Errors name the file that could not be written. A tree plan that cannot be assembled
+/// on the full model gets a `poses.svg` that says so.
 pub fn write_solution(
     dir: &Path,
     problem: &LiftProblem,
@@ -28,7 +30,13 @@ pub fn write_solution(
     json(&path, serde_json::to_string(trajectory))?;
     let path = dir.join("summary.json");
     json(&path, serde_json::to_string_pretty(summary))?;
-    write_plots(dir, problem, trajectory).map_err(|e| file_err(dir, format!("plots: {e}")))
+    write_plots(dir, problem, trajectory).map_err(|e| file_err(dir, format!("plots: {e}")))?;
+    let path = dir.join("poses.svg");
+    match actuator_plan(problem, trajectory) {
+        Ok(plan) => write_poses(dir, problem, trajectory, &plan),
+        Err(e) => std::fs::write(&path, poses::unavailable_svg(&e.to_string())),
+    }
+    .map_err(|e| file_err(&path, e.to_string()))
 }
 
 #[cfg(test)]
@@ -53,6 +61,7 @@ mod tests {
         let back: Summary = serde_json::from_str(&text).unwrap();
         assert_eq!(back.objective, r.summary.objective);
         assert!(dir.join("tracking.svg").is_file());
+        assert!(dir.join("poses.svg").is_file());
         std::fs::remove_dir_all(&dir).unwrap();
         // A directory that cannot be created is an error naming it.
         let blocked = dir.with_extension("file");

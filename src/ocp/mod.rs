@@ -31,7 +31,10 @@ pub mod solution;
 pub mod solve;
 pub mod transcription;
 
-pub use compare::{compare_variants, Comparison, ComparisonRow};
+pub use compare::{
+    actuator_plan, compare_variants, compare_variants_with_plans, variant_label, ActuatorPlan,
+    Comparison, ComparisonPlans, ComparisonRow,
+};
 pub use layout::Layout;
 pub use problem::{Bounds, FrameTarget, LiftProblem, ModelSource, ProblemOptions};
 pub use solution::{ActuatorUsage, ImposedLimits, Summary, Trajectory};
