@@ -33,6 +33,12 @@ pub enum Error {
     /// Bad input to the SQP solver.
     #[error(transparent)]
     Sqp(#[from] crate::sqp::SqpError),
+    /// A warm start does not fit its own name lists.
+    #[error(transparent)]
+    WarmStart(#[from] crate::ocp::guess::WarmStartError),
+    /// A problem too large for the memory bound.
+    #[error(transparent)]
+    TooLarge(#[from] Box<crate::ocp::TooLarge>),
     /// A vector or matrix argument has the wrong size.
     #[error("wrong size for {what}: expected {expected}, got {got}")]
     Dimension {

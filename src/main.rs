@@ -11,15 +11,32 @@
 //! - `dynamics --urdf U [--loops L] --states S.json [--frames F1,F2]`: τ, M, ∂τ/∂q, ∂τ/∂v and
 //!   frame placements at the given states, as JSON ([`cli::dynamics`]).
 //!
-//! Exit codes: 0 success, 1 an error (bad input, a bad command line, a missing file), 2 a solve
-//! that ended without converging (its best iterate is still written).
+//! Exit codes (also in `--help` and the README): 0 solved (`solved` or `acceptable_solved`; for
+//! `model` and `dynamics`: done), 2 not solved (a solve that ended without converging; its best
+//! iterate is still written), 1 an input or I/O error (bad input, a bad command line, a missing
+//! file, an output directory that cannot be written, a problem beyond the memory bound).
 
 mod cli;
 
 use clap::Parser;
 use std::process::ExitCode;
 
+/// Restores the default action of SIGPIPE (Rust ignores it), so that writing into a closed pipe
+/// (`sqp-solve model ... | head -1`) ends the process quietly, as for any Unix tool, instead of a
+/// panic in `println!`.
+#[cfg(unix)]
+fn default_sigpipe() {
+    // SAFETY: `signal` with SIG_DFL installs no handler; called once, before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
+#[cfg(not(unix))]
+fn default_sigpipe() {}
+
 fn main() -> ExitCode {
+    default_sigpipe();
     let cli = match cli::Cli::try_parse() {
         Ok(cli) => cli,
         // `--help` and `--version` print to stdout and succeed; a bad command line is an error

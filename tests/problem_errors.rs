@@ -71,11 +71,12 @@ fn unknown_joints_and_frames_are_rejected_naming_them() {
 
 #[test]
 fn a_start_outside_the_actuator_strokes_names_the_actuators() {
-    // The torso can be assembled at a large roll, but its actuators cannot stroke that far.
+    // The torso can be assembled at large pitch and roll within the URDF's limits, but its
+    // actuators cannot stroke that far.
     let e = load(|t| {
         t.replace(
             "independent = { shoulder_pitch = -0.4, elbow = -0.5 }",
-            "independent = { torso_roll = 0.9 }",
+            "independent = { torso_pitch = 0.52, torso_roll = 0.44 }",
         )
     })
     .unwrap_err();

@@ -51,8 +51,12 @@ pub struct SweepReport {
     pub speed_range: Option<[f64; 2]>,
 }
 
+/// Most intervals of a sweep ([`sweep_report`]): 100 000 points are about 30 MB of JSON.
+pub const MAX_SWEEP_STEPS: usize = 100_000;
+
 /// Sweeps independent joint `joint` from `from` to `to` in `steps` equal intervals (steps + 1
-/// points), tracking the assembly branch by warm starts from the previous point.
+/// points, at most [`MAX_SWEEP_STEPS`] intervals), tracking the assembly branch by warm starts
+/// from the previous point.
 pub fn sweep_report(
     model: &Model,
     joint: &str,
@@ -69,6 +73,15 @@ pub fn sweep_report(
         return Err(crate::model::ModelError::InvalidOption {
             reason: format!(
                 "sweep {joint}:{from}:{to}:{steps}: expected finite bounds and STEPS >= 1"
+            ),
+        }
+        .into());
+    }
+    if steps > MAX_SWEEP_STEPS {
+        return Err(crate::model::ModelError::InvalidOption {
+            reason: format!(
+                "sweep {joint}:{from}:{to}:{steps}: STEPS = {steps} is more than the \
+                 {MAX_SWEEP_STEPS} intervals a sweep may have"
             ),
         }
         .into());

@@ -8,9 +8,14 @@
 //! passive motions (joints the loops do not determine, such as RH5v2's wrist links) where they
 //! start. Joints of submechanisms without loops that are neither independent nor constrained keep
 //! their start value.
+//!
+//! Targets are checked before any work: finite, close enough to q = 0 for the continuation to
+//! reach in [`AssemblySettings::max_continuation_steps`] steps, and, with
+//! [`AssemblySettings::check_limits`], within the independent joints' position limits
+//! ([`check_within_limits`]).
 
 use super::closure::compute_loop_jacobian;
-use crate::model::{Data, Model};
+use crate::model::{Data, JointKind, Model, ModelError};
 use crate::Error;
 use nalgebra::{DMatrix, DVector};
 
@@ -27,6 +32,14 @@ pub struct AssemblySettings {
     pub min_step_fraction: f64,
     /// Levenberg-Marquardt damping of the least-norm step, relative to ‖J Jᵀ‖. Default `1e-14`.
     pub damping: f64,
+    /// Most continuation steps (each of at most `max_step`) before giving up; a target farther
+    /// from q = 0 than `max_step · max_continuation_steps` is refused up front. Default `10000`
+    /// (500 rad or m at the default `max_step`).
+    pub max_continuation_steps: usize,
+    /// Refuse targets outside the independent joints' position limits (the URDF's). Default
+    /// `false`: the loops close beyond the limits too (a simulated plant, a sweep); the places
+    /// that take a target from the user (a problem's start, `model --assemble`) check it.
+    pub check_limits: bool,
 }
 
 impl Default for AssemblySettings {
@@ -37,6 +50,8 @@ impl Default for AssemblySettings {
             max_step: 0.05,
             min_step_fraction: 1e-6,
             damping: 1e-14,
+            max_continuation_steps: 10_000,
+            check_limits: false,
         }
     }
 }
@@ -78,6 +93,60 @@ pub struct AssemblyError {
     pub joints: String,
 }
 
+/// One finite value per independent joint.
+fn check_target(model: &Model, q_independent: &[f64], what: &str) -> Result<(), Error> {
+    let ind = model.independent_joints();
+    if q_independent.len() != ind.len() {
+        return Err(Error::Dimension {
+            what: "independent joint values",
+            expected: ind.len(),
+            got: q_independent.len(),
+        });
+    }
+    match q_independent.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(ModelError::NonFinite {
+            what: format!("{what}: value of joint `{}`", model.joints()[ind[i]].name),
+        }
+        .into()),
+        None => Ok(()),
+    }
+}
+
+/// Checks that every value of `q_independent` (one per [`Model::independent_joints`]) is finite
+/// and within its joint's position limits (tolerance 1e-9 relative). `what` says where the values
+/// come from in the error, which names the joint, the value and the limits, and suggests degrees
+/// when the value read as degrees would fit.
+pub fn check_within_limits(model: &Model, q_independent: &[f64], what: &str) -> Result<(), Error> {
+    check_target(model, q_independent, what)?;
+    let ind = model.independent_joints();
+    for (&j, &value) in ind.iter().zip(q_independent) {
+        let joint = &model.joints()[j];
+        let (lower, upper) = (joint.limits.lower, joint.limits.upper);
+        let tol = 1e-9 * (1.0 + value.abs());
+        if value >= lower - tol && value <= upper + tol {
+            continue;
+        }
+        let revolute = joint.kind == JointKind::Revolute;
+        let rad = value.to_radians();
+        let hint = if revolute && rad >= lower && rad <= upper {
+            format!("; is it in degrees? {value}° = {rad:.4} rad")
+        } else {
+            String::new()
+        };
+        return Err(ModelError::OutsideLimits {
+            what: what.to_string(),
+            joint: joint.name.clone(),
+            value,
+            lower,
+            upper,
+            unit: if revolute { "rad" } else { "m" },
+            hint,
+        }
+        .into());
+    }
+    Ok(())
+}
+
 /// Assembles the loops with the independent joints at `q_independent` (one value per entry of
 /// [`Model::independent_joints`], in that order).
 ///
@@ -92,18 +161,9 @@ pub fn assemble(
     settings: &AssemblySettings,
 ) -> Result<Assembly, Error> {
     let ind = model.independent_joints();
-    if q_independent.len() != ind.len() {
-        return Err(Error::Dimension {
-            what: "independent joint values",
-            expected: ind.len(),
-            got: q_independent.len(),
-        });
-    }
-    if let Some(i) = q_independent.iter().position(|x| !x.is_finite()) {
-        return Err(crate::model::ModelError::NonFinite {
-            what: format!("value of independent joint `{}`", model.joints()[ind[i]].name),
-        }
-        .into());
+    check_target(model, q_independent, "assembly target")?;
+    if settings.check_limits {
+        check_within_limits(model, q_independent, "assembly target")?;
     }
     let dep = model.dependent_joints();
     let mut solver = Newton::new(model, &dep, settings);
@@ -122,6 +182,7 @@ pub fn assemble(
     let mut q = DVector::zeros(model.nv());
     let start: Vec<f64> = ind.iter().map(|&j| q[j]).collect();
     let span = start.iter().zip(q_independent).map(|(a, b)| (b - a).abs()).fold(0.0, f64::max);
+    check_path_length(model, q_independent, span, settings)?;
     let mut iterations = solver.correct(model, data, &mut q, None).map_err(|e| {
         e.into_error(
             model,
@@ -133,7 +194,22 @@ pub fn assemble(
     let mut t = 0.0;
     let mut h = if span > 0.0 { (settings.max_step / span).min(1.0) } else { 1.0 };
     let mut steps = 0;
+    // Every attempt either advances or halves the step; this bounds the halvings too.
+    let mut attempts = 0usize;
+    let max_attempts = 4 * settings.max_continuation_steps + 100;
     while t < 1.0 {
+        attempts += 1;
+        if attempts > max_attempts {
+            return Err(ModelError::InvalidOption {
+                reason: format!(
+                    "loop assembly: the continuation did not reach the target in {max_attempts} \
+                     attempts ({steps} steps, {:.1}% of the path); \
+                     AssemblySettings::max_continuation_steps bounds it",
+                    100.0 * t
+                ),
+            }
+            .into());
+        }
         let h_try = h.min(1.0 - t);
         let t_next = t + h_try;
         let mut q_try = q.clone();
@@ -164,6 +240,39 @@ pub fn assemble(
     }
     let residual = solver.residual(model, data, &q)?;
     Ok(Assembly { q, residual, continuation_steps: steps, newton_iterations: iterations })
+}
+
+/// Refuses a continuation path longer than `max_continuation_steps` steps of `max_step`,
+/// naming the farthest joint.
+fn check_path_length(
+    model: &Model,
+    target: &[f64],
+    span: f64,
+    settings: &AssemblySettings,
+) -> Result<(), Error> {
+    if model.n_loop_rows() == 0 || settings.max_step.is_nan() || settings.max_step <= 0.0 {
+        return Ok(());
+    }
+    let steps = span / settings.max_step;
+    if steps <= settings.max_continuation_steps as f64 {
+        return Ok(());
+    }
+    let ind = model.independent_joints();
+    let far =
+        target
+            .iter()
+            .enumerate()
+            .fold(0, |best, (k, x)| if x.abs() > target[best].abs() { k } else { best });
+    let name = ind.get(far).map_or("?", |&j| model.joints()[j].name.as_str());
+    Err(ModelError::InvalidOption {
+        reason: format!(
+            "loop assembly: `{name}` = {} is {span:.3e} from the reference configuration q = 0; the \
+             continuation would need {steps:.3e} steps of {} (at most {}: \
+             AssemblySettings::max_continuation_steps)",
+            target[far], settings.max_step, settings.max_continuation_steps
+        ),
+    }
+    .into())
 }
 
 /// Failure of one corrector: which loop row is worst and why, and the configuration there.

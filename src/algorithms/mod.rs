@@ -28,8 +28,10 @@ pub use actuation::{
     compute_actuation_map, implied_joint_limits, map_independent_trajectory, ActuationBlock,
     ActuationError, ActuationMap, ActuatorTrajectory, ImpliedJointLimit,
 };
-pub use actuation_sweep::{limits_table, sweep_report, LimitsTableRow, SweepPoint, SweepReport};
-pub use assembly::{assemble, Assembly, AssemblyError, AssemblySettings};
+pub use actuation_sweep::{
+    limits_table, sweep_report, LimitsTableRow, SweepPoint, SweepReport, MAX_SWEEP_STEPS,
+};
+pub use assembly::{assemble, check_within_limits, Assembly, AssemblyError, AssemblySettings};
 pub use closure::{compute_loop_jacobian, loop_residual, loop_velocity_and_drift};
 pub use closure_derivatives::compute_loop_jacobian_transpose_derivative;
 pub use constrained_dynamics::{constrained_forward_dynamics, ConstrainedDynamicsError};

@@ -80,4 +80,12 @@ pub struct SolveArgs {
     /// No iteration log.
     #[arg(long)]
     pub quiet: bool,
+    /// Refuse a problem whose estimated memory exceeds this many GB (the estimate is printed
+    /// before large solves).
+    #[arg(long, default_value_t = 4.0)]
+    pub max_memory: f64,
+    /// Warn ("target not reached", in the log and in summary.json) when a tracked frame ends
+    /// farther than this from its target (m).
+    #[arg(long, default_value_t = 0.005)]
+    pub target_tolerance: f64,
 }

@@ -3,10 +3,10 @@
 use super::args::SolveArgs;
 use anyhow::Result;
 use clap::Args;
-use hybrid_trajopt::io::plots::write_compare_plots;
+use hybrid_trajopt::io::output::{default_dir, write_compare_outputs, OutputDir};
 use hybrid_trajopt::io::problem_file::ProblemFile;
 use hybrid_trajopt::io::IoError;
-use hybrid_trajopt::ocp::{compare_variants_with_plans, LiftProblem, SolveOptions};
+use hybrid_trajopt::ocp::{compare_variants, LiftProblem, SolveOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -21,14 +21,13 @@ pub struct CompareCommand {
 }
 
 impl CompareCommand {
-    /// Solves the variants, prints the comparison and writes `compare.json`, `compare.md` and
-    /// `elbow_forces.svg`.
+    /// Solves the variants, prints the comparison and writes `compare.json` and `compare.md`.
     pub fn run(self) -> Result<ExitCode> {
         let args = &self.args;
         let file = ProblemFile::from_file(&args.problem)?;
         let base = args.options();
-        let dir = self.out.unwrap_or_else(|| PathBuf::from(format!("out/{}-compare", file.name)));
-        std::fs::create_dir_all(&dir)?;
+        let dir = self.out.unwrap_or_else(|| default_dir(&file.name, "compare"));
+        let out = OutputDir::prepare(&dir)?;
         let make = |p: &LiftProblem| -> Result<SolveOptions, hybrid_trajopt::Error> {
             args.solve_options(p).map_err(|e| {
                 hybrid_trajopt::Error::Io(IoError::Format {
@@ -37,14 +36,11 @@ impl CompareCommand {
                 })
             })
         };
-        let plans = compare_variants_with_plans(&file, &base, &make)?;
-        let c = &plans.comparison;
-        std::fs::write(dir.join("compare.json"), serde_json::to_string_pretty(c)?)?;
-        write_compare_plots(&dir, &plans.full_problem, &plans.plans)?;
-        let md = c.markdown();
-        std::fs::write(dir.join("compare.md"), &md)?;
-        println!("{md}");
-        eprintln!("wrote {}/{{compare.json, compare.md, elbow_forces.svg}}", dir.display());
-        Ok(ExitCode::SUCCESS)
+        let c = compare_variants(&file, &base, &make)?;
+        write_compare_outputs(out, &c)?;
+        println!("{}", c.markdown());
+        eprintln!("wrote {}/compare.{{json,md}}", dir.display());
+        let solved = c.rows.iter().all(|r| r.status == "solved" || r.status == "acceptable_solved");
+        Ok(if solved { ExitCode::SUCCESS } else { ExitCode::from(2) })
     }
 }

@@ -20,7 +20,15 @@ use std::process::ExitCode;
 
 /// `sqp-solve`'s command line.
 #[derive(Parser)]
-#[command(name = "sqp-solve", version, about = "Trajectory optimization for closed-loop robots")]
+#[command(
+    name = "sqp-solve",
+    version,
+    about = "Trajectory optimization for closed-loop robots",
+    after_help = "Exit codes: 0 solved (`solve`, `compare`: status solved or acceptable_solved; \
+                  other subcommands: done), 2 not solved (the solve ended without converging; \
+                  its best iterate is written), 1 an input or I/O error (bad file, bad command \
+                  line, output not writable, problem too large)."
+)]
 pub struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -40,7 +48,7 @@ pub enum Command {
     Solve(solve::SolveCommand),
     /// Solve the full model and the tree abstraction (lower, middle, upper limit sets), map the
     /// tree plans into actuator space and print and write the comparison (compare.json,
-    /// compare.md, elbow_forces.svg).
+    /// compare.md).
     Compare(compare::CompareCommand),
     /// Print the model's structure as JSON; optionally assemble the loops, sweep a joint, or
     /// print the Table II-style limits table.

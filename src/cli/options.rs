@@ -6,6 +6,7 @@ use anyhow::{bail, Context, Result};
 use clap::ValueEnum;
 use hybrid_trajopt::io::problem_file::{ProblemFile, VariantKind};
 use hybrid_trajopt::model::TreeLimitSet;
+use hybrid_trajopt::ocp::guess::check_warm_start;
 use hybrid_trajopt::ocp::{
     problem_settings, LiftProblem, OcpHessian, ProblemOptions, SolveOptions, Trajectory,
 };
@@ -128,10 +129,10 @@ impl SolveArgs {
             Some(p) => {
                 let text = std::fs::read_to_string(p)
                     .with_context(|| format!("cannot read {}", p.display()))?;
-                Some(
-                    serde_json::from_str::<Trajectory>(&text)
-                        .with_context(|| format!("{} is not a trajectory.json", p.display()))?,
-                )
+                let t = serde_json::from_str::<Trajectory>(&text)
+                    .with_context(|| format!("{} is not a trajectory.json", p.display()))?;
+                check_warm_start(&t).with_context(|| format!("{}", p.display()))?;
+                Some(t)
             }
             None => None,
         };
@@ -149,6 +150,26 @@ impl SolveArgs {
             log: !self.quiet,
             structured_qp,
             hessian: self.hessian.map_or(OcpHessian::GaussNewton, Into::into),
+            max_memory: self.max_memory_bytes()?,
+            target_tolerance: self.target_tolerance()?,
         })
+    }
+
+    /// `--max-memory` in bytes.
+    fn max_memory_bytes(&self) -> Result<f64> {
+        let gb = self.max_memory;
+        if gb.is_nan() || gb <= 0.0 {
+            bail!("--max-memory: expected a positive number of GB, got {gb}");
+        }
+        Ok(gb * 1e9)
+    }
+
+    /// `--target-tolerance` (m).
+    fn target_tolerance(&self) -> Result<f64> {
+        let t = self.target_tolerance;
+        if !(t.is_finite() && t >= 0.0) {
+            bail!("--target-tolerance: expected a distance >= 0 in m, got {t}");
+        }
+        Ok(t)
     }
 }

@@ -1,16 +1,8 @@
-//! What a solve writes: the output files ([`write_outputs`]) and the summary on stderr
-//! ([`print_summary`]).
+//! What a solve prints: the summary on stderr ([`print_summary`]). The files are written by the
+//! library ([`hybrid_trajopt::io::output`]: staged, then moved into place).
 
-use anyhow::Result;
-use hybrid_trajopt::io::write_solution;
-use hybrid_trajopt::ocp::{LiftProblem, OcpResult, Summary};
+use hybrid_trajopt::ocp::Summary;
 use hybrid_trajopt::sqp::SqpSettings;
-use std::path::Path;
-
-/// Writes `trajectory.json`, `summary.json` and the SVG plots of `r` into `dir`.
-pub fn write_outputs(dir: &Path, problem: &LiftProblem, r: &OcpResult) -> Result<()> {
-    Ok(write_solution(dir, problem, &r.trajectory, &r.summary)?)
-}
 
 /// Prints the summary of a solve to stderr: status, violations, tracking errors, actuator usage,
 /// the limits at their bounds, and for a solve that did not converge what the best iterate is.
@@ -36,8 +28,17 @@ pub fn print_summary(s: &Summary) {
     }
     eprintln!("  loop residual max: {:.2e} m", s.loop_residual_max);
     print_active_limits(s);
-    if s.status != "solved" {
-        print_not_solved(s);
+    for w in &s.warnings {
+        eprintln!("  WARNING: {w}");
+    }
+    match s.status.as_str() {
+        "solved" => {}
+        "acceptable_solved" => eprintln!(
+            "  ACCEPTABLE (acceptable_solved): converged to the acceptable tolerances \
+             (SqpSettings::acceptable_*), not to the strict ones; the trajectory is usable, exit \
+             code 0"
+        ),
+        _ => print_not_solved(s),
     }
 }
 

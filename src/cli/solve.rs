@@ -1,9 +1,10 @@
 //! `sqp-solve solve PROBLEM.toml`: solve a lift problem and write its outputs.
 
 use super::args::SolveArgs;
-use super::output::{print_summary, write_outputs};
+use super::output::print_summary;
 use anyhow::Result;
 use clap::Args;
+use hybrid_trajopt::io::output::{default_dir, write_solve_outputs, OutputDir};
 use hybrid_trajopt::io::problem_file::VariantKind;
 use hybrid_trajopt::ocp::solve_problem;
 use std::path::PathBuf;
@@ -29,10 +30,11 @@ impl SolveCommand {
             VariantKind::Full => "full".to_string(),
             VariantKind::Tree => format!("tree-{:?}", problem.tree_limits).to_lowercase(),
         };
-        let dir =
-            self.out.unwrap_or_else(|| PathBuf::from(format!("out/{}-{variant}", problem.name)));
+        let dir = self.out.unwrap_or_else(|| default_dir(&problem.name, &variant));
+        // Checked before the solve; written only once every file is (a killed run leaves none).
+        let out = OutputDir::prepare(&dir)?;
         let result = solve_problem(problem.clone(), options)?;
-        write_outputs(&dir, &problem, &result)?;
+        write_solve_outputs(out, &problem, &result)?;
         print_summary(&result.summary);
         eprintln!("  wrote {}/{{trajectory.json, summary.json, *.svg}}", dir.display());
         Ok(if result.sqp.status.is_success() { ExitCode::SUCCESS } else { ExitCode::from(2) })

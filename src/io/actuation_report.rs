@@ -55,7 +55,8 @@ pub fn assembly_report(
 ) -> Result<AssemblyReport, Error> {
     let qi = model.independent_from_map(independent)?;
     let mut data = model.create_data();
-    let a = assemble(model, &mut data, &qi, None, &AssemblySettings::default())?;
+    let settings = AssemblySettings { check_limits: true, ..Default::default() };
+    let a = assemble(model, &mut data, &qi, None, &settings)?;
     report_at(model, &mut data, &a, limits)
 }
 

@@ -223,6 +223,18 @@ impl LimitsFile {
                 if !model.active_joints().contains(&j) {
                     return Err(err(format!("linear actuator `{name}` is not an active joint")));
                 }
+                if !in_closed_loop(model, j) {
+                    let loops = match model.loop_description() {
+                        Some(d) => format!("the loop file `{}`", d.source),
+                        None => "the model (no loop file given)".to_string(),
+                    };
+                    return Err(err(format!(
+                        "linear actuator `{name}` is in no closed loop of {loops}: a linear \
+                         actuator drives a joint through a loop, and without one it would be a \
+                         free slide; is the loop file empty, truncated or missing its \
+                         submechanism?"
+                    )));
+                }
                 out.actuators.push(ActuatorLimit {
                     joint: j,
                     linear: true,
@@ -300,6 +312,11 @@ impl LimitsFile {
     }
 }
 
+/// Whether joint `j` belongs to a submechanism with at least one loop closure.
+fn in_closed_loop(model: &Model, j: usize) -> bool {
+    model.submechanisms().iter().any(|s| s.joints.contains(&j) && !s.loops.is_empty())
+}
+
 #[derive(Deserialize)]
 struct JointLimitsYml {
     limits: JointLimitsYmlBody,
@@ -326,6 +343,33 @@ struct JointLimitsYmlBound {
 #[serde(deny_unknown_fields)]
 struct JointLimitsToml {
     positions: std::collections::BTreeMap<String, [f64; 2]>,
+}
+
+/// Checks that every joint named by joint position limits (read from `file` by
+/// [`read_joint_position_limits`]) is a movable joint of `model`'s URDF (locked joints count: a
+/// shared limits file may name them).
+pub fn check_joint_position_limits(
+    limits: &std::collections::BTreeMap<String, [f64; 2]>,
+    model: &Model,
+    file: &str,
+) -> Result<(), ModelError> {
+    let tree = model.tree();
+    for name in limits.keys() {
+        let movable = tree
+            .joint_index(name)
+            .is_some_and(|j| tree.joints[j].kind != super::tree::TreeJointKind::Fixed);
+        if !movable {
+            return Err(ModelError::LimitsFile {
+                file: file.into(),
+                reason: format!(
+                    "joint position limits name `{name}`, which is not a movable joint of the \
+                     URDF `{}`",
+                    tree.source
+                ),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Reads joint position limits `{joint: [lower, upper]}` (rad or m): the makers'

@@ -23,14 +23,25 @@ pub use build::ModelOptions;
 pub use core::{Frame, Joint, JointKind, Model};
 pub use data::{Data, SubtreeTerms};
 pub use limits::{
-    read_joint_position_limits, ActuatorLimit, ActuatorLimits, LimitsFile, TreeJointLimit,
-    TreeLimitSet,
+    check_joint_position_limits, read_joint_position_limits, ActuatorLimit, ActuatorLimits,
+    LimitsFile, TreeJointLimit, TreeLimitSet,
 };
 pub use loops::{LoopConstraint, LoopDescription, Submechanism};
 pub use payload::Payload;
 pub use tree::{JointLimits, KinematicTree};
 
 use thiserror::Error;
+
+/// `x` as written by `{}`, or in scientific notation when very large or small (`1e308`, not 309
+/// digits): for numbers quoted in error messages.
+pub fn short_number(x: f64) -> String {
+    let a = x.abs();
+    if a >= 1e6 || (a > 0.0 && a < 1e-4) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
 
 /// Errors while loading or building a model, or naming its parts.
 #[derive(Debug, Error)]
@@ -140,5 +151,27 @@ pub enum ModelError {
     NonFinite {
         /// Which value.
         what: String,
+    },
+    /// A joint value outside the joint's position limits.
+    #[error(
+        "{what}: `{joint}` = {} {unit} is outside its position limits [{lower}, {upper}] {unit} \
+         (URDF){hint}",
+        short_number(*.value)
+    )]
+    OutsideLimits {
+        /// Where the value comes from.
+        what: String,
+        /// The joint.
+        joint: String,
+        /// The value given.
+        value: f64,
+        /// Lower position limit.
+        lower: f64,
+        /// Upper position limit.
+        upper: f64,
+        /// `rad` or `m`.
+        unit: &'static str,
+        /// More context (e.g. "in degrees?").
+        hint: String,
     },
 }

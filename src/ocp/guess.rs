@@ -4,7 +4,9 @@
 //! The entry point here is [`default_guess`]: q_k = q_0, v_k = 0, a_k = 0 at every knot; for the
 //! full model the actuator efforts come from inverse statics at q_0 (`u = G_A⁻ᵀ Gᵀ g(q_0)`) and
 //! the loop forces from the least-squares solution of `g(q_0) − Sᵀ u = J_cᵀ λ`; for the tree
-//! abstraction `u = g(q_0)`.
+//! abstraction `u = g(q_0)`. A warm start from a previous solution ([`from_trajectory`]) is
+//! checked first ([`check_warm_start`]): its rows must match its name lists and hold finite
+//! numbers.
 
 use super::layout::Layout;
 use super::problem::LiftProblem;
@@ -12,6 +14,130 @@ use crate::algorithms::{compute_actuation_map, compute_loop_jacobian, rnea};
 use crate::io::problem_file::VariantKind;
 use crate::Error;
 use nalgebra::DVector;
+
+/// Why a warm start (`trajectory.json`) cannot be used.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum WarmStartError {
+    /// A row has a different length from the name list that labels it.
+    #[error("warm start: row {row} of `{field}` has {len} values, but `{names}` lists {expected}")]
+    RowLength {
+        /// `q`, `v`, `a`, `u` or `lambda`.
+        field: &'static str,
+        /// The row (knot or interval index).
+        row: usize,
+        /// Its length.
+        len: usize,
+        /// The name list that labels it.
+        names: &'static str,
+        /// The name list's length.
+        expected: usize,
+    },
+    /// A field has the wrong number of rows.
+    #[error("warm start: `{field}` has {got} rows, but {why}")]
+    RowCount {
+        /// The field.
+        field: &'static str,
+        /// Its number of rows.
+        got: usize,
+        /// What it should be.
+        why: String,
+    },
+    /// A value is NaN or infinite.
+    #[error(
+        "warm start: `{field}` row {row}, entry {col} ({name}) is {value}, not a finite number"
+    )]
+    NonFinite {
+        /// The field.
+        field: &'static str,
+        /// The row.
+        row: usize,
+        /// The entry in the row.
+        col: usize,
+        /// The name labelling the entry.
+        name: String,
+        /// The value.
+        value: f64,
+    },
+    /// The interval length is not a positive number.
+    #[error("warm start: `dt` = {0} s must be a finite number > 0")]
+    Dt(f64),
+    /// The trajectory shares no joint with the model.
+    #[error("warm start from problem `{0}` shares no joint name with this model")]
+    NoSharedJoint(String),
+}
+
+/// A field of a warm start, its rows, and the name list that labels them.
+type Table<'a> = (&'static str, &'a [Vec<f64>], &'static str, &'a [String]);
+
+/// Checks that a warm start's rows match its name lists (`q`, `v`, `a` by `joint_names`; `u` by
+/// `actuator_names`; `lambda` by `constraint_names`), that `q`, `v` and `t` have one row per knot
+/// and `a`, `u`, `lambda` one per interval, and that every number is finite.
+pub fn check_warm_start(traj: &super::Trajectory) -> Result<(), WarmStartError> {
+    if !(traj.dt.is_finite() && traj.dt > 0.0) {
+        return Err(WarmStartError::Dt(traj.dt));
+    }
+    let knots = traj.q.len();
+    if knots == 0 {
+        return Err(WarmStartError::RowCount {
+            field: "q",
+            got: 0,
+            why: "a trajectory has at least one knot".into(),
+        });
+    }
+    let per_knot = [("v", traj.v.len()), ("t", traj.t.len())];
+    for (field, got) in per_knot {
+        if got != knots {
+            return Err(WarmStartError::RowCount {
+                field,
+                got,
+                why: format!("`q` has {knots} (one row per knot)"),
+            });
+        }
+    }
+    for (field, rows) in [("a", &traj.a), ("u", &traj.u), ("lambda", &traj.lambda)] {
+        if rows.len() != knots - 1 {
+            return Err(WarmStartError::RowCount {
+                field,
+                got: rows.len(),
+                why: format!("`q` has {knots} knots, so {} intervals", knots - 1),
+            });
+        }
+    }
+    let tables: [Table; 5] = [
+        ("q", &traj.q, "joint_names", &traj.joint_names),
+        ("v", &traj.v, "joint_names", &traj.joint_names),
+        ("a", &traj.a, "joint_names", &traj.joint_names),
+        ("u", &traj.u, "actuator_names", &traj.actuator_names),
+        ("lambda", &traj.lambda, "constraint_names", &traj.constraint_names),
+    ];
+    for (field, rows, names, labels) in tables {
+        for (row, r) in rows.iter().enumerate() {
+            if r.len() != labels.len() {
+                return Err(WarmStartError::RowLength {
+                    field,
+                    row,
+                    len: r.len(),
+                    names,
+                    expected: labels.len(),
+                });
+            }
+            if let Some((col, &value)) = r.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+                let name = labels.get(col).cloned().unwrap_or_default();
+                return Err(WarmStartError::NonFinite { field, row, col, name, value });
+            }
+        }
+    }
+    if let Some((k, &value)) = traj.t.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+        return Err(WarmStartError::NonFinite {
+            field: "t",
+            row: k,
+            col: 0,
+            name: "t".into(),
+            value,
+        });
+    }
+    Ok(())
+}
 
 /// Gravity-compensating actuator efforts and loop forces at the start configuration.
 pub fn static_efforts(problem: &LiftProblem) -> Result<(DVector<f64>, DVector<f64>), Error> {
@@ -74,6 +200,7 @@ pub fn from_trajectory(
     layout: &Layout,
     traj: &super::Trajectory,
 ) -> Result<Vec<f64>, Error> {
+    check_warm_start(traj)?;
     let mut x = default_guess(problem, layout)?;
     let model = &problem.model;
     let pos = |names: &[String], name: &str| names.iter().position(|n| n == name);
@@ -87,13 +214,7 @@ pub fn from_trajectory(
     let rows: Vec<Option<usize>> =
         model.constraint_names().iter().map(|c| pos(&traj.constraint_names, c)).collect();
     if joints.iter().all(Option::is_none) {
-        return Err(crate::model::ModelError::InvalidOption {
-            reason: format!(
-                "warm start from problem `{}` shares no joint name with this model",
-                traj.problem
-            ),
-        }
-        .into());
+        return Err(WarmStartError::NoSharedJoint(traj.problem.clone()).into());
     }
     let dt_in = traj.dt;
     for k in 0..layout.n {
@@ -102,8 +223,9 @@ pub fn from_trajectory(
         let fill = |x: &mut [f64], start: usize, map: &[Option<usize>], src: &Option<Vec<f64>>| {
             if let Some(src) = src {
                 for (i, m) in map.iter().enumerate() {
-                    if let Some(m) = m {
-                        x[start + i] = src[*m];
+                    // `check_warm_start` made every row as long as its name list.
+                    if let (Some(m), Some(slot)) = (m, x.get_mut(start + i)) {
+                        *slot = src.get(*m).copied().unwrap_or(*slot);
                     }
                 }
             }

@@ -27,16 +27,16 @@ pub mod hessian;
 pub mod layout;
 pub mod problem;
 pub mod reduction;
+pub mod size;
 pub mod solution;
 pub mod solve;
 pub mod transcription;
+pub mod units;
 
-pub use compare::{
-    actuator_plan, compare_variants, compare_variants_with_plans, variant_label, ActuatorPlan,
-    Comparison, ComparisonPlans, ComparisonRow,
-};
+pub use compare::{compare_variants, Comparison, ComparisonRow};
 pub use layout::Layout;
 pub use problem::{Bounds, FrameTarget, LiftProblem, ModelSource, ProblemOptions};
-pub use solution::{ActuatorUsage, ImposedLimits, Summary, Trajectory};
+pub use size::{SizeEstimate, TooLarge};
+pub use solution::{ActuatorUsage, ImposedLimits, Summary, Trajectory, DEFAULT_TARGET_TOLERANCE};
 pub use solve::{problem_settings, solve_problem, OcpHessian, OcpResult, SolveOptions};
 pub use transcription::EulerTranscription;

@@ -211,6 +211,7 @@ impl LiftProblem {
 
         // Start state.
         let qi = full.independent_from_map(&file.start.independent)?;
+        crate::algorithms::check_within_limits(&full, &qi, "[start] independent")?;
         let vi = full.independent_from_map(&file.start.velocity)?;
         let (q0, v0) = match variant {
             VariantKind::Full => {

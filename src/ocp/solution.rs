@@ -29,6 +29,10 @@ pub struct ImposedLimits {
 pub struct Trajectory {
     /// Problem name.
     pub problem: String,
+    /// How the solve that produced it ended (`solved`, `acceptable_solved`, `max_iterations`,
+    /// ...); empty when read from a file that does not say.
+    #[serde(default)]
+    pub status: String,
     /// `full` or `tree`.
     pub variant: String,
     /// The joint-space limit set of the tree variant (absent for `full`).
@@ -62,6 +66,9 @@ pub struct Trajectory {
     pub limits: ImposedLimits,
     /// Objective value.
     pub objective: f64,
+    /// The unit of every field ([`super::units::trajectory_units`]).
+    #[serde(default)]
+    pub units: BTreeMap<String, String>,
 }
 
 /// The `model` entry of a trajectory file.
@@ -139,6 +146,7 @@ impl Trajectory {
         }
         Ok(Trajectory {
             problem: problem.name.clone(),
+            status: String::new(),
             variant: match problem.variant {
                 VariantKind::Full => "full".into(),
                 VariantKind::Tree => "tree".into(),
@@ -158,6 +166,7 @@ impl Trajectory {
             model: (&problem.source).into(),
             limits,
             objective,
+            units: super::units::trajectory_units(),
         })
     }
 }
@@ -214,6 +223,24 @@ pub struct Summary {
     pub loop_residual_max: f64,
     /// Solver statistics (timing split, QP iterations...).
     pub solver: serde_json::Value,
+    /// Largest final distance of a tracked frame from its target that is not warned about (m).
+    /// Default [`DEFAULT_TARGET_TOLERANCE`].
+    #[serde(default = "default_target_tolerance")]
+    pub target_tolerance: f64,
+    /// What the user should know although the status may say `solved`: each tracked frame that
+    /// ends farther than `target_tolerance` from its target ("target not reached").
+    #[serde(default)]
+    pub warnings: Vec<String>,
+    /// The unit of every field ([`super::units::summary_units`]).
+    #[serde(default)]
+    pub units: BTreeMap<String, String>,
+}
+
+/// Default of [`Summary::target_tolerance`]: 5 mm.
+pub const DEFAULT_TARGET_TOLERANCE: f64 = 0.005;
+
+fn default_target_tolerance() -> f64 {
+    DEFAULT_TARGET_TOLERANCE
 }
 
 impl Summary {
@@ -321,6 +348,31 @@ impl Summary {
             actuators,
             loop_residual_max: loop_max,
             solver,
-        })
+            target_tolerance: DEFAULT_TARGET_TOLERANCE,
+            warnings: Vec::new(),
+            units: super::units::summary_units(),
+        }
+        .with_target_tolerance(DEFAULT_TARGET_TOLERANCE))
+    }
+
+    /// Sets [`Summary::target_tolerance`] (m) and the "target not reached" warnings with it: one
+    /// per tracked frame whose final distance from its target exceeds the tolerance.
+    pub fn with_target_tolerance(mut self, tolerance: f64) -> Self {
+        self.target_tolerance = tolerance;
+        self.warnings.retain(|w| !w.starts_with(TARGET_NOT_REACHED));
+        for (frame, &e) in &self.tracking_error {
+            if e > tolerance || e.is_nan() {
+                self.warnings.push(format!(
+                    "{TARGET_NOT_REACHED}: `{frame}` ends {:.1} mm from its target (tolerance \
+                     {:.1} mm)",
+                    e * 1000.0,
+                    tolerance * 1000.0
+                ));
+            }
+        }
+        self
     }
 }
+
+/// How the warnings of [`Summary::with_target_tolerance`] begin.
+pub const TARGET_NOT_REACHED: &str = "target not reached";

@@ -25,6 +25,12 @@ pub struct SolveOptions {
     pub structured_qp: bool,
     /// Curvature of the QP subproblems. Default [`OcpHessian::GaussNewton`].
     pub hessian: OcpHessian,
+    /// Refuse problems whose estimated memory ([`super::SizeEstimate`]) exceeds this (bytes;
+    /// `f64::INFINITY`: no bound). Default [`super::size::DEFAULT_MAX_MEMORY`] (4 GB).
+    pub max_memory: f64,
+    /// A tracked frame that ends farther than this from its target gets a "target not reached"
+    /// warning in the summary (m). Default [`super::DEFAULT_TARGET_TOLERANCE`] (5 mm).
+    pub target_tolerance: f64,
 }
 
 /// The QP Hessian of the lift OCP.
@@ -48,6 +54,8 @@ impl Default for SolveOptions {
             log: false,
             structured_qp: true,
             hessian: OcpHessian::GaussNewton,
+            max_memory: super::size::DEFAULT_MAX_MEMORY,
+            target_tolerance: super::DEFAULT_TARGET_TOLERANCE,
         }
     }
 }
@@ -89,6 +97,11 @@ pub fn solve_problem(problem: LiftProblem, options: SolveOptions) -> Result<OcpR
     if options.log {
         settings.print_level = settings.print_level.max(1);
     }
+    let size = super::SizeEstimate::of(&problem, options.structured_qp)?;
+    if size.is_large() && settings.print_level > 0 {
+        eprintln!("{size}");
+    }
+    size.check(options.max_memory).map_err(Box::new)?;
     let layout = super::Layout::new(&problem.model, problem.intervals);
     let x0 = match &options.warm_start {
         Some(t) => Some(guess::from_trajectory(&problem, &layout, t)?),
@@ -111,7 +124,8 @@ pub fn solve_problem(problem: LiftProblem, options: SolveOptions) -> Result<OcpR
     let sqp = solver.solve(&mut nlp)?;
     let wall = start.elapsed().as_secs_f64();
     let problem = nlp.problem();
-    let trajectory = Trajectory::from_solution(problem, &sqp.x, sqp.objective)?;
+    let mut trajectory = Trajectory::from_solution(problem, &sqp.x, sqp.objective)?;
+    trajectory.status = sqp.status.name().to_string();
     let stats = serde_json::json!({
         "timing_s": {
             "total": sqp.timing.total,
@@ -129,6 +143,7 @@ pub fn solve_problem(problem: LiftProblem, options: SolveOptions) -> Result<OcpR
         "constraints": nlp.layout().num_constraints(),
     });
     let summary =
-        Summary::new(problem, &trajectory, sqp.status.name(), sqp.iterations, wall, stats)?;
+        Summary::new(problem, &trajectory, sqp.status.name(), sqp.iterations, wall, stats)?
+            .with_target_tolerance(options.target_tolerance);
     Ok(OcpResult { trajectory, summary, sqp })
 }

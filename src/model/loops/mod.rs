@@ -75,18 +75,29 @@ impl LoopDescription {
         let source = path.display().to_string();
         let text = std::fs::read_to_string(path)
             .map_err(|e| ModelError::Io { path: source.clone(), reason: e.to_string() })?;
-        match path.extension().and_then(|e| e.to_str()) {
-            Some("yml") | Some("yaml") => submechanisms_yml::parse(&text, &source),
-            Some("toml") => loops_toml::parse(&text, &source),
-            other => Err(ModelError::LoopFile {
-                file: source,
-                reason: format!(
-                    "unknown loop description format {:?}: expected a .yml (submechanisms.yml) \
-                     or .toml file",
-                    other.unwrap_or("")
-                ),
-            }),
+        let description = match path.extension().and_then(|e| e.to_str()) {
+            Some("yml") | Some("yaml") => submechanisms_yml::parse(&text, &source)?,
+            Some("toml") => loops_toml::parse(&text, &source)?,
+            other => {
+                return Err(ModelError::LoopFile {
+                    file: source,
+                    reason: format!(
+                        "unknown loop description format {:?}: expected a .yml \
+                         (submechanisms.yml) or .toml file",
+                        other.unwrap_or("")
+                    ),
+                })
+            }
+        };
+        if description.submechanisms.is_empty() {
+            return Err(ModelError::LoopFile {
+                file: description.source,
+                reason: "it defines no submechanism (empty or truncated file?); leave the loop \
+                         file out for a robot without closed loops"
+                    .into(),
+            });
         }
+        Ok(description)
     }
 
     /// Total number of loop constraints.
