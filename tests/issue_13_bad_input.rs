@@ -77,14 +77,6 @@ impl Scratch {
         std::fs::write(&p, text.replace(from, to)).unwrap();
     }
 
-    /// `sqp-solve model` on the hybrid arm (URDF and loops) with `extra` arguments.
-    fn model(&self, extra: &[&str]) -> Run {
-        let mut args = vec!["model", "--urdf", "models/hybrid_arm.urdf"];
-        args.extend(["--loops", "models/hybrid_arm.loops.toml"]);
-        args.extend(extra);
-        self.run(&args)
-    }
-
     fn json(&self, rel: &str) -> Value {
         let p = self.path(rel);
         let text = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
@@ -171,7 +163,15 @@ fn case03_absurd_start_is_refused_at_once() {
     let r = s.run(&["solve", ARM, "--quiet", "--out", "out/t"]);
     r.expect(1, &["[start] independent: `elbow` = -1e9 rad", "[-1.8, 0]"]);
     for value in ["1e308", "-1e5", "1e9"] {
-        let r = s.model(&["--assemble", &format!("{{\"elbow\": {value}}}")]);
+        let r = s.run(&[
+            "model",
+            "--urdf",
+            "models/hybrid_arm.urdf",
+            "--loops",
+            "models/hybrid_arm.loops.toml",
+            "--assemble",
+            &format!("{{\"elbow\": {value}}}"),
+        ]);
         r.expect(1, &["`elbow`", "outside its position limits [-1.8, 0] rad"]);
     }
     assert!(t.elapsed().as_secs_f64() < 10.0, "{:?}", t.elapsed());
@@ -208,7 +208,15 @@ fn case03_continuation_work_is_bounded() {
 #[test]
 fn case04_huge_sweep_is_refused() {
     let s = Scratch::new("case04");
-    let r = s.model(&["--sweep", "elbow:-1.8:0:1000000000"]);
+    let r = s.run(&[
+        "model",
+        "--urdf",
+        "models/hybrid_arm.urdf",
+        "--loops",
+        "models/hybrid_arm.loops.toml",
+        "--sweep",
+        "elbow:-1.8:0:1000000000",
+    ]);
     r.expect(1, &["STEPS = 1000000000", "100000 intervals"]);
 }
 

@@ -93,8 +93,11 @@ pub struct AssemblyError {
     pub joints: String,
 }
 
-/// One finite value per independent joint.
-fn check_target(model: &Model, q_independent: &[f64], what: &str) -> Result<(), Error> {
+/// Checks that every value of `q_independent` (one per [`Model::independent_joints`]) is finite
+/// and within its joint's position limits (tolerance 1e-9 relative). `what` says where the values
+/// come from in the error, which names the joint, the value and the limits, and suggests degrees
+/// when the value read as degrees would fit.
+pub fn check_within_limits(model: &Model, q_independent: &[f64], what: &str) -> Result<(), Error> {
     let ind = model.independent_joints();
     if q_independent.len() != ind.len() {
         return Err(Error::Dimension {
@@ -103,24 +106,14 @@ fn check_target(model: &Model, q_independent: &[f64], what: &str) -> Result<(), 
             got: q_independent.len(),
         });
     }
-    match q_independent.iter().position(|x| !x.is_finite()) {
-        Some(i) => Err(ModelError::NonFinite {
-            what: format!("{what}: value of joint `{}`", model.joints()[ind[i]].name),
-        }
-        .into()),
-        None => Ok(()),
-    }
-}
-
-/// Checks that every value of `q_independent` (one per [`Model::independent_joints`]) is finite
-/// and within its joint's position limits (tolerance 1e-9 relative). `what` says where the values
-/// come from in the error, which names the joint, the value and the limits, and suggests degrees
-/// when the value read as degrees would fit.
-pub fn check_within_limits(model: &Model, q_independent: &[f64], what: &str) -> Result<(), Error> {
-    check_target(model, q_independent, what)?;
-    let ind = model.independent_joints();
     for (&j, &value) in ind.iter().zip(q_independent) {
         let joint = &model.joints()[j];
+        if !value.is_finite() {
+            return Err(ModelError::NonFinite {
+                what: format!("{what}: value of joint `{}`", joint.name),
+            }
+            .into());
+        }
         let (lower, upper) = (joint.limits.lower, joint.limits.upper);
         let tol = 1e-9 * (1.0 + value.abs());
         if value >= lower - tol && value <= upper + tol {
@@ -161,7 +154,19 @@ pub fn assemble(
     settings: &AssemblySettings,
 ) -> Result<Assembly, Error> {
     let ind = model.independent_joints();
-    check_target(model, q_independent, "assembly target")?;
+    if q_independent.len() != ind.len() {
+        return Err(Error::Dimension {
+            what: "independent joint values",
+            expected: ind.len(),
+            got: q_independent.len(),
+        });
+    }
+    if let Some(i) = q_independent.iter().position(|x| !x.is_finite()) {
+        return Err(ModelError::NonFinite {
+            what: format!("value of independent joint `{}`", model.joints()[ind[i]].name),
+        }
+        .into());
+    }
     if settings.check_limits {
         check_within_limits(model, q_independent, "assembly target")?;
     }

@@ -6,7 +6,7 @@ use clap::Args;
 use hybrid_trajopt::io::output::{default_dir, write_compare_outputs, OutputDir};
 use hybrid_trajopt::io::problem_file::ProblemFile;
 use hybrid_trajopt::io::IoError;
-use hybrid_trajopt::ocp::{compare_variants, LiftProblem, SolveOptions};
+use hybrid_trajopt::ocp::{compare_variants_with_plans, LiftProblem, SolveOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -21,7 +21,8 @@ pub struct CompareCommand {
 }
 
 impl CompareCommand {
-    /// Solves the variants, prints the comparison and writes `compare.json` and `compare.md`.
+    /// Solves the variants, prints the comparison and writes `compare.json`, `compare.md` and
+    /// `elbow_forces.svg`.
     pub fn run(self) -> Result<ExitCode> {
         let args = &self.args;
         let file = ProblemFile::from_file(&args.problem)?;
@@ -36,10 +37,11 @@ impl CompareCommand {
                 })
             })
         };
-        let c = compare_variants(&file, &base, &make)?;
-        write_compare_outputs(out, &c)?;
+        let plans = compare_variants_with_plans(&file, &base, &make)?;
+        write_compare_outputs(out, &plans)?;
+        let c = &plans.comparison;
         println!("{}", c.markdown());
-        eprintln!("wrote {}/compare.{{json,md}}", dir.display());
+        eprintln!("wrote {}/{{compare.json, compare.md, elbow_forces.svg}}", dir.display());
         let solved = c.rows.iter().all(|r| r.status == "solved" || r.status == "acceptable_solved");
         Ok(if solved { ExitCode::SUCCESS } else { ExitCode::from(2) })
     }

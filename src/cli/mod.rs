@@ -48,7 +48,7 @@ pub enum Command {
     Solve(solve::SolveCommand),
     /// Solve the full model and the tree abstraction (lower, middle, upper limit sets), map the
     /// tree plans into actuator space and print and write the comparison (compare.json,
-    /// compare.md).
+    /// compare.md, elbow_forces.svg).
     Compare(compare::CompareCommand),
     /// Print the model's structure as JSON; optionally assemble the loops, sweep a joint, or
     /// print the Table II-style limits table.

@@ -4,16 +4,20 @@
 //! [`dynamics_report`] (the JSON of `sqp-solve dynamics`).
 
 mod actuation_report;
+pub mod groups;
 pub mod output;
+mod outputs;
 pub mod plots;
 pub mod problem_file;
 mod reports;
+pub mod scene;
 mod states;
 
 pub use crate::algorithms::{
     limits_table, sweep_report, LimitsTableRow, SweepPoint, SweepReport, MAX_SWEEP_STEPS,
 };
 pub use actuation_report::{assembly_report, limits_table_markdown, AssemblyReport, NamedMatrix};
+pub use outputs::write_solution;
 pub use reports::{
     dynamics_report, model_report, ConstraintInfo, DynamicsCase, DynamicsReport, FrameOut,
     ModelCounts, ModelReport, SubmechanismInfo,

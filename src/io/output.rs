@@ -178,35 +178,32 @@ fn write_file(dir: &Path, name: &str, contents: &[u8]) -> Result<(), IoError> {
     std::fs::write(&path, contents).map_err(|e| file_err(&path, "cannot write", e))
 }
 
-fn json<T: serde::Serialize>(value: &T, pretty: bool) -> Result<Vec<u8>, IoError> {
-    let text = if pretty { serde_json::to_vec_pretty(value) } else { serde_json::to_vec(value) };
-    text.map_err(|e| IoError::Format { path: "output".into(), reason: e.to_string() })
-}
-
-/// Writes `trajectory.json`, `summary.json` and the SVG plots of a solve into `out`'s staging
-/// directory and commits it. Returns the destination.
+/// Writes a solve's outputs ([`super::write_solution`]: `trajectory.json`, `summary.json`, the
+/// plots) into `out`'s staging directory and commits it. Returns the destination.
 pub fn write_solve_outputs(
     out: OutputDir,
     problem: &crate::ocp::LiftProblem,
     result: &crate::ocp::OcpResult,
 ) -> Result<PathBuf, IoError> {
-    let dir = out.staging().to_path_buf();
-    write_file(&dir, "trajectory.json", &json(&result.trajectory, false)?)?;
-    write_file(&dir, "summary.json", &json(&result.summary, true)?)?;
-    super::plots::write_plots(&dir, problem, &result.trajectory)
-        .map_err(|e| file_err(out.dest(), "cannot write the plots", e))?;
+    super::write_solution(out.staging(), problem, &result.trajectory, &result.summary)?;
     out.commit()
 }
 
-/// Writes `compare.json` and `compare.md` into `out`'s staging directory and commits it.
+/// Writes `compare.json`, `compare.md` and the comparison's figures
+/// ([`super::plots::write_compare_plots`]) into `out`'s staging directory and commits it.
 /// Returns the destination.
 pub fn write_compare_outputs(
     out: OutputDir,
-    comparison: &crate::ocp::Comparison,
+    plans: &crate::ocp::ComparisonPlans,
 ) -> Result<PathBuf, IoError> {
     let dir = out.staging().to_path_buf();
-    write_file(&dir, "compare.json", &json(comparison, true)?)?;
-    write_file(&dir, "compare.md", comparison.markdown().as_bytes())?;
+    let c = &plans.comparison;
+    let text = serde_json::to_vec_pretty(c)
+        .map_err(|e| IoError::Format { path: "compare.json".into(), reason: e.to_string() })?;
+    write_file(&dir, "compare.json", &text)?;
+    write_file(&dir, "compare.md", c.markdown().as_bytes())?;
+    super::plots::write_compare_plots(&dir, &plans.full_problem, &plans.plans)
+        .map_err(|e| file_err(out.dest(), "cannot write the comparison's figures", e))?;
     out.commit()
 }
 

@@ -7,6 +7,7 @@
 //! actuators could execute it.
 
 use super::problem::LiftProblem;
+use super::solution::Trajectory;
 use super::solve::{solve_problem, OcpResult, SolveOptions};
 use crate::algorithms::map_independent_trajectory;
 use crate::io::problem_file::{ProblemFile, VariantKind};
@@ -65,7 +66,30 @@ pub fn compare_variants(
     base: &super::ProblemOptions,
     make_options: &dyn Fn(&LiftProblem) -> Result<SolveOptions, Error>,
 ) -> Result<Comparison, Error> {
+    Ok(compare_variants_with_plans(file, base, make_options)?.comparison)
+}
+
+/// A comparison with every variant's plan in the full model's actuator space, for the figures and
+/// the recording of `sqp-solve compare`.
+#[derive(Clone, Debug)]
+pub struct ComparisonPlans {
+    /// The table.
+    pub comparison: Comparison,
+    /// One plan per row of the table, in the same order (full first).
+    pub plans: Vec<ActuatorPlan>,
+    /// The full variant's problem: its `full_model` draws every plan.
+    pub full_problem: LiftProblem,
+}
+
+/// [`compare_variants`], keeping each variant's plan in actuator space.
+pub fn compare_variants_with_plans(
+    file: &ProblemFile,
+    base: &super::ProblemOptions,
+    make_options: &dyn Fn(&LiftProblem) -> Result<SolveOptions, Error>,
+) -> Result<ComparisonPlans, Error> {
     let mut rows = Vec::new();
+    let mut plans = Vec::new();
+    let mut full_problem = None;
     let variants = [
         (VariantKind::Full, TreeLimitSet::Upper),
         (VariantKind::Tree, TreeLimitSet::Lower),
@@ -80,9 +104,20 @@ pub fn compare_variants(
         name = problem.name.clone();
         let solve_options = make_options(&problem)?;
         let result = solve_problem(problem.clone(), solve_options)?;
-        rows.push(row(&problem, &result, kind, set)?);
+        let plan = actuator_plan(&problem, &result.trajectory)?;
+        rows.push(row_of_plan(&problem, &result, &plan, kind, set)?);
+        plans.push(plan);
+        if kind == VariantKind::Full {
+            full_problem = Some(problem);
+        }
     }
-    Ok(Comparison { problem: name, rows })
+    let full_problem = full_problem.ok_or_else(|| {
+        Error::Io(crate::io::IoError::Format {
+            path: name.clone(),
+            reason: "the comparison has no full variant".into(),
+        })
+    })?;
+    Ok(ComparisonPlans { comparison: Comparison { problem: name, rows }, plans, full_problem })
 }
 
 /// The comparison row of one solved variant (`problem.variant`, `problem.tree_limits`): a tree
@@ -91,34 +126,60 @@ pub fn evaluate(problem: &LiftProblem, result: &OcpResult) -> Result<ComparisonR
     row(problem, result, problem.variant, problem.tree_limits)
 }
 
-/// Actuator positions and speeds per knot, efforts per interval, and the largest loop residual.
-type ActuatorSeries = (Vec<DVector<f64>>, Vec<DVector<f64>>, Vec<DVector<f64>>, f64);
+/// A plan in the full model's actuator space: what the comparison, the figures and the recording
+/// evaluate. For a tree plan, every knot is assembled on the full model (warm-started from the
+/// previous knot), speeds are mapped through `G_A` and efforts by inverse statics.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ActuatorPlan {
+    /// `full`, `tree-lower`, `tree-middle` or `tree-upper`.
+    pub variant: String,
+    /// Knot times (s), N + 1.
+    pub t: Vec<f64>,
+    /// Full-model configurations, one per knot (nq of the full model).
+    pub q: Vec<DVector<f64>>,
+    /// Actuator positions (joint values), one row per knot, columns the full model's
+    /// [`crate::model::Model::active_joints`].
+    pub positions: Vec<DVector<f64>>,
+    /// Actuator speeds (m/s or rad/s), one row per knot.
+    pub speeds: Vec<DVector<f64>>,
+    /// Actuator efforts (N or N m), one row per interval.
+    pub efforts: Vec<DVector<f64>>,
+    /// max |φ(q_k)| of the full model per knot (m).
+    pub loop_residual: Vec<f64>,
+}
 
-fn row(
-    problem: &LiftProblem,
-    r: &OcpResult,
-    kind: VariantKind,
-    set: TreeLimitSet,
-) -> Result<ComparisonRow, Error> {
+/// The label of a variant: `full` or `tree-<set>`.
+pub fn variant_label(kind: VariantKind, set: TreeLimitSet) -> String {
+    match kind {
+        VariantKind::Full => "full".to_string(),
+        VariantKind::Tree => format!("tree-{}", format!("{set:?}").to_lowercase()),
+    }
+}
+
+/// The plan `traj` of `problem` in the full model's actuator space (see [`ActuatorPlan`]).
+pub fn actuator_plan(problem: &LiftProblem, traj: &Trajectory) -> Result<ActuatorPlan, Error> {
     let full = &problem.full_model;
-    let limits = problem.actuator_limits.as_ref();
-    let traj = &r.trajectory;
-    // Actuator positions, speeds (per knot) and efforts (per interval) of the full model.
-    let (positions, speeds, efforts, loop_residual): ActuatorSeries = match kind {
+    let variant = variant_label(problem.variant, problem.tree_limits);
+    let rows = |x: &[Vec<f64>]| -> Vec<DVector<f64>> {
+        x.iter().map(|r| DVector::from_column_slice(r)).collect()
+    };
+    match problem.variant {
         VariantKind::Full => {
             let act = full.active_joints();
-            let pos = traj
-                .q
-                .iter()
-                .map(|q| DVector::from_iterator(act.len(), act.iter().map(|&j| q[j])))
-                .collect();
-            let spd = traj
-                .v
-                .iter()
-                .map(|v| DVector::from_iterator(act.len(), act.iter().map(|&j| v[j])))
-                .collect();
-            let eff = traj.u.iter().map(|u| DVector::from_column_slice(u)).collect();
-            (pos, spd, eff, r.summary.loop_residual_max)
+            let pick = |x: &[Vec<f64>]| -> Vec<DVector<f64>> {
+                x.iter()
+                    .map(|r| DVector::from_iterator(act.len(), act.iter().map(|&j| r[j])))
+                    .collect()
+            };
+            Ok(ActuatorPlan {
+                variant,
+                t: traj.t.clone(),
+                q: rows(&traj.q),
+                positions: pick(&traj.q),
+                speeds: pick(&traj.v),
+                efforts: rows(&traj.u),
+                loop_residual: traj.loop_residual.clone(),
+            })
         }
         VariantKind::Tree => {
             // Tree joints are the full model's independent joints, by name.
@@ -135,16 +196,50 @@ fn row(
             let m =
                 map_independent_trajectory(full, &pick(&traj.q), &pick(&traj.v), &pick(&traj.u))?;
             let mut data = full.create_data();
-            let mut res = 0.0f64;
+            let mut loop_residual = Vec::with_capacity(m.q.len());
             for q in &m.q {
-                if full.n_loop_rows() > 0 {
-                    res = res.max(
-                        crate::algorithms::loop_residual(full, &mut data, q.as_slice())?.amax(),
-                    );
-                }
+                loop_residual.push(if full.n_loop_rows() > 0 {
+                    crate::algorithms::loop_residual(full, &mut data, q.as_slice())?.amax()
+                } else {
+                    0.0
+                });
             }
-            (m.positions, m.speeds, m.efforts, res)
+            Ok(ActuatorPlan {
+                variant,
+                t: traj.t.clone(),
+                q: m.q,
+                positions: m.positions,
+                speeds: m.speeds,
+                efforts: m.efforts,
+                loop_residual,
+            })
         }
+    }
+}
+
+fn row(
+    problem: &LiftProblem,
+    r: &OcpResult,
+    kind: VariantKind,
+    set: TreeLimitSet,
+) -> Result<ComparisonRow, Error> {
+    let plan = actuator_plan(problem, &r.trajectory)?;
+    row_of_plan(problem, r, &plan, kind, set)
+}
+
+fn row_of_plan(
+    problem: &LiftProblem,
+    r: &OcpResult,
+    plan: &ActuatorPlan,
+    kind: VariantKind,
+    set: TreeLimitSet,
+) -> Result<ComparisonRow, Error> {
+    let full = &problem.full_model;
+    let limits = problem.actuator_limits.as_ref();
+    let (positions, speeds, efforts) = (&plan.positions, &plan.speeds, &plan.efforts);
+    let loop_residual = match kind {
+        VariantKind::Full => r.summary.loop_residual_max,
+        VariantKind::Tree => plan.loop_residual.iter().copied().fold(0.0, f64::max),
     };
     let (mut force, mut force_act, mut force_knot) = (0.0f64, String::new(), 0usize);
     let (mut speed, mut speed_act) = (0.0f64, String::new());
@@ -160,7 +255,7 @@ fn row(
                 force_knot = k;
             }
         }
-        for v in &speeds {
+        for v in speeds {
             let ratio = v[a].abs() / l.speed;
             if ratio > speed {
                 speed = ratio;
@@ -168,17 +263,14 @@ fn row(
             }
         }
         if l.linear {
-            for p in &positions {
+            for p in positions {
                 let len = p[a] + l.offset;
                 stroke = stroke.max(l.position[0] - len).max(len - l.position[1]);
             }
         }
     }
     let target_error = r.summary.tracking_error.values().copied().fold(0.0, f64::max);
-    let variant = match kind {
-        VariantKind::Full => "full".to_string(),
-        VariantKind::Tree => format!("tree-{}", format!("{set:?}").to_lowercase()),
-    };
+    let variant = variant_label(kind, set);
     Ok(ComparisonRow {
         variant,
         status: r.summary.status.clone(),

@@ -33,7 +33,10 @@ pub mod solve;
 pub mod transcription;
 pub mod units;
 
-pub use compare::{compare_variants, Comparison, ComparisonRow};
+pub use compare::{
+    actuator_plan, compare_variants, compare_variants_with_plans, variant_label, ActuatorPlan,
+    Comparison, ComparisonPlans, ComparisonRow,
+};
 pub use layout::Layout;
 pub use problem::{Bounds, FrameTarget, LiftProblem, ModelSource, ProblemOptions};
 pub use size::{SizeEstimate, TooLarge};
