@@ -4,12 +4,14 @@
 //! - `solve PROBLEM.toml`: solve a lift problem; write `trajectory.json`, `summary.json` and SVG
 //!   plots ([`cli::solve`]).
 //! - `compare PROBLEM.toml`: the full model against the tree abstraction's three limit sets;
-//!   write `compare.json` and `compare.md` ([`cli::compare`]).
+//!   write `compare.json`, `compare.md` and `elbow_forces.svg` ([`cli::compare`]).
 //! - `model --urdf U [--loops L]`: the model's structure as JSON (counts, joint categories, loop
 //!   constraints, submechanisms); optionally assembly, a joint sweep or the limits table
 //!   ([`cli::model`]).
 //! - `dynamics --urdf U [--loops L] --states S.json [--frames F1,F2]`: τ, M, ∂τ/∂q, ∂τ/∂v and
 //!   frame placements at the given states, as JSON ([`cli::dynamics`]).
+//! - `view OUT_DIR`: the Rerun recording `plan.rrd` of a result (cargo feature `rerun`;
+//!   `solve --rerun` and `compare --rerun` write it too) ([`cli::view`]).
 //!
 //! Exit codes (also in `--help` and the README): 0 solved (`solved` or `acceptable_solved`; for
 //! `model` and `dynamics`: done), 2 not solved (a solve that ended without converging; its best

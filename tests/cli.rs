@@ -324,3 +324,19 @@ fn qp_choice_is_honoured_and_checked() {
     assert!(!ok && err.contains("--hessian") && err.contains("'exact'"), "{err}");
     assert!(!err.contains("panicked"));
 }
+
+/// Without the cargo feature `rerun`, `--rerun` and `view` fail before solving and say how to
+/// build with it.
+#[cfg(not(feature = "rerun"))]
+#[test]
+fn rerun_outputs_without_the_feature_say_how_to_build_it() {
+    let (problem, dir) = arm_case("no_rerun");
+    let (ok, _, err) = run(&["solve", &problem, "--out", dir.to_str().unwrap(), "--rerun"]);
+    assert!(!ok && err.contains("--features rerun"), "{err}");
+    assert!(
+        !dir.join("trajectory.json").exists(),
+        "solved although the recording cannot be written"
+    );
+    let (ok, _, err) = run(&["view", dir.to_str().unwrap()]);
+    assert!(!ok && err.contains("--features rerun"), "{err}");
+}

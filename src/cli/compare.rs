@@ -1,6 +1,7 @@
 //! `sqp-solve compare PROBLEM.toml`: the full model against the tree abstraction's limit sets.
 
 use super::args::SolveArgs;
+use super::recording::{check_available, write_plan_recording};
 use anyhow::Result;
 use clap::Args;
 use hybrid_trajopt::io::output::{default_dir, write_compare_outputs, OutputDir};
@@ -18,6 +19,10 @@ pub struct CompareCommand {
     /// Output directory (default `out/<problem>-compare`).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Also write the Rerun recording `plan.rrd`: every plan side by side (needs the cargo
+    /// feature `rerun`).
+    #[arg(long)]
+    rerun: bool,
 }
 
 impl CompareCommand {
@@ -25,6 +30,9 @@ impl CompareCommand {
     /// `elbow_forces.svg`.
     pub fn run(self) -> Result<ExitCode> {
         let args = &self.args;
+        if self.rerun {
+            check_available()?;
+        }
         let file = ProblemFile::from_file(&args.problem)?;
         let base = args.options();
         let dir = self.out.unwrap_or_else(|| default_dir(&file.name, "compare"));
@@ -38,10 +46,19 @@ impl CompareCommand {
             })
         };
         let plans = compare_variants_with_plans(&file, &base, &make)?;
+        if self.rerun {
+            // Staged with the other files.
+            let rrd = out.staging().join("plan.rrd");
+            write_plan_recording(&rrd, &plans.full_problem, &plans.plans)?;
+        }
         write_compare_outputs(out, &plans)?;
         let c = &plans.comparison;
         println!("{}", c.markdown());
         eprintln!("wrote {}/{{compare.json, compare.md, elbow_forces.svg}}", dir.display());
+        if self.rerun {
+            let rrd = dir.join("plan.rrd");
+            eprintln!("wrote {} (open it with: rerun {})", rrd.display(), rrd.display());
+        }
         let solved = c.rows.iter().all(|r| r.status == "solved" || r.status == "acceptable_solved");
         Ok(if solved { ExitCode::SUCCESS } else { ExitCode::from(2) })
     }

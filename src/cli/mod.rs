@@ -12,7 +12,9 @@ pub mod dynamics;
 pub mod model;
 pub mod options;
 pub mod output;
+pub mod recording;
 pub mod solve;
+pub mod view;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -55,6 +57,8 @@ pub enum Command {
     Model(model::ModelCommand),
     /// Evaluate dynamics and frame placements at states given in a JSON file.
     Dynamics(dynamics::DynamicsCommand),
+    /// Write the Rerun recording (plan.rrd) of an existing result, or open it (feature `rerun`).
+    View(view::ViewCommand),
 }
 
 impl Command {
@@ -65,6 +69,7 @@ impl Command {
             Self::Compare(c) => c.run(),
             Self::Model(c) => c.run(),
             Self::Dynamics(c) => c.run(),
+            Self::View(c) => c.run(),
         }
     }
 }

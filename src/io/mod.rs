@@ -9,6 +9,8 @@ pub mod output;
 mod outputs;
 pub mod plots;
 pub mod problem_file;
+#[cfg(feature = "rerun")]
+pub mod recording;
 mod reports;
 pub mod scene;
 mod states;

@@ -74,6 +74,11 @@ pub struct ModelSource {
     pub payloads: Vec<crate::model::Payload>,
     /// Gravity (m/s²).
     pub gravity: [f64; 3],
+    /// Absolute path of the problem file (absent for a file without a path, e.g. parsed from a
+    /// string), so that `sqp-solve view` can rebuild the problem of an output directory.
+    pub problem_file: Option<String>,
+    /// The `--model-dir` the problem was resolved with (absolute), if one was given.
+    pub model_dir: Option<String>,
 }
 
 /// A lift problem resolved against its model.
@@ -317,6 +322,8 @@ impl LiftProblem {
             locked_joints,
             payloads: file.model.payloads.clone(),
             gravity: file.model.gravity,
+            problem_file: (!file.path.as_os_str().is_empty()).then(|| abs(&file.path)),
+            model_dir: md.map(abs),
         };
         Ok(LiftProblem {
             name: file.name.clone(),

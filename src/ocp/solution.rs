@@ -84,6 +84,12 @@ pub struct ModelSourceOut {
     pub payloads: Vec<crate::model::Payload>,
     /// Gravity.
     pub gravity: [f64; 3],
+    /// Absolute path of the problem file, if known (read by `sqp-solve view`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub problem_file: Option<String>,
+    /// The model directory (`--model-dir`) the problem file was resolved with, if one was given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model_dir: Option<String>,
 }
 
 impl From<&ModelSource> for ModelSourceOut {
@@ -94,6 +100,8 @@ impl From<&ModelSource> for ModelSourceOut {
             locked_joints: s.locked_joints.clone(),
             payloads: s.payloads.clone(),
             gravity: s.gravity,
+            problem_file: s.problem_file.clone(),
+            model_dir: s.model_dir.clone(),
         }
     }
 }
