@@ -13,6 +13,8 @@
 //! - [`sim`]: the plant simulator (constrained forward dynamics of the closed-loop model,
 //!   projected onto its loop manifold, with model mismatch and disturbances).
 //! - [`nlp`], [`qp`], [`sqp`]: the sparse NLP interface, the QP backends and the SQP solver.
+//! - [`mpc`]: model-predictive control of the full closed-loop model, tracking an offline plan,
+//!   in closed loop against [`sim`]'s plant.
 //! - [`ocp`]: the lift optimal control problem (explicit position-level loop closures,
 //!   actuator-space limits), its transcription and [`ocp::solve_problem`]; [`io`]: problem files
 //!   and outputs. The `sqp-solve` binary (`src/main.rs`) is a thin CLI over these.
@@ -26,6 +28,7 @@ pub mod error;
 pub mod io;
 pub mod ipm;
 pub mod model;
+pub mod mpc;
 pub mod nlp;
 pub mod numdiff;
 pub mod ocp;

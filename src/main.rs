@@ -12,6 +12,9 @@
 //!   frame placements at the given states, as JSON ([`cli::dynamics`]).
 //! - `view OUT_DIR`: the Rerun recording `plan.rrd` of a result (cargo feature `rerun`;
 //!   `solve --rerun` and `compare --rerun` write it too) ([`cli::view`]).
+//! - `mpc PROBLEM.toml [--mismatch payload=+20%] [--push FRAME:N:T0:DT] [--duration S]`: the
+//!   offline plan, the receding-horizon controller in closed loop against the plant simulator,
+//!   and the plan open loop on the same plant ([`cli::mpc`]).
 //!
 //! Exit codes (also in `--help` and the README): 0 solved (`solved` or `acceptable_solved`; for
 //! `model` and `dynamics`: done), 2 not solved (a solve that ended without converging; its best

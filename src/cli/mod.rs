@@ -10,6 +10,7 @@ pub mod args;
 pub mod compare;
 pub mod dynamics;
 pub mod model;
+pub mod mpc;
 pub mod options;
 pub mod output;
 pub mod recording;
@@ -59,6 +60,10 @@ pub enum Command {
     Dynamics(dynamics::DynamicsCommand),
     /// Write the Rerun recording (plan.rrd) of an existing result, or open it (feature `rerun`).
     View(view::ViewCommand),
+    /// Solve the plan, then run the receding-horizon controller in closed loop against the
+    /// plant simulator (and the plan open loop on the same plant); write both runs, their
+    /// summary and plots.
+    Mpc(mpc::MpcCommand),
 }
 
 impl Command {
@@ -70,6 +75,7 @@ impl Command {
             Self::Model(c) => c.run(),
             Self::Dynamics(c) => c.run(),
             Self::View(c) => c.run(),
+            Self::Mpc(c) => c.run(),
         }
     }
 }

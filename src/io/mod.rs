@@ -5,6 +5,8 @@
 
 mod actuation_report;
 pub mod groups;
+pub mod mpc_plots;
+pub mod mpc_report;
 pub mod output;
 mod outputs;
 pub mod plots;

@@ -276,6 +276,10 @@ pub struct ProblemFile {
     /// Solver settings (a partial `[solver]` table of SQP settings).
     #[serde(default)]
     pub solver: Option<toml::Table>,
+    /// Receding-horizon controller settings (a partial `[mpc]` table of
+    /// [`crate::mpc::MpcSettings`]; read by `sqp-solve mpc`).
+    #[serde(default)]
+    pub mpc: Option<toml::Table>,
     /// Directory of the file, for relative paths (not in the file).
     #[serde(skip)]
     pub dir: PathBuf,

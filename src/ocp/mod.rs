@@ -30,6 +30,7 @@ pub mod reduction;
 pub mod size;
 pub mod solution;
 pub mod solve;
+pub mod tracking;
 pub mod transcription;
 pub mod units;
 
@@ -42,4 +43,5 @@ pub use problem::{Bounds, FrameTarget, LiftProblem, ModelSource, ProblemOptions}
 pub use size::{SizeEstimate, TooLarge};
 pub use solution::{ActuatorUsage, ImposedLimits, Summary, Trajectory, DEFAULT_TARGET_TOLERANCE};
 pub use solve::{problem_settings, solve_problem, OcpHessian, OcpResult, SolveOptions};
+pub use tracking::{KnotReference, TrackingReference};
 pub use transcription::EulerTranscription;

@@ -252,6 +252,12 @@ impl OcpQpSolver {
         Ok(s)
     }
 
+    /// The interior-point settings of the reduced QPs (default [`IpmSettings::default`]): a
+    /// real-time iteration bounds their `max_iter`.
+    pub fn set_ipm_settings(&mut self, settings: IpmSettings) {
+        self.settings = settings;
+    }
+
     /// Copies the QP's values into the stage blocks, checking the structure.
     fn load(&mut self, qp: &SparseQp) -> Result<(), QpError> {
         let l = self.l.clone();

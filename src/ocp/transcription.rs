@@ -9,6 +9,7 @@ use super::exact_hessian::ExactHessianPlan;
 use super::hessian::{knot_curvature_values, HessianPlan};
 use super::layout::{BlockPatterns, Layout};
 use super::problem::LiftProblem;
+use super::tracking::TrackingReference;
 use crate::algorithms::{
     compute_joint_jacobians, compute_loop_jacobian, compute_loop_jacobian_transpose_derivative,
     compute_rnea_derivatives, forward_kinematics, frame_jacobian, frame_placement, rnea,
@@ -68,6 +69,11 @@ pub struct EulerTranscription {
     hessian_data: Vec<Data>,
     /// Exact Lagrangian Hessian (finite differences of analytic derivatives), if chosen.
     exact: Option<ExactHessianPlan>,
+    /// Per-knot cost references (see [`super::tracking`]); `None`: the problem's constants.
+    tracking: Option<TrackingReference>,
+    /// A constant generalized effort `d` (nv) added to the actuators' in every dynamics row:
+    /// `RNEA − Sᵀu − J_cᵀλ − d = 0`; `None`: zero.
+    effort_offset: Option<DVector<f64>>,
 }
 
 fn failed(what: &'static str, e: crate::Error) -> EvalError {
@@ -133,6 +139,8 @@ impl EulerTranscription {
             gn_pattern: SparsityPattern::new(),
             hessian_data: Vec::new(),
             exact: None,
+            tracking: None,
+            effort_offset: None,
         };
         t.build_jacobian_pattern();
         t.build_least_squares_pattern();
@@ -243,6 +251,49 @@ impl EulerTranscription {
                 }
             }
         }
+    }
+
+    /// Per-knot cost references instead of the problem's constants (see [`super::tracking`]);
+    /// `None` restores the constants. Errors on sizes that do not fit the problem.
+    pub fn set_tracking(
+        &mut self,
+        tracking: Option<TrackingReference>,
+    ) -> Result<(), crate::Error> {
+        if let Some(t) = &tracking {
+            let p = &self.problem;
+            let ni = p.model.independent_joints().len();
+            t.check(self.layout.n, p.frames.len(), ni, self.layout.na)?;
+        }
+        self.tracking = tracking;
+        self.invalidate();
+        Ok(())
+    }
+
+    /// A new start state `(q_0, v_0)` (nv each; a receding horizon moves it every tick).
+    pub fn set_start(&mut self, q0: &DVector<f64>, v0: &DVector<f64>) -> Result<(), crate::Error> {
+        self.problem.model.check_size("q0", q0.len())?;
+        self.problem.model.check_size("v0", v0.len())?;
+        self.problem.q0.copy_from(q0);
+        self.problem.v0.copy_from(v0);
+        self.invalidate();
+        Ok(())
+    }
+
+    /// A constant generalized effort `d` (nv; N m or N per joint) acting in every dynamics row
+    /// besides the actuators' (a disturbance estimate); `None` for none.
+    pub fn set_effort_offset(&mut self, d: Option<DVector<f64>>) -> Result<(), crate::Error> {
+        if let Some(d) = &d {
+            self.problem.model.check_size("effort offset", d.len())?;
+        }
+        self.effort_offset = d;
+        self.invalidate();
+        Ok(())
+    }
+
+    /// Forgets the cached evaluations (the problem data changed).
+    fn invalidate(&mut self) {
+        self.values_at = None;
+        self.derivatives_at = None;
     }
 
     /// The problem.
@@ -438,6 +489,9 @@ impl EulerTranscription {
                 let l = DVector::from_column_slice(lambda);
                 knot.dyn_res -= d.loop_jacobian.tr_mul(&l);
             }
+            if let Some(off) = &self.effort_offset {
+                knot.dyn_res -= off;
+            }
         }
         for (f, target) in self.problem.frames.iter().enumerate() {
             knot.frame_pos[f] = frame_placement(model, d, target.frame).translation;
@@ -463,10 +517,12 @@ impl EulerTranscription {
         for k in 0..=n {
             let inp = self.input(x, k);
             let running = k < n;
+            let refs = self.tracking.as_ref().map(|t| &t.knots[k]);
             let mut row = self.ls_rows[k];
             for (f, t) in p.frames.iter().enumerate() {
                 let wt = if running { t.running * p.dt } else { t.terminal };
-                let e = self.knots[k].frame_pos[f] - t.target;
+                let target = refs.map_or(t.target, |r| r.frames[f]);
+                let e = self.knots[k].frame_pos[f] - target;
                 for c in 0..3 {
                     r[row] = e[c];
                     w[row] = wt;
@@ -475,19 +531,20 @@ impl EulerTranscription {
             }
             let (pr, pt) = p.posture_weights;
             for (i, &j) in ind.iter().enumerate() {
-                r[row] = inp.q[j] - p.posture_reference[i];
+                let target = refs.map_or(p.posture_reference[i], |r| r.posture[i]);
+                r[row] = inp.q[j] - target;
                 w[row] = p.posture_factor[i] * if running { pr * p.dt } else { pt };
                 row += 1;
             }
             let (vr, vt) = p.velocity_weights;
-            for &j in ind {
-                r[row] = inp.v[j];
+            for (i, &j) in ind.iter().enumerate() {
+                r[row] = inp.v[j] - refs.map_or(0.0, |r| r.velocity[i]);
                 w[row] = if running { vr * p.dt } else { vt };
                 row += 1;
             }
             if let Some((_, u, _)) = inp.controls {
                 for (a, &ua) in u.iter().enumerate() {
-                    r[row] = p.control_scale[a] * ua;
+                    r[row] = p.control_scale[a] * (ua - refs.map_or(0.0, |r| r.control[a]));
                     w[row] = p.control_weight * p.dt;
                     row += 1;
                 }

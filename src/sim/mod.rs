@@ -19,4 +19,4 @@ mod disturbance;
 mod plant;
 
 pub use disturbance::{add_frame_force, payload_scaled_model, GaussianNoise, Push};
-pub use plant::{Integrator, Plant, PlantSettings, TickRecord};
+pub use plant::{Integrator, Plant, PlantSettings, TickRecord, MAX_HALVINGS};

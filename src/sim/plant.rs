@@ -35,7 +35,13 @@ pub struct PlantSettings {
     pub actuator_delay: usize,
     /// Seed of the effort noise. Default `0`.
     pub noise_seed: u64,
+    /// Largest loop drift of one step before its projection (m); a step that drifts more is
+    /// split in halves. Default `1e-6`.
+    pub max_drift: f64,
 }
+
+/// Most halvings of one integration step (a step of `dt / 2¹⁰` at the finest).
+pub const MAX_HALVINGS: u32 = 10;
 
 impl Default for PlantSettings {
     fn default() -> Self {
@@ -45,6 +51,7 @@ impl Default for PlantSettings {
             projection: ProjectionSettings::default(),
             actuator_delay: 0,
             noise_seed: 0,
+            max_drift: 1e-6,
         }
     }
 }
@@ -55,6 +62,11 @@ impl PlantSettings {
         if !(self.dt.is_finite() && self.dt > 0.0) {
             return Err(ModelError::InvalidOption {
                 reason: format!("plant dt = {} must be finite and positive", self.dt),
+            });
+        }
+        if self.max_drift.is_nan() || self.max_drift <= 0.0 {
+            return Err(ModelError::InvalidOption {
+                reason: "plant max_drift must be positive".into(),
             });
         }
         if self.projection.tolerance.is_nan() || self.projection.tolerance <= 0.0 {
@@ -75,7 +87,7 @@ pub struct TickRecord {
     pub drift: f64,
     /// Largest loop residual after the projections (m): the plant's loop residual.
     pub loop_residual: f64,
-    /// Integration steps taken.
+    /// Integration steps taken (more than `duration / dt` when steps were halved).
     pub steps: usize,
 }
 
@@ -229,23 +241,48 @@ impl Plant {
         let steps = (duration / self.settings.dt - 1e-9).ceil().max(1.0) as usize;
         let h = duration / steps as f64;
         let mut record =
-            TickRecord { applied: applied.clone(), drift: 0.0, loop_residual: 0.0, steps };
+            TickRecord { applied: applied.clone(), drift: 0.0, loop_residual: 0.0, steps: 0 };
         let t_end = self.t + duration;
         for s in 0..steps {
             self.set_efforts(&applied);
-            self.step(h)?;
-            let p = project_onto_loops(
+            self.adaptive_step(h, 0, &mut record)?;
+            if s + 1 == steps {
+                self.t = t_end;
+            }
+        }
+        Ok(record)
+    }
+
+    /// One step of length `h` followed by its projection; a step whose drift exceeds
+    /// [`PlantSettings::max_drift`] or whose projection fails is redone as two half steps (at
+    /// most [`MAX_HALVINGS`] times), so fast motions stay on the manifold.
+    fn adaptive_step(&mut self, h: f64, depth: u32, record: &mut TickRecord) -> Result<(), Error> {
+        let (q0, v0, t0) = (self.q.clone(), self.v.clone(), self.t);
+        let attempt = self.step(h).and_then(|()| {
+            project_onto_loops(
                 &self.model,
                 &mut self.data,
                 self.q.as_mut_slice(),
                 self.v.as_mut_slice(),
                 &self.settings.projection,
-            )?;
-            record.drift = record.drift.max(p.residual_before);
-            record.loop_residual = record.loop_residual.max(p.residual_after);
-            self.t = if s + 1 == steps { t_end } else { self.t + h };
+            )
+        });
+        let retry = match &attempt {
+            Ok(p) => p.residual_before > self.settings.max_drift,
+            Err(_) => true,
+        };
+        if retry && depth < MAX_HALVINGS {
+            self.q.copy_from(&q0);
+            self.v.copy_from(&v0);
+            self.adaptive_step(0.5 * h, depth + 1, record)?;
+            return self.adaptive_step(0.5 * h, depth + 1, record);
         }
-        Ok(record)
+        let p = attempt?;
+        record.drift = record.drift.max(p.residual_before);
+        record.loop_residual = record.loop_residual.max(p.residual_after);
+        record.steps += 1;
+        self.t = t0 + h;
+        Ok(())
     }
 
     /// Joint efforts of this step: the actuators' (plus noise) on the active joints, 0 elsewhere.

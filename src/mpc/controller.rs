@@ -1,0 +1,242 @@
+//! The receding-horizon controller [`Mpc`].
+
+use super::observer::DisturbanceObserver;
+use super::reference::Reference;
+use super::rti::{RtiQp, RtiStats};
+use super::settings::MpcSettings;
+use crate::algorithms::{project_onto_loops, ProjectionSettings};
+use crate::model::Data;
+use crate::ocp::guess::from_trajectory;
+use crate::ocp::{EulerTranscription, Layout, LiftProblem, TrackingReference, Trajectory};
+use crate::qp::QpStatus;
+use crate::Error;
+use nalgebra::DVector;
+use std::time::Instant;
+
+/// The controller's prediction over its horizon after a tick (knots at `t`, `t + h`, ...).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Prediction {
+    /// Knot times (s), N + 1.
+    pub t: Vec<f64>,
+    /// Positions per knot (nv).
+    pub q: Vec<DVector<f64>>,
+    /// Velocities per knot (nv).
+    pub v: Vec<DVector<f64>>,
+    /// Actuator efforts per interval (n_A).
+    pub u: Vec<DVector<f64>>,
+}
+
+/// What one tick did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TickStats {
+    /// Wall time of the tick (s): projection, observer, shift, evaluation, QP.
+    pub solve_time: f64,
+    /// Interior-point iterations (all real-time iterations of the tick).
+    pub qp_iterations: u32,
+    /// Real-time iterations (1 except on the first tick).
+    pub iterations: usize,
+    /// Status of the (last) QP.
+    pub qp_status: QpStatus,
+    /// Largest NLP constraint violation at the (last) linearization point.
+    pub violation: f64,
+    /// Largest loop residual of the measured state before its projection (m).
+    pub measured_loop_residual: f64,
+    /// Largest entry of the disturbance estimate (N m or N).
+    pub disturbance: f64,
+    /// How far the iterate's first efforts lay outside the actuator limits before the command
+    /// was clamped to them, relative to the limit (0 when inside; round-off of the QP
+    /// otherwise).
+    pub limit_excess: f64,
+}
+
+/// The output of one tick.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MpcStep {
+    /// The actuator commands to apply now ([`crate::model::Model::active_joints`] order).
+    pub command: DVector<f64>,
+    /// The predicted trajectory.
+    pub prediction: Prediction,
+    /// Statistics.
+    pub stats: TickStats,
+}
+
+/// A receding-horizon controller on the full closed-loop model: each [`Mpc::tick`] takes the
+/// measured state, projects it onto the loop manifold, shifts the previous solution by one tick,
+/// runs one real-time iteration ([`RtiQp`](super::RtiQp)) against the plan's references, and returns the
+/// first interval's actuator efforts. See [`crate::mpc`] for the problem it solves.
+pub struct Mpc {
+    settings: MpcSettings,
+    model: crate::model::Model,
+    nlp: EulerTranscription,
+    rti: RtiQp,
+    layout: Layout,
+    reference: Reference,
+    observer: DisturbanceObserver,
+    x: Vec<f64>,
+    step: Vec<f64>,
+    data: Data,
+    tick: usize,
+    /// Projected state and command of the last tick (for the observer).
+    last: Option<(DVector<f64>, DVector<f64>, DVector<f64>)>,
+    u_lower: DVector<f64>,
+    u_upper: DVector<f64>,
+}
+
+impl Mpc {
+    /// A controller for `problem` (the controller's model, limits and cost structure) tracking
+    /// `plan` (a solution of `problem`), with `settings` (horizon, rate, budget, weights).
+    pub fn new(
+        problem: &LiftProblem,
+        plan: &Trajectory,
+        settings: MpcSettings,
+    ) -> Result<Self, Error> {
+        settings.validate()?;
+        let reference = Reference::new(problem, plan)?;
+        let mut horizon = problem.clone();
+        horizon.intervals = settings.horizon;
+        horizon.dt = settings.tick();
+        for f in &mut horizon.frames {
+            f.running = settings.frame;
+            f.terminal = settings.frame_terminal;
+        }
+        horizon.posture_weights = (settings.posture, settings.posture_terminal);
+        horizon.velocity_weights = (settings.velocity, settings.velocity_terminal);
+        horizon.control_weight = settings.control;
+        let layout = Layout::new(&horizon.model, horizon.intervals);
+        let x = from_trajectory(&horizon, &layout, plan)?;
+        let (u_lower, u_upper) = (horizon.bounds.u_lower.clone(), horizon.bounds.u_upper.clone());
+        let mut nlp = EulerTranscription::new(horizon, Some(x.clone()))?;
+        let rti = RtiQp::new(&mut nlp, settings.qp_iterations)?;
+        let model = &problem.model;
+        Ok(Self {
+            model: model.clone(),
+            observer: DisturbanceObserver::new(model, settings.observer_gain),
+            data: model.create_data(),
+            step: vec![0.0; x.len()],
+            x,
+            nlp,
+            rti,
+            layout,
+            reference,
+            settings,
+            tick: 0,
+            last: None,
+            u_lower,
+            u_upper,
+        })
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &MpcSettings {
+        &self.settings
+    }
+
+    /// The reference being tracked.
+    pub fn reference(&self) -> &Reference {
+        &self.reference
+    }
+
+    /// The current disturbance estimate (nv).
+    pub fn disturbance(&self) -> &DVector<f64> {
+        self.observer.estimate()
+    }
+
+    /// One control tick at time `tick · h` from the measured state `(q, v)` (nv each).
+    pub fn tick(&mut self, q: &DVector<f64>, v: &DVector<f64>) -> Result<MpcStep, Error> {
+        let start = Instant::now();
+        let model = &self.model;
+        let h = self.settings.tick();
+        let (mut q, mut v) = (q.clone(), v.clone());
+        let projection = project_onto_loops(
+            model,
+            &mut self.data,
+            q.as_mut_slice(),
+            v.as_mut_slice(),
+            &ProjectionSettings::default(),
+        )?;
+        if let Some((q_last, v_last, u_last)) = &self.last {
+            self.observer.update(model, (q_last, v_last), &v, h, u_last)?;
+            self.shift();
+        }
+        let t = self.tick as f64 * h;
+        let n = self.layout.n;
+        let tracking = TrackingReference {
+            knots: (0..=n).map(|k| self.reference.knot(t + k as f64 * h)).collect(),
+        };
+        self.nlp.set_tracking(Some(tracking))?;
+        self.nlp.set_start(&q, &v)?;
+        let offset = (self.settings.observer_gain > 0.0).then(|| self.observer.estimate().clone());
+        self.nlp.set_effort_offset(offset)?;
+        let iterations = if self.tick == 0 { self.settings.initial_iterations.max(1) } else { 1 };
+        let mut total_qp = 0;
+        let mut last: Option<RtiStats> = None;
+        for _ in 0..iterations {
+            let s = self.rti.solve(&mut self.nlp, &self.x, &mut self.step)?;
+            total_qp += s.qp_iterations;
+            if s.status != QpStatus::NumericalError && self.step.iter().all(|d| d.is_finite()) {
+                for (x, d) in self.x.iter_mut().zip(&self.step) {
+                    *x += d;
+                }
+            }
+            last = Some(s);
+        }
+        let stats = last.unwrap_or(RtiStats {
+            status: QpStatus::NumericalError,
+            qp_iterations: 0,
+            step: 0.0,
+            violation: f64::NAN,
+        });
+        let l = &self.layout;
+        let mut command = DVector::from_column_slice(&self.x[l.u(0)..l.u(0) + l.na]);
+        let mut limit_excess = 0.0f64;
+        for a in 0..l.na {
+            let (lo, hi) = (self.u_lower[a], self.u_upper[a]);
+            let excess = (lo - command[a]).max(command[a] - hi).max(0.0);
+            limit_excess = limit_excess.max(excess / lo.abs().max(hi.abs()).max(1.0));
+            command[a] = command[a].clamp(lo, hi);
+        }
+        let prediction = self.prediction(t, &q, &v);
+        self.last = Some((q, v, command.clone()));
+        self.tick += 1;
+        Ok(MpcStep {
+            command,
+            prediction,
+            stats: TickStats {
+                solve_time: start.elapsed().as_secs_f64(),
+                qp_iterations: total_qp,
+                iterations,
+                qp_status: stats.status,
+                violation: stats.violation,
+                measured_loop_residual: projection.residual_before,
+                disturbance: self.observer.estimate().amax(),
+                limit_excess,
+            },
+        })
+    }
+
+    /// Moves every stage one tick earlier; the last stage is repeated.
+    fn shift(&mut self) {
+        let sv = self.layout.stage_vars;
+        let n = self.layout.n;
+        // Stages 1..N−1 move to 0..N−2; stage N−1 keeps its value (repeated).
+        self.x.copy_within(sv..n * sv, 0);
+    }
+
+    /// The current iterate as a prediction from `(q, v)` at time `t`.
+    fn prediction(&self, t: f64, q: &DVector<f64>, v: &DVector<f64>) -> Prediction {
+        let l = &self.layout;
+        let h = self.settings.tick();
+        let mut p = Prediction {
+            t: (0..=l.n).map(|k| t + k as f64 * h).collect(),
+            q: vec![q.clone()],
+            v: vec![v.clone()],
+            u: Vec::with_capacity(l.n),
+        };
+        for k in 0..l.n {
+            p.u.push(DVector::from_column_slice(&self.x[l.u(k)..l.u(k) + l.na]));
+            p.q.push(DVector::from_column_slice(&self.x[l.q(k + 1)..l.q(k + 1) + l.nv]));
+            p.v.push(DVector::from_column_slice(&self.x[l.v(k + 1)..l.v(k + 1) + l.nv]));
+        }
+        p
+    }
+}

@@ -1,0 +1,143 @@
+//! Settings of the receding-horizon controller: the `[mpc]` table of a problem file.
+
+use crate::model::ModelError;
+use serde::{Deserialize, Serialize};
+
+/// The `[mpc]` table (every key optional; unknown keys are errors). Weights follow the problem
+/// file's convention: every term is `weight · ½ ‖r‖²`, running terms times the interval length.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MpcSettings {
+    /// Intervals N of the receding horizon (its length is N / rate). Default 20.
+    pub horizon: usize,
+    /// Control rate (Hz): one tick per 1/rate s, which is also the horizon's interval.
+    /// Default 100.
+    pub rate: f64,
+    /// Interior-point iterations of the QP per tick: the real-time iteration's fixed budget.
+    /// Default 20.
+    pub qp_iterations: usize,
+    /// Real-time iterations on the first horizon before the first command (the robot is at rest
+    /// at its start). Default 10.
+    pub initial_iterations: usize,
+    /// How long the closed loop runs past the plan's nominal duration, holding its final state
+    /// (s). Default 0.5.
+    pub hold: f64,
+    /// Running weight of each tracked frame's position toward the plan's (1/m²/s). Default 1e4.
+    pub frame: f64,
+    /// Weight of the frame positions at the horizon's last knot. Default 1e4.
+    pub frame_terminal: f64,
+    /// Running weight of the independent joints toward the plan's positions (times the problem's
+    /// posture factors). Default 10.
+    pub posture: f64,
+    /// Terminal posture weight. Default 10.
+    pub posture_terminal: f64,
+    /// Running weight of the independent joints' velocities toward the plan's. Default 1.
+    pub velocity: f64,
+    /// Terminal velocity weight. Default 1.
+    pub velocity_terminal: f64,
+    /// Weight of the actuator efforts' deviation from the plan's, `W (u − u*)` with the
+    /// problem's control scales `W`. Default 1e-3.
+    pub control: f64,
+    /// Gain of the disturbance observer in [0, 1]: the fraction of each tick's new estimate of
+    /// the generalized effort the model lacks that enters the running estimate (0: no observer).
+    /// Default 0.3.
+    pub observer_gain: f64,
+}
+
+impl Default for MpcSettings {
+    fn default() -> Self {
+        Self {
+            horizon: 20,
+            rate: 100.0,
+            qp_iterations: 20,
+            initial_iterations: 10,
+            hold: 0.5,
+            frame: 1e4,
+            frame_terminal: 1e4,
+            posture: 10.0,
+            posture_terminal: 10.0,
+            velocity: 1.0,
+            velocity_terminal: 1.0,
+            control: 1e-3,
+            observer_gain: 0.3,
+        }
+    }
+}
+
+impl MpcSettings {
+    /// The `[mpc]` table of a problem file over the defaults; `what` names the table in errors.
+    pub fn from_table(table: Option<&toml::Table>, what: &str) -> Result<Self, crate::Error> {
+        let settings: Self = match table {
+            None => Self::default(),
+            Some(t) => t.clone().try_into().map_err(|e: toml::de::Error| {
+                crate::io::IoError::Format { path: what.to_string(), reason: e.to_string() }
+            })?,
+        };
+        settings.validate()?;
+        Ok(settings)
+    }
+
+    /// Checks every field; the error names it.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let bad = |field: &str, why: &str| {
+            Err(ModelError::InvalidOption { reason: format!("[mpc] {field} {why}") })
+        };
+        if self.horizon == 0 {
+            return bad("horizon", "must be >= 1");
+        }
+        if !(self.rate.is_finite() && self.rate > 0.0) {
+            return bad("rate", "must be a positive number of Hz");
+        }
+        if self.qp_iterations == 0 {
+            return bad("qp_iterations", "must be >= 1");
+        }
+        if !(self.hold.is_finite() && self.hold >= 0.0) {
+            return bad("hold", "must be finite and >= 0");
+        }
+        let weights = [
+            ("frame", self.frame),
+            ("frame_terminal", self.frame_terminal),
+            ("posture", self.posture),
+            ("posture_terminal", self.posture_terminal),
+            ("velocity", self.velocity),
+            ("velocity_terminal", self.velocity_terminal),
+            ("control", self.control),
+        ];
+        for (name, w) in weights {
+            if !(w.is_finite() && w >= 0.0) {
+                return bad(name, "must be finite and >= 0");
+            }
+        }
+        if self.control <= 0.0 {
+            return bad("control", "must be > 0 (the QP needs curvature in every effort)");
+        }
+        if !(0.0..=1.0).contains(&self.observer_gain) {
+            return bad("observer_gain", "must lie in [0, 1]");
+        }
+        Ok(())
+    }
+
+    /// The tick (and horizon interval) length 1/rate (s).
+    pub fn tick(&self) -> f64 {
+        1.0 / self.rate
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A partial table keeps the other defaults; a typo and a bad value are errors naming them.
+    #[test]
+    fn table_overrides_defaults_and_rejects_typos() {
+        let t: toml::Table = toml::from_str("horizon = 30\nframe = 5.0").unwrap();
+        let s = MpcSettings::from_table(Some(&t), "[mpc]").unwrap();
+        assert_eq!((s.horizon, s.frame, s.rate), (30, 5.0, 100.0));
+        let t: toml::Table = toml::from_str("horizn = 30").unwrap();
+        let e = MpcSettings::from_table(Some(&t), "[mpc]").unwrap_err().to_string();
+        assert!(e.contains("horizn"), "{e}");
+        let t: toml::Table = toml::from_str("observer_gain = 2.0").unwrap();
+        let e = MpcSettings::from_table(Some(&t), "[mpc]").unwrap_err().to_string();
+        assert!(e.contains("observer_gain"), "{e}");
+    }
+}
