@@ -5,6 +5,7 @@ use super::args::SolveArgs;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use hybrid_trajopt::io::mpc_report::{write_mpc_outputs, MpcReport, PlantDescription};
+use hybrid_trajopt::io::output::{default_dir, OutputDir};
 use hybrid_trajopt::io::problem_file::VariantKind;
 use hybrid_trajopt::mpc::{run_closed_loop, run_open_loop, Mpc, MpcSettings, Reference};
 use hybrid_trajopt::ocp::guess::static_efforts;
@@ -135,8 +136,8 @@ impl MpcCommand {
         let mismatch = parse_mismatch(&self.mismatch)?;
         let pushes: Vec<Push> =
             self.push.iter().map(|p| parse_push(p, &problem)).collect::<Result<_>>()?;
-        let dir =
-            self.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/{}-mpc", problem.name)));
+        let dir = self.out.clone().unwrap_or_else(|| default_dir(&problem.name, "mpc"));
+        let out = OutputDir::prepare(&dir)?;
 
         let options = self.args.solve_options(&problem)?;
         let plan = solve_problem(problem.clone(), options)?;
@@ -195,7 +196,8 @@ impl MpcCommand {
             dt: plant_settings.dt,
         };
         let report = MpcReport::new(&problem, &settings, description, plan_info, (&closed, &open));
-        write_mpc_outputs(&dir, &problem, &plan.trajectory, &report, (&closed, &open))?;
+        write_mpc_outputs(out.staging(), &problem, &plan.trajectory, &report, (&closed, &open))?;
+        let dir = out.commit()?;
         print_report(&report);
         eprintln!(
             "  wrote {}/{{summary.json, closed_loop.json, open_loop.json, plan.json, *.svg}}",

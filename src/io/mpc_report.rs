@@ -81,7 +81,8 @@ fn json<T: Serialize>(what: &str, value: &T) -> Result<String, IoError> {
         .map_err(|e| IoError::Format { path: what.into(), reason: e.to_string() })
 }
 
-/// Writes into `dir` (created): `summary.json` (the report), `closed_loop.json` and
+/// Writes into `dir` (created; a staging directory of [`super::output::OutputDir`] in the CLI):
+/// `summary.json` (the report), `closed_loop.json` and
 /// `open_loop.json` (every tick: time, plant state, command, applied efforts, controller time
 /// and iterations, tracking errors, loop residual), `plan.json` (the offline plan, a
 /// `trajectory.json`) and the figures of [`super::mpc_plots::write_mpc_plots`].
