@@ -340,3 +340,61 @@ fn rerun_outputs_without_the_feature_say_how_to_build_it() {
     let (ok, _, err) = run(&["view", dir.to_str().unwrap()]);
     assert!(!ok && err.contains("--features rerun"), "{err}");
 }
+
+/// `mpc` on the hybrid arm (plant payload +20 %, effort noise, a 10 N push): exit 0, every output
+/// written, the summary's figures equal to the per-tick files' (the hand within 2 mm of the
+/// target at the end, open loop at least 10x farther); bad `--push` and `--mismatch` values are
+/// refused before solving, naming what is wrong.
+#[test]
+fn mpc_runs_closed_and_open_loop_and_writes_its_outputs() {
+    let (p, dir) = arm_case("cli_mpc");
+    let out = dir.join("mpc").to_string_lossy().into_owned();
+    let args = [
+        "mpc",
+        &p,
+        "--quiet",
+        "--mismatch",
+        "payload=+20%,noise=0.5%",
+        "--push",
+        "hand:10:0.5:0.1",
+        "--horizon",
+        "10",
+        "--duration",
+        "1.2",
+        "--out",
+        &out,
+    ];
+    let (ok, _, err) = run(&args);
+    assert!(ok, "{err}");
+    let d = dir.join("mpc");
+    for f in ["closed_loop.json", "open_loop.json", "plan.json", "summary.json"] {
+        assert!(d.join(f).is_file(), "{f} missing");
+    }
+    for f in ["tracking.svg", "commands.svg", "timing.svg", "loop_residual.svg"] {
+        assert!(d.join(f).is_file(), "{f} missing");
+    }
+    let s = summary_in(&d);
+    assert_eq!(s["plant"]["payload_factor"], 1.2);
+    assert_eq!(s["mpc"]["ticks"], 120);
+    let closed: Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("closed_loop.json")).unwrap())
+            .unwrap();
+    assert_eq!(closed["ticks"].as_array().unwrap().len(), 120);
+    let e_mpc = s["mpc"]["final_target_error"][0][1].as_f64().unwrap();
+    let e_open = s["open_loop"]["final_target_error"][0][1].as_f64().unwrap();
+    assert_eq!(closed["final_target_error"][0].as_f64().unwrap(), e_mpc);
+    assert!(e_mpc < 2e-3 && e_open > 10.0 * e_mpc, "closed {e_mpc} m, open {e_open} m");
+    assert!(s["mpc"]["max_loop_residual"].as_f64().unwrap() <= 1e-9);
+
+    let bad = |extra: &[&str], says: &str| {
+        let mut a = vec!["mpc", p.as_str(), "--quiet", "--out", out.as_str()];
+        a.extend_from_slice(extra);
+        let (ok, _, err) = run(&a);
+        assert!(!ok && err.contains(says), "{extra:?}: {err}");
+    };
+    bad(&["--push", "no_such_frame:10:0.5:0.1"], "no_such_frame");
+    bad(&["--push", "hand:10:0.5"], "FRAME:N:T0:DT");
+    bad(&["--mismatch", "payload=20"], "percentage");
+    bad(&["--mismatch", "mass=+20%"], "unknown key `mass`");
+    let _ = std::fs::remove_dir_all(&dir);
+}

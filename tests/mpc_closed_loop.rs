@@ -1,9 +1,14 @@
-//! A short closed loop on our hybrid arm (`problems/hybrid_arm_lift.toml`): the offline plan,
-//! then the receding-horizon controller (N = 10, 100 Hz) against the plant simulator with 20 %
-//! more payload than the controller assumes, a 10 N push on the hand and effort noise. Checks the
-//! tracking (hand within 2 mm of the target at the end, at least 10x closer than the plan played
-//! open loop on the same plant), that every command lies within the actuator limits, and that
-//! the plant's loops stay closed.
+//! Closed loops against the plant simulator, each with 20 % more payload than the controller
+//! assumes and a push on a hand:
+//! - a short one on our hybrid arm (`problems/hybrid_arm_lift.toml`, N = 10, 100 Hz, a 10 N push
+//!   and effort noise): hand within 2 mm of the target at the end;
+//! - issue 18's acceptance run, the RH5 15 kg lift (`problems/rh5_lift_15kg.toml`, the default
+//!   `[mpc]` settings: N = 20 at 100 Hz, a 30 N push for 0.1 s on the left hand): both hands
+//!   within 5 mm of their targets at the end.
+//!
+//! Both check that the plan played open loop on the same plant ends at least 10x farther from
+//! the targets, that every command lies within the actuator limits (the QP's efforts before the
+//! clamp against round-off included), and that the plant's loops stay closed.
 
 use hybrid_trajopt::io::problem_file::ProblemFile;
 use hybrid_trajopt::mpc::{run_closed_loop, run_open_loop, Mpc, MpcSettings, Reference, Run};
@@ -12,53 +17,23 @@ use hybrid_trajopt::ocp::{solve_problem, LiftProblem, ProblemOptions, SolveOptio
 use hybrid_trajopt::sim::{payload_scaled_model, Plant, PlantSettings, Push};
 use nalgebra::Vector3;
 
-fn plant(problem: &LiftProblem, noise: &[f64]) -> Plant {
+/// The plant: the controller's model with 20 % more payload, a downward push of `force` N on
+/// `hand` from 0.5 s for 0.1 s, effort noise of standard deviations `noise`.
+fn plant(problem: &LiftProblem, hand: &str, force: f64, noise: &[f64]) -> Plant {
     let model = payload_scaled_model(&problem.model, 1.2).unwrap();
     let (u0, _) = static_efforts(problem).unwrap();
     let settings = PlantSettings { noise_seed: 3, ..PlantSettings::default() };
-    let frame = model.frame_index("hand").unwrap();
+    let frame = model.frame_index(hand).unwrap();
     let mut p = Plant::new(model, &problem.q0, &problem.v0, &u0, settings).unwrap();
-    let push = Push { frame, force: Vector3::new(0.0, 0.0, -10.0), start: 0.5, duration: 0.1 };
+    let push = Push { frame, force: Vector3::new(0.0, 0.0, -force), start: 0.5, duration: 0.1 };
     p.add_push(push).unwrap();
     p.set_effort_noise(noise).unwrap();
     p
 }
 
-fn final_error(run: &Run) -> f64 {
-    run.final_target_error[0]
-}
-
-#[test]
-fn hybrid_arm_closed_loop_tracks_within_limits_and_beats_open_loop() {
-    let root = env!("CARGO_MANIFEST_DIR");
-    let file = ProblemFile::from_file(format!("{root}/problems/hybrid_arm_lift.toml")).unwrap();
-    let problem = LiftProblem::from_file(&file, &ProblemOptions::default()).unwrap();
-    let options = SolveOptions { log: false, ..SolveOptions::default() };
-    let plan = solve_problem(problem.clone(), options).unwrap();
-    assert!(plan.sqp.status.is_success());
-    let plan = plan.trajectory;
-    // Effort noise: 0.5 % of each actuator's largest effort in the plan.
-    let noise: Vec<f64> = (0..problem.model.active_joints().len())
-        .map(|a| 0.005 * plan.u.iter().map(|r| r[a].abs()).fold(0.0, f64::max))
-        .collect();
-    let settings = MpcSettings { horizon: 10, hold: 0.2, ..MpcSettings::default() };
-    let ticks = ((1.0 + settings.hold) * settings.rate).round() as usize;
-
-    let mut mpc = Mpc::new(&problem, &plan, settings.clone()).unwrap();
-    let mut closed = plant(&problem, &noise);
-    let run = run_closed_loop(&mut mpc, &mut closed, &problem, ticks).unwrap();
-    let reference = Reference::new(&problem, &plan).unwrap();
-    let mut open = plant(&problem, &noise);
-    let open_run = run_open_loop(&reference, &mut open, &problem, ticks, settings.tick()).unwrap();
-
-    let (e_mpc, e_open) = (final_error(&run), final_error(&open_run));
-    assert!(e_mpc < 2e-3, "closed loop ends {:.3} mm from the target", e_mpc * 1e3);
-    assert!(
-        e_open > 10.0 * e_mpc,
-        "open loop {:.3} mm vs closed loop {:.3} mm",
-        e_open * 1e3,
-        e_mpc * 1e3
-    );
+/// Every command within the actuator limits (also before the clamp, up to round-off), the
+/// plant's loops closed to `loop_tol` (m), no QP failed numerically.
+fn check_limits_and_loops(problem: &LiftProblem, run: &Run, loop_tol: f64) {
     let (lo, hi) = (&problem.bounds.u_lower, &problem.bounds.u_upper);
     for t in &run.ticks {
         assert!(
@@ -75,15 +50,103 @@ fn hybrid_arm_closed_loop_tracks_within_limits_and_beats_open_loop() {
             );
         }
         assert!(
-            t.loop_residual <= 1e-9,
+            t.loop_residual <= loop_tol,
             "t = {:.2}: plant loop residual {:e}",
             t.t,
             t.loop_residual
         );
         assert_ne!(t.qp_status, "NumericalError", "t = {:.2}", t.t);
     }
+}
+
+fn load(file: &str) -> LiftProblem {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let file = ProblemFile::from_file(format!("{root}/problems/{file}")).unwrap();
+    LiftProblem::from_file(&file, &ProblemOptions::default()).unwrap()
+}
+
+fn final_error(run: &Run) -> f64 {
+    run.final_target_error[0]
+}
+
+#[test]
+fn hybrid_arm_closed_loop_tracks_within_limits_and_beats_open_loop() {
+    let problem = load("hybrid_arm_lift.toml");
+    let options = SolveOptions { log: false, ..SolveOptions::default() };
+    let plan = solve_problem(problem.clone(), options).unwrap();
+    assert!(plan.sqp.status.is_success());
+    let plan = plan.trajectory;
+    // Effort noise: 0.5 % of each actuator's largest effort in the plan.
+    let noise: Vec<f64> = (0..problem.model.active_joints().len())
+        .map(|a| 0.005 * plan.u.iter().map(|r| r[a].abs()).fold(0.0, f64::max))
+        .collect();
+    let settings = MpcSettings { horizon: 10, hold: 0.2, ..MpcSettings::default() };
+    let ticks = ((1.0 + settings.hold) * settings.rate).round() as usize;
+
+    let mut mpc = Mpc::new(&problem, &plan, settings.clone()).unwrap();
+    let mut closed = plant(&problem, "hand", 10.0, &noise);
+    let run = run_closed_loop(&mut mpc, &mut closed, &problem, ticks).unwrap();
+    let reference = Reference::new(&problem, &plan).unwrap();
+    let mut open = plant(&problem, "hand", 10.0, &noise);
+    let open_run = run_open_loop(&reference, &mut open, &problem, ticks, settings.tick()).unwrap();
+
+    let (e_mpc, e_open) = (final_error(&run), final_error(&open_run));
+    assert!(e_mpc < 2e-3, "closed loop ends {:.3} mm from the target", e_mpc * 1e3);
+    assert!(
+        e_open > 10.0 * e_mpc,
+        "open loop {:.3} mm vs closed loop {:.3} mm",
+        e_open * 1e3,
+        e_mpc * 1e3
+    );
+    check_limits_and_loops(&problem, &run, 1e-9);
     // The push is felt and rejected: the hand leaves the plan during it and comes back.
     let during = run.ticks.iter().filter(|t| t.t > 0.5 && t.t < 0.7);
     let worst = during.map(|t| t.reference_error[0]).fold(0.0, f64::max);
     assert!(worst > 2.0 * e_mpc, "the push left no trace ({:.3} mm)", worst * 1e3);
+}
+
+/// Issue 18's acceptance: the RH5 15 kg lift at 100 Hz (N = 20), plant payload +20 %, 30 N on
+/// the left hand for 0.1 s: hands within 5 mm at the end (the plan, 1.2 s, then 0.5 s of hold),
+/// open loop at least 10x worse for each hand, every command within the limits, plant loop
+/// residual <= 1e-6 m. `sqp-solve mpc problems/rh5_lift_15kg.toml --mismatch payload=+20%
+/// --push GLBase_Link:30:0.5:0.1` runs the same case and writes its figures.
+#[test]
+fn rh5_lift_closed_loop_at_100_hz_with_heavier_payload_and_a_push() {
+    let problem = load("rh5_lift_15kg.toml");
+    let options = SolveOptions { log: false, ..SolveOptions::default() };
+    let plan = solve_problem(problem.clone(), options).unwrap();
+    assert!(plan.sqp.status.is_success());
+    let plan = plan.trajectory;
+    let settings = MpcSettings::default();
+    assert_eq!((settings.horizon, settings.rate), (20, 100.0));
+    let ticks = ((plan.t.last().unwrap() + settings.hold) * settings.rate).round() as usize;
+
+    let quiet = vec![0.0; problem.model.active_joints().len()];
+    let mut mpc = Mpc::new(&problem, &plan, settings.clone()).unwrap();
+    let mut closed = plant(&problem, "GLBase_Link", 30.0, &quiet);
+    let run = run_closed_loop(&mut mpc, &mut closed, &problem, ticks).unwrap();
+    let reference = Reference::new(&problem, &plan).unwrap();
+    let mut open = plant(&problem, "GLBase_Link", 30.0, &quiet);
+    let open_run = run_open_loop(&reference, &mut open, &problem, ticks, settings.tick()).unwrap();
+
+    for (hand, (&e_mpc, &e_open)) in
+        run.final_target_error.iter().zip(&open_run.final_target_error).enumerate()
+    {
+        assert!(
+            e_mpc < 5e-3,
+            "hand {hand}: closed loop ends {:.3} mm from the target",
+            e_mpc * 1e3
+        );
+        assert!(
+            e_open > 10.0 * e_mpc,
+            "hand {hand}: open loop {:.3} mm vs closed loop {:.3} mm",
+            e_open * 1e3,
+            e_mpc * 1e3
+        );
+    }
+    check_limits_and_loops(&problem, &run, 1e-6);
+    // The push is felt and rejected: the left hand leaves the plan during it and comes back.
+    let during = run.ticks.iter().filter(|t| t.t > 0.5 && t.t < 0.7);
+    let worst = during.map(|t| t.reference_error[0]).fold(0.0, f64::max);
+    assert!(worst > 2.0 * run.final_target_error[0], "the push left no trace");
 }
