@@ -39,6 +39,9 @@ pub enum Error {
     /// A problem too large for the memory bound.
     #[error(transparent)]
     TooLarge(#[from] Box<crate::ocp::TooLarge>),
+    /// A study's input makes no sense.
+    #[error(transparent)]
+    Study(#[from] crate::study::StudyError),
     /// A vector or matrix argument has the wrong size.
     #[error("wrong size for {what}: expected {expected}, got {got}")]
     Dimension {

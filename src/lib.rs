@@ -17,7 +17,7 @@
 //!   in closed loop against [`sim`]'s plant.
 //! - [`ocp`]: the lift optimal control problem (explicit position-level loop closures,
 //!   actuator-space limits), its transcription and [`ocp::solve_problem`]; [`io`]: problem files
-//!   and outputs. The `sqp-solve` binary (`src/main.rs`) is a thin CLI over these.
+//!   and outputs; [`study`]: studies over many solves (payload capacity). The `sqp-solve` binary (`src/main.rs`) is a thin CLI over these.
 //!
 //! Units are SI throughout (m, rad, s, kg, N, N m).
 
@@ -36,5 +36,6 @@ pub mod qp;
 pub mod sim;
 pub mod spatial;
 pub mod sqp;
+pub mod study;
 
 pub use error::Error;

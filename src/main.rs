@@ -5,6 +5,8 @@
 //!   plots ([`cli::solve`]).
 //! - `compare PROBLEM.toml`: the full model against the tree abstraction's three limit sets;
 //!   write `compare.json`, `compare.md` and `elbow_forces.svg` ([`cli::compare`]).
+//! - `capacity PROBLEM.toml`: the largest payload each variant can lift; write `capacity.json`,
+//!   `capacity.md`, `capacity.svg` and the plans at the capacities ([`cli::capacity`]).
 //! - `model --urdf U [--loops L]`: the model's structure as JSON (counts, joint categories, loop
 //!   constraints, submechanisms); optionally assembly, a joint sweep or the limits table
 //!   ([`cli::model`]).

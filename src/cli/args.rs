@@ -65,6 +65,11 @@ pub struct SolveArgs {
     /// SQP iteration limit instead of the file's.
     #[arg(long)]
     pub max_iter: Option<usize>,
+    /// Stop at the acceptable tolerances after this many consecutive acceptable iterates
+    /// instead of the file's (default 10; above --max-iter: only `solved` ends the solve early,
+    /// as in `capacity`).
+    #[arg(long)]
+    pub acceptable_iter: Option<usize>,
     /// How the QP subproblems are solved: `structured` (default: exact elimination to stage
     /// coordinates and a Riccati interior point) or `sparse` (the unreduced QP, by the file's
     /// `[solver] backend` or `--backend`).
@@ -77,6 +82,9 @@ pub struct SolveArgs {
     /// the loop closures; slower on the problems measured).
     #[arg(long, value_enum)]
     pub hessian: Option<HessianArg>,
+    /// Give every payload of the problem this mass (kg) instead of the file's.
+    #[arg(long)]
+    pub payload_mass: Option<f64>,
     /// No iteration log.
     #[arg(long)]
     pub quiet: bool,

@@ -5,7 +5,6 @@ use super::recording::{check_available, write_plan_recording};
 use anyhow::Result;
 use clap::Args;
 use hybrid_trajopt::io::output::{default_dir, write_compare_outputs, OutputDir};
-use hybrid_trajopt::io::problem_file::ProblemFile;
 use hybrid_trajopt::io::IoError;
 use hybrid_trajopt::ocp::{compare_variants_with_plans, LiftProblem, SolveOptions};
 use std::path::PathBuf;
@@ -33,7 +32,7 @@ impl CompareCommand {
         if self.rerun {
             check_available()?;
         }
-        let file = ProblemFile::from_file(&args.problem)?;
+        let file = args.file()?;
         let base = args.options();
         let dir = self.out.unwrap_or_else(|| default_dir(&file.name, "compare"));
         let out = OutputDir::prepare(&dir)?;

@@ -7,6 +7,7 @@
 //! a `run` method, plus one variant of [`Command`] and its arm in [`Command::run`].
 
 pub mod args;
+pub mod capacity;
 pub mod compare;
 pub mod dynamics;
 pub mod model;
@@ -53,6 +54,11 @@ pub enum Command {
     /// tree plans into actuator space and print and write the comparison (compare.json,
     /// compare.md, elbow_forces.svg).
     Compare(compare::CompareCommand),
+    /// The largest payload each variant (full, tree-lower, tree-middle, tree-upper) can lift:
+    /// bracket and bisect the mass of every payload, each solve warm-started from the nearest
+    /// solved mass; write capacity.json, capacity.md, capacity.svg and the plans at and just
+    /// above each variant's capacity.
+    Capacity(capacity::CapacityCommand),
     /// Print the model's structure as JSON; optionally assemble the loops, sweep a joint, or
     /// print the Table II-style limits table.
     Model(model::ModelCommand),
@@ -72,6 +78,7 @@ impl Command {
         match self {
             Self::Solve(c) => c.run(),
             Self::Compare(c) => c.run(),
+            Self::Capacity(c) => c.run(),
             Self::Model(c) => c.run(),
             Self::Dynamics(c) => c.run(),
             Self::View(c) => c.run(),

@@ -108,9 +108,20 @@ impl SolveArgs {
         }
     }
 
-    /// Reads the problem file and resolves it with [`Self::options`].
-    pub fn load(&self) -> Result<(ProblemFile, LiftProblem)> {
+    /// Reads the problem file, with every payload at `--payload-mass` if given.
+    pub fn file(&self) -> Result<ProblemFile> {
         let file = ProblemFile::from_file(&self.problem)?;
+        Ok(match self.payload_mass {
+            Some(m) => {
+                hybrid_trajopt::study::with_payload_mass(&file, m).context("--payload-mass")?
+            }
+            None => file,
+        })
+    }
+
+    /// Reads the problem file ([`Self::file`]) and resolves it with [`Self::options`].
+    pub fn load(&self) -> Result<(ProblemFile, LiftProblem)> {
+        let file = self.file()?;
         let problem = LiftProblem::from_file(&file, &self.options())?;
         Ok((file, problem))
     }
@@ -121,6 +132,9 @@ impl SolveArgs {
         let mut settings = problem_settings(problem)?;
         if let Some(m) = self.max_iter {
             settings.max_iter = m;
+        }
+        if let Some(k) = self.acceptable_iter {
+            settings.acceptable_iter = k;
         }
         if let Some(b) = self.backend {
             settings.backend = b.into();

@@ -1,8 +1,29 @@
-//! What a solve prints: the summary on stderr ([`print_summary`]). The files are written by the
+//! What a solve prints: the summary on stderr ([`print_summary`]) and, for a tree plan, its
+//! verdict in actuator space ([`print_mapped`]). The files are written by the
 //! library ([`hybrid_trajopt::io::output`]: staged, then moved into place).
 
-use hybrid_trajopt::ocp::Summary;
+use anyhow::Result;
+use hybrid_trajopt::ocp::compare::evaluate;
+use hybrid_trajopt::ocp::{LiftProblem, OcpResult, Summary};
 use hybrid_trajopt::sqp::SqpSettings;
+
+/// A tree plan mapped into actuator space, in one line: whether the real actuators could
+/// execute it.
+pub fn print_mapped(problem: &LiftProblem, r: &OcpResult) -> Result<()> {
+    let row = evaluate(problem, r)?;
+    eprintln!(
+        "  mapped into actuator space: max force/limit {:.3} ({} @ {}), max speed/limit {:.3} \
+         ({}), stroke violation {:.2} mm: {}",
+        row.max_force_ratio,
+        row.max_force_actuator,
+        row.max_force_knot,
+        row.max_speed_ratio,
+        row.max_speed_actuator,
+        row.max_stroke_violation * 1e3,
+        if row.executable { "executable" } else { "NOT executable by the actuators" }
+    );
+    Ok(())
+}
 
 /// Prints the summary of a solve to stderr: status, violations, tracking errors, actuator usage,
 /// the limits at their bounds, and for a solve that did not converge what the best iterate is.

@@ -1,7 +1,7 @@
 //! `sqp-solve solve PROBLEM.toml`: solve a lift problem and write its outputs.
 
 use super::args::SolveArgs;
-use super::output::print_summary;
+use super::output::{print_mapped, print_summary};
 use super::recording::{check_available, write_plan_recording};
 use anyhow::Result;
 use clap::Args;
@@ -48,6 +48,9 @@ impl SolveCommand {
         }
         write_solve_outputs(out, &problem, &result)?;
         print_summary(&result.summary);
+        if problem.variant == VariantKind::Tree {
+            print_mapped(&problem, &result)?;
+        }
         eprintln!("  wrote {}/{{trajectory.json, summary.json, *.svg}}", dir.display());
         if self.rerun {
             let rrd = dir.join("plan.rrd");

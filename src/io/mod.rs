@@ -1,9 +1,12 @@
 //! File formats and reports: what the `sqp-solve` command line reads and prints.
 //!
 //! The entry point here is [`model_report`] (the JSON of `sqp-solve model`) and
-//! [`dynamics_report`] (the JSON of `sqp-solve dynamics`).
+//! [`dynamics_report`] (the JSON of `sqp-solve dynamics`); [`output::write_capacity_outputs`]
+//! writes a payload capacity study.
 
 mod actuation_report;
+pub mod capacity_figure;
+pub mod capacity_report;
 pub mod groups;
 pub mod mpc_plots;
 pub mod mpc_report;

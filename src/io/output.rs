@@ -14,8 +14,8 @@ use super::IoError;
 use std::path::{Path, PathBuf};
 
 /// Files an output directory may hold for [`OutputDir::prepare`] to replace it: the outputs of
-/// `solve` and `compare` and figures (the directory is replaced as a whole, so anything else in it
-/// would be lost).
+/// `solve`, `compare` and `capacity` and figures (the directory is replaced as a whole, so
+/// anything else in it would be lost); a `capacity` output also holds plan subdirectories.
 fn is_output_file(name: &str) -> bool {
     let ext = Path::new(name).extension().and_then(|e| e.to_str()).unwrap_or("");
     !name.starts_with('.') && matches!(ext, "json" | "svg" | "md" | "rrd" | "png" | "html")
@@ -134,13 +134,21 @@ fn check_replaceable(dest: &Path) -> Result<(), String> {
         let e = e.map_err(|e| format!("cannot list it: {e}"))?;
         let name = e.file_name().to_string_lossy().into_owned();
         let is_file = e.file_type().is_ok_and(|t| t.is_file());
+        // A capacity study's plans: subdirectories that are solve outputs themselves.
+        let is_plan = e.file_type().is_ok_and(|t| t.is_dir())
+            && !name.starts_with('.')
+            && e.path().join("summary.json").is_file()
+            && check_replaceable(&e.path()).is_ok();
+        if is_plan {
+            continue;
+        }
         if !is_file || !is_output_file(&name) {
             return Err(format!(
                 "holds `{name}`, which is not an output of sqp-solve; an output directory is \
                  replaced as a whole, so choose a new or empty directory (or remove `{name}`)"
             ));
         }
-        ours |= name == "summary.json" || name == "compare.json";
+        ours |= name == "summary.json" || name == "compare.json" || name == "capacity.json";
     }
     // An empty directory is fine; a non-empty one must be an earlier output.
     let empty = std::fs::read_dir(dest).map(|mut d| d.next().is_none()).unwrap_or(false);
@@ -186,6 +194,26 @@ pub fn write_solve_outputs(
     result: &crate::ocp::OcpResult,
 ) -> Result<PathBuf, IoError> {
     super::write_solution(out.staging(), problem, &result.trajectory, &result.summary)?;
+    out.commit()
+}
+
+/// Writes `capacity.json`, `capacity.md`, `capacity.svg` and the plans of a capacity study (one
+/// subdirectory per plan, see [`super::capacity_report`]) into `out`'s staging directory and
+/// commits it. Returns the destination.
+pub fn write_capacity_outputs(
+    out: OutputDir,
+    report: &crate::study::CapacityReport,
+) -> Result<PathBuf, IoError> {
+    let dir = out.staging().to_path_buf();
+    let text = serde_json::to_vec_pretty(report)
+        .map_err(|e| IoError::Format { path: "capacity.json".into(), reason: e.to_string() })?;
+    write_file(&dir, "capacity.json", &text)?;
+    write_file(&dir, "capacity.md", super::capacity_report::capacity_markdown(report).as_bytes())?;
+    write_file(&dir, "capacity.svg", super::capacity_figure::capacity_svg(report).as_bytes())?;
+    for (name, plan) in super::capacity_report::plans(report) {
+        let sub = dir.join(&name);
+        super::write_solution(&sub, &plan.problem, &plan.trajectory, &plan.summary)?;
+    }
     out.commit()
 }
 

@@ -1,0 +1,141 @@
+//! `sqp-solve capacity PROBLEM.toml`: the largest payload each variant can lift
+//! ([`hybrid_trajopt::study::capacity()`]).
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use hybrid_trajopt::io::capacity_report::{capacity_markdown, progress_line};
+use hybrid_trajopt::io::output::{default_dir, write_capacity_outputs, OutputDir};
+use hybrid_trajopt::io::problem_file::ProblemFile;
+use hybrid_trajopt::ocp::ProblemOptions;
+use hybrid_trajopt::study::{capacity_with_progress, CapacityOptions, CapacityVariant};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// `capacity`'s arguments.
+#[derive(Args)]
+pub struct CapacityCommand {
+    /// Problem file (TOML) with at least one payload.
+    problem: PathBuf,
+    /// Directory that `${RH5V2_DIR}` in the problem file stands for.
+    #[arg(long)]
+    model_dir: Option<PathBuf>,
+    /// Number of intervals instead of the file's (same duration).
+    #[arg(long)]
+    intervals: Option<usize>,
+    /// Variants, comma-separated: full, tree-lower, tree-middle, tree-upper (default: all four).
+    #[arg(long)]
+    variants: Option<String>,
+    /// Masses searched, `FROM:TO` kg per payload, or `FROM:` for no top (default `0:`:
+    /// bracket upward from the file's mass until the variant fails).
+    #[arg(long)]
+    mass_range: Option<String>,
+    /// Width of the final bracket (kg per payload; default 0.25).
+    #[arg(long)]
+    tolerance: Option<f64>,
+    /// Largest final distance of a tracked frame from its target for a liftable plan, in mm
+    /// (default 5; `solve --target-tolerance` is in m).
+    #[arg(long)]
+    target_tolerance: Option<f64>,
+    /// Variants solved at the same time (default: as many as cores, at most one per variant).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// SQP iteration limit of every solve (default 80).
+    #[arg(long)]
+    max_iter: Option<usize>,
+    /// Wall-time limit of every solve (s; default 120).
+    #[arg(long)]
+    max_time: Option<f64>,
+    /// At most this many solves per variant (default 40).
+    #[arg(long)]
+    max_solves: Option<usize>,
+    /// Output directory (default `out/<problem>-capacity`).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// No progress line per solve.
+    #[arg(long)]
+    quiet: bool,
+}
+
+impl CapacityCommand {
+    /// The study's options from the command line, checked.
+    fn options(&self) -> Result<CapacityOptions> {
+        let mut o = CapacityOptions {
+            problem: ProblemOptions {
+                model_dir: self.model_dir.clone(),
+                intervals: self.intervals,
+                ..ProblemOptions::default()
+            },
+            ..CapacityOptions::default()
+        };
+        if let Some(list) = &self.variants {
+            o.variants = list
+                .split(',')
+                .map(|v| CapacityVariant::parse(v.trim()))
+                .collect::<Result<_, _>>()
+                .context("--variants")?;
+        }
+        if let Some(r) = &self.mass_range {
+            o.mass_range = r.parse().context("--mass-range")?;
+        }
+        if let Some(t) = self.tolerance {
+            o.tolerance = t;
+        }
+        if let Some(t) = self.target_tolerance {
+            // In mm here (`solve --target-tolerance` is in m): a value that reads as metres is
+            // refused rather than taken as micrometres.
+            if t.is_finite() && t > 0.0 && t < 0.1 {
+                bail!(
+                    "--target-tolerance is in mm (5 = 5 mm); {t} mm is below 0.1 mm (for {} mm, \
+                     write --target-tolerance {})",
+                    t * 1e3,
+                    t * 1e3
+                );
+            }
+            o.target_tolerance = t * 1e-3;
+        }
+        match self.jobs {
+            Some(0) => bail!("--jobs: expected at least 1"),
+            Some(j) => o.jobs = j,
+            None => {}
+        }
+        if let Some(m) = self.max_iter {
+            o.max_iter = m;
+        }
+        if let Some(t) = self.max_time {
+            o.max_time = t;
+        }
+        if let Some(m) = self.max_solves {
+            o.max_solves = m;
+        }
+        o.validate().context("capacity options")?;
+        Ok(o)
+    }
+
+    /// Runs the study, prints a progress line per solve and the table, and writes the report.
+    pub fn run(self) -> Result<ExitCode> {
+        let file = ProblemFile::from_file(&self.problem)?;
+        let options = self.options()?;
+        let dir = self.out.clone().unwrap_or_else(|| default_dir(&file.name, "capacity"));
+        // Checked before the study; written only once every file is (a failed or killed run
+        // leaves none).
+        let out = OutputDir::prepare(&dir)?;
+        let quiet = self.quiet;
+        let report = capacity_with_progress(&file, &options, &|r| {
+            if !quiet {
+                eprintln!("{}", progress_line(r));
+            }
+        })?;
+        write_capacity_outputs(out, &report)?;
+        println!("{}", capacity_markdown(&report));
+        eprintln!(
+            "{} solves in {:.1} s ({} variants at a time, {} threads); wrote {}/capacity.{{json,md,svg}} \
+             and the plans at (<variant>/) and above (<variant>-above/) each capacity",
+            report.total_solves,
+            report.wall_time_s,
+            report.jobs,
+            report.threads,
+            dir.display()
+        );
+        Ok(ExitCode::SUCCESS)
+    }
+}

@@ -1,0 +1,418 @@
+//! Payload capacity: the largest payload each model variant can lift on a task, and why it stops.
+//!
+//! The entry point here is [`capacity`] (or [`capacity_with_progress`], which reports every
+//! solve as it ends); its options are [`super::capacity_options`], what it records
+//! [`super::capacity_records`]. For each variant (the full closed-loop model, the tree abstraction with the
+//! lower, middle and upper limit sets) it gives every payload of the problem the same mass and
+//! searches the largest mass that is **liftable**:
+//! - the solve ends `solved`;
+//! - every tracked frame ends within [`CapacityOptions::target_tolerance`] of its target;
+//! - for the tree abstraction, the plan is executable: mapped into actuator space through the
+//!   loop kinematics (as [`crate::ocp::compare::evaluate`] decides), every actuator stays within
+//!   its force, speed and stroke limits. A full-model plan meets the limits its problem imposes by
+//!   construction; its actuator usage is recorded all the same (a limit the problem leaves free,
+//!   such as motor speeds with `motor_speed = false`, can show a ratio above 1 there).
+//!
+//! A solve that ends `locally_infeasible` is not liftable (the reason says so); any other status
+//! (iteration or time limit, acceptable tolerances only, a failed line search) is **unknown**: the
+//! search never counts it as either. The search itself is [`super::capacity_search`]: bracket
+//! upward from the file's mass, then bisect, each solve warm-started from the nearest mass whose
+//! solve ended `solved`; an unknown mass is retried once a start at most half as far is solved.
+//!
+//! Every solve is guarded by an iteration and a wall-time budget ([`CapacityOptions::max_iter`],
+//! [`CapacityOptions::max_time`]), and the acceptable-tolerance stop of the SQP is disabled
+//! (`acceptable_iter` above `max_iter`): a capacity solve either reaches `solved` or is unknown.
+//!
+//! Variants run in parallel on one rayon pool with as many threads as cores (or
+//! [`CapacityOptions::jobs`] if larger): [`CapacityOptions::jobs`] workers take one variant at a
+//! time, and the solver's own parallel loops run on the same pool, so the cores are never
+//! oversubscribed. Variants are handed out by a counter, not as rayon jobs, so a worker waiting
+//! inside a solve never picks up a whole other search (which would inflate its solve's wall time).
+
+use super::capacity_options::{CapacityOptions, CapacityVariant};
+use super::capacity_records::{
+    CapacityPlan, CapacityReport, Reason, Saturation, SolveRecord, VariantCapacity, Verdict,
+};
+use super::capacity_search::{Attempt, Bracket, Next, Phase, Search, SearchSettings};
+use super::StudyError;
+use crate::io::problem_file::ProblemFile;
+use crate::ocp::compare::{evaluate, ComparisonRow};
+use crate::ocp::{
+    problem_settings, solve_problem, LiftProblem, ProblemOptions, SolveOptions, Summary, Trajectory,
+};
+use crate::sqp::SqpSettings;
+use crate::Error;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::Instant;
+
+/// `file` with every payload's mass set to `mass` (kg).
+pub fn with_payload_mass(file: &ProblemFile, mass: f64) -> Result<ProblemFile, StudyError> {
+    if !(mass.is_finite() && mass >= 0.0) {
+        return Err(StudyError::InvalidOption {
+            option: "payload mass",
+            reason: format!("must be a finite mass >= 0 kg, got {mass}"),
+        });
+    }
+    if file.model.payloads.is_empty() {
+        return Err(StudyError::NoPayloads { problem: file.path.display().to_string() });
+    }
+    let mut f = file.clone();
+    for p in &mut f.model.payloads {
+        p.mass = mass;
+    }
+    Ok(f)
+}
+
+/// The capacity of every variant of `options` on the problem of `file`.
+pub fn capacity(file: &ProblemFile, options: &CapacityOptions) -> Result<CapacityReport, Error> {
+    capacity_with_progress(file, options, &|_| {})
+}
+
+/// [`capacity`], calling `progress` after every solve (from the worker threads).
+pub fn capacity_with_progress(
+    file: &ProblemFile,
+    options: &CapacityOptions,
+    progress: &(dyn Fn(&SolveRecord) + Sync),
+) -> Result<CapacityReport, Error> {
+    options.validate()?;
+    let start = Instant::now();
+    let file_mass = file.model.payloads.iter().map(|p| p.mass).fold(0.0, f64::max);
+    // Fails on a file without payloads; every variant's problem is built once before any solve,
+    // so that bad input is reported at once.
+    let base = with_payload_mass(file, file_mass)?;
+    let studies = options
+        .variants
+        .iter()
+        .map(|&v| VariantStudy::new(&base, v, options, file_mass))
+        .collect::<Result<Vec<_>, Error>>()?;
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let jobs = if options.jobs == 0 { cores } else { options.jobs }.min(studies.len());
+    let threads = cores.max(jobs);
+    let variants = run_variants(&studies, jobs, threads, progress)?;
+    Ok(CapacityReport {
+        problem: file.name.clone(),
+        payload_frames: file.model.payloads.iter().map(|p| p.frame.clone()).collect(),
+        file_mass_kg: file_mass,
+        mass_range: options.mass_range,
+        tolerance_kg: options.tolerance,
+        target_tolerance_m: options.target_tolerance,
+        max_iter: options.max_iter,
+        max_time_s: options.max_time,
+        jobs,
+        threads,
+        total_solves: variants.iter().map(|v| v.solves.len()).sum(),
+        variants,
+        wall_time_s: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// Runs the searches on a pool of `threads` threads, `jobs` of them taking one variant at a
+/// time (see the module documentation); the first error stops the other searches.
+fn run_variants(
+    studies: &[VariantStudy],
+    jobs: usize,
+    threads: usize,
+    progress: &(dyn Fn(&SolveRecord) + Sync),
+) -> Result<Vec<VariantCapacity>, Error> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .stack_size(16 << 20)
+        .build()
+        .map_err(|e| StudyError::Threads { reason: e.to_string() })?;
+    let next = AtomicUsize::new(0);
+    let abort = AtomicBool::new(false);
+    let results: Mutex<Vec<Option<Result<VariantCapacity, Error>>>> =
+        Mutex::new((0..studies.len()).map(|_| None).collect());
+    pool.broadcast(|ctx| {
+        if ctx.index() >= jobs {
+            return;
+        }
+        loop {
+            let i = next.fetch_add(1, Ordering::SeqCst);
+            let Some(study) = studies.get(i) else { break };
+            let r = study.run(progress, &abort);
+            if r.is_err() {
+                abort.store(true, Ordering::SeqCst);
+            }
+            if let Ok(mut all) = results.lock() {
+                if let Some(slot) = all.get_mut(i) {
+                    *slot = Some(r);
+                }
+            }
+        }
+    });
+    let results = results
+        .into_inner()
+        .map_err(|_| StudyError::Threads { reason: "a worker thread panicked".into() })?;
+    let mut variants = Vec::with_capacity(results.len());
+    let mut aborted = None;
+    for r in results {
+        match r {
+            Some(Ok(v)) => variants.push(v),
+            // The error that stopped the others comes first.
+            Some(Err(Error::Study(StudyError::Aborted))) => aborted = Some(StudyError::Aborted),
+            Some(Err(e)) => return Err(e),
+            None => {
+                return Err(StudyError::Threads { reason: "a variant was not run".into() }.into())
+            }
+        }
+    }
+    match aborted {
+        Some(e) => Err(e.into()),
+        None => Ok(variants),
+    }
+}
+
+/// One variant's search: the problem file at the start mass, the solver settings and the
+/// search's parameters.
+struct VariantStudy {
+    file: ProblemFile,
+    variant: CapacityVariant,
+    problem_options: ProblemOptions,
+    settings: SqpSettings,
+    search: SearchSettings,
+    target_tolerance: f64,
+}
+
+/// A solve that ended `solved`: its plan can start a neighbour's solve.
+struct Converged {
+    mass: f64,
+    trajectory: Trajectory,
+}
+
+/// What a variant's search has gathered: every record, the converged plans (warm starts), and
+/// the plans at the bracket's current ends.
+#[derive(Default)]
+struct Gathered {
+    records: Vec<SolveRecord>,
+    converged: Vec<Converged>,
+    plans: Vec<CapacityPlan>,
+}
+
+impl Gathered {
+    /// Adds a solve; keeps the plans at the ends of `bracket` only.
+    fn add(&mut self, plan: CapacityPlan, bracket: &Bracket) {
+        let mass = plan.record.mass_kg;
+        if plan.summary.status == "solved" {
+            self.converged.push(Converged { mass, trajectory: plan.trajectory.clone() });
+        }
+        self.records.push(plan.record.clone());
+        self.plans.retain(|p| !same(p.record.mass_kg, mass));
+        self.plans.push(plan);
+        let keep = |m: f64| {
+            bracket.liftable.is_some_and(|l| same(l, m))
+                || bracket.upper.is_some_and(|u| same(u.0, m))
+        };
+        self.plans.retain(|p| keep(p.record.mass_kg));
+    }
+
+    /// Takes the plan at mass `m`, if kept.
+    fn take_plan(&mut self, m: Option<f64>) -> Option<CapacityPlan> {
+        let m = m?;
+        let i = self.plans.iter().position(|p| same(p.record.mass_kg, m))?;
+        Some(self.plans.swap_remove(i))
+    }
+}
+
+impl VariantStudy {
+    fn new(
+        file: &ProblemFile,
+        variant: CapacityVariant,
+        options: &CapacityOptions,
+        file_mass: f64,
+    ) -> Result<Self, Error> {
+        let (kind, set) = variant.kind();
+        let problem_options = ProblemOptions {
+            variant: Some(kind),
+            tree_limits: Some(set),
+            ..options.problem.clone()
+        };
+        let range = options.mass_range;
+        let top = options.top();
+        let start = file_mass.clamp(range.from, top);
+        let problem = LiftProblem::from_file(&with_payload_mass(file, start)?, &problem_options)?;
+        let mut settings = match &options.settings {
+            Some(s) => s.clone(),
+            None => problem_settings(&problem)?,
+        };
+        settings.max_iter = options.max_iter;
+        settings.max_time = options.max_time;
+        settings.acceptable_iter = settings.acceptable_iter.max(options.max_iter + 1);
+        settings.print_level = 0;
+        settings.validate().map_err(crate::sqp::SqpError::from)?;
+        let step = options.step.unwrap_or((start / 3.0).max(4.0 * options.tolerance));
+        Ok(Self {
+            file: file.clone(),
+            variant,
+            problem_options,
+            settings,
+            search: SearchSettings {
+                from: range.from,
+                to: top,
+                start,
+                tolerance: options.tolerance,
+                step,
+                growth: options.step_growth,
+                max_solves: options.max_solves,
+            },
+            target_tolerance: options.target_tolerance,
+        })
+    }
+
+    fn run(
+        &self,
+        progress: &(dyn Fn(&SolveRecord) + Sync),
+        abort: &AtomicBool,
+    ) -> Result<VariantCapacity, Error> {
+        let start = Instant::now();
+        let mut search = Search::new(self.search.clone());
+        let mut gathered = Gathered::default();
+        let resolution = loop {
+            if abort.load(Ordering::SeqCst) {
+                return Err(StudyError::Aborted.into());
+            }
+            let (mass, phase) = match search.next() {
+                Next::Done(r) => break r,
+                Next::Solve { mass, phase } => (mass, phase),
+            };
+            let warm = nearest_converged(mass, &gathered.converged);
+            let mut plan = self.solve_at(mass, phase, warm, gathered.records.len() + 1)?;
+            let attempt =
+                Attempt { start: warm.map(|w| w.mass), solved: plan.summary.status == "solved" };
+            search.record(mass, phase, plan.record.verdict.class(), attempt);
+            let bracket = search.bracket();
+            plan.record.bracket_liftable_kg = bracket.liftable;
+            plan.record.bracket_upper_kg = bracket.upper.map(|u| u.0);
+            progress(&plan.record);
+            gathered.add(plan, &bracket);
+        };
+        let b = search.bracket();
+        let plan = gathered.take_plan(b.liftable);
+        let plan_above = gathered.take_plan(b.upper.map(|u| u.0));
+        let limited_by = match plan_above.as_ref().map(|p| &p.record.verdict) {
+            Some(Verdict::NotLiftable { reasons }) => reasons.clone(),
+            _ => Vec::new(),
+        };
+        Ok(VariantCapacity {
+            variant: self.variant,
+            resolution,
+            capacity_kg: b.liftable,
+            upper_kg: b.upper.map(|u| u.0),
+            upper_class: b.upper.map(|u| u.1),
+            limited_by,
+            unknown_inside_kg: search.unknown_inside(),
+            solves: gathered.records,
+            wall_time_s: start.elapsed().as_secs_f64(),
+            plan,
+            plan_above,
+        })
+    }
+
+    /// Solves the problem at `mass` from `warm` (the default guess when `None`) and judges it.
+    fn solve_at(
+        &self,
+        mass: f64,
+        phase: Phase,
+        warm: Option<&Converged>,
+        number: usize,
+    ) -> Result<CapacityPlan, Error> {
+        let problem =
+            LiftProblem::from_file(&with_payload_mass(&self.file, mass)?, &self.problem_options)?;
+        let options = SolveOptions {
+            settings: Some(self.settings.clone()),
+            warm_start: warm.map(|w| w.trajectory.clone()),
+            target_tolerance: self.target_tolerance,
+            ..SolveOptions::default()
+        };
+        let result = solve_problem(problem.clone(), options)?;
+        let row = evaluate(&problem, &result)?;
+        let tree = self.variant != CapacityVariant::Full;
+        let verdict = judge(&result.summary, &row, self.target_tolerance, tree);
+        let s = &result.summary;
+        let saturated = s
+            .actuators
+            .iter()
+            .filter(|a| !a.effort_active_knots.is_empty())
+            .map(|a| Saturation { name: a.name.clone(), intervals: a.effort_active_knots.len() })
+            .collect();
+        let record = SolveRecord {
+            variant: self.variant,
+            solve: number,
+            phase,
+            mass_kg: mass,
+            warm_start_from_kg: warm.map(|w| w.mass),
+            status: s.status.clone(),
+            iterations: s.iterations,
+            time_s: s.wall_time_s,
+            objective: s.objective,
+            tracking_error_m: s.tracking_error.clone(),
+            max_tracking_error_m: row.target_error,
+            peak_force_ratio: row.max_force_ratio,
+            peak_force_actuator: row.max_force_actuator.clone(),
+            peak_force_interval: row.max_force_knot,
+            peak_speed_ratio: row.max_speed_ratio,
+            peak_speed_actuator: row.max_speed_actuator.clone(),
+            stroke_violation_m: row.max_stroke_violation,
+            executable: row.executable,
+            saturated,
+            verdict,
+            bracket_liftable_kg: None,
+            bracket_upper_kg: None,
+        };
+        Ok(CapacityPlan { problem, trajectory: result.trajectory, summary: result.summary, record })
+    }
+}
+
+/// The verdict on a solve (see the module documentation); `row` is its evaluation in actuator
+/// space, and executability counts for tree plans (`tree`) only.
+pub fn judge(summary: &Summary, row: &ComparisonRow, target_tolerance: f64, tree: bool) -> Verdict {
+    match summary.status.as_str() {
+        "solved" => {}
+        "locally_infeasible" => {
+            return Verdict::NotLiftable { reasons: vec![Reason::LocallyInfeasible] };
+        }
+        other => return Verdict::Unknown { cause: other.to_string() },
+    }
+    let mut reasons: Vec<Reason> = summary
+        .tracking_error
+        .iter()
+        .filter(|(_, &e)| e.is_nan() || e > target_tolerance)
+        .map(|(f, &e)| Reason::TargetMissed { frame: f.clone(), error_m: e })
+        .collect();
+    if tree && !row.executable {
+        if row.max_force_ratio > 1.0 + 1e-6 {
+            reasons.push(Reason::ForceLimit {
+                actuator: row.max_force_actuator.clone(),
+                ratio: row.max_force_ratio,
+            });
+        }
+        if row.max_speed_ratio > 1.0 + 1e-6 {
+            reasons.push(Reason::SpeedLimit {
+                actuator: row.max_speed_actuator.clone(),
+                ratio: row.max_speed_ratio,
+            });
+        }
+        if row.max_stroke_violation > 1e-9 {
+            reasons.push(Reason::Stroke { violation_m: row.max_stroke_violation });
+        }
+    }
+    if reasons.is_empty() {
+        Verdict::Liftable
+    } else {
+        Verdict::NotLiftable { reasons }
+    }
+}
+
+/// The starting point of a solve at `mass`: the plan of the nearest converged mass (the lower
+/// one on a tie); `None`: the default guess.
+fn nearest_converged(mass: f64, converged: &[Converged]) -> Option<&Converged> {
+    converged.iter().min_by(|a, b| {
+        let (da, db) = ((a.mass - mass).abs(), (b.mass - mass).abs());
+        da.total_cmp(&db).then(a.mass.total_cmp(&b.mass))
+    })
+}
+
+fn same(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * (1.0 + a.abs())
+}

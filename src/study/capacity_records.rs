@@ -1,0 +1,225 @@
+//! What a capacity study records: the verdict on every solve, each variant's bracket, the report.
+//!
+//! The entry point here is [`CapacityReport`]; [`SolveRecord`] is one solve.
+
+use super::capacity_options::{CapacityVariant, MassRange};
+use super::capacity_search::{Class, Phase, Resolution};
+use crate::ocp::{LiftProblem, Summary, Trajectory};
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// Why a mass is not liftable.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Reason {
+    /// A tracked frame ends too far from its target.
+    TargetMissed {
+        /// The frame.
+        frame: String,
+        /// Its final distance from the target (m).
+        error_m: f64,
+    },
+    /// Mapped into actuator space, an actuator needs more than its force limit.
+    ForceLimit {
+        /// The actuator needing the most.
+        actuator: String,
+        /// max |u| / limit.
+        ratio: f64,
+    },
+    /// Mapped into actuator space, an actuator needs more than its speed limit.
+    SpeedLimit {
+        /// The actuator needing the most.
+        actuator: String,
+        /// max |v| / limit.
+        ratio: f64,
+    },
+    /// Mapped into actuator space, a linear actuator leaves its stroke.
+    Stroke {
+        /// Largest violation (m).
+        violation_m: f64,
+    },
+    /// The solver converged to a point of local infeasibility: no plan satisfying the dynamics
+    /// and limits near its iterates (a local statement, not a proof).
+    LocallyInfeasible,
+}
+
+impl std::fmt::Display for Reason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::TargetMissed { frame, error_m } => {
+                write!(f, "{frame} ends {:.1} mm from its target", error_m * 1e3)
+            }
+            Self::ForceLimit { actuator, ratio } => {
+                write!(f, "{actuator} needs {ratio:.4} x its force limit")
+            }
+            Self::SpeedLimit { actuator, ratio } => {
+                write!(f, "{actuator} needs {ratio:.4} x its speed limit")
+            }
+            Self::Stroke { violation_m } => {
+                write!(f, "a linear actuator leaves its stroke by {:.2} mm", violation_m * 1e3)
+            }
+            Self::LocallyInfeasible => write!(f, "locally infeasible"),
+        }
+    }
+}
+
+/// What a solve says about its mass.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "verdict", rename_all = "snake_case")]
+pub enum Verdict {
+    /// Solved, every target reached, executable.
+    Liftable,
+    /// Not liftable, for these reasons.
+    NotLiftable {
+        /// Every reason found.
+        reasons: Vec<Reason>,
+    },
+    /// The solve did not converge: nothing is known.
+    Unknown {
+        /// The solver status.
+        cause: String,
+    },
+}
+
+impl Verdict {
+    /// The search's view of it.
+    pub fn class(&self) -> Class {
+        match self {
+            Self::Liftable => Class::Liftable,
+            Self::NotLiftable { .. } => Class::NotLiftable,
+            Self::Unknown { .. } => Class::Unknown,
+        }
+    }
+}
+
+/// An effort bound active in a plan.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Saturation {
+    /// Actuator (full model) or joint (tree abstraction).
+    pub name: String,
+    /// Intervals where its effort is at the bound.
+    pub intervals: usize,
+}
+
+/// One solve of the search.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SolveRecord {
+    /// Variant.
+    pub variant: CapacityVariant,
+    /// Number of the solve within the variant's search (1, 2, ...).
+    pub solve: usize,
+    /// Why this mass was tried.
+    pub phase: Phase,
+    /// Mass of every payload (kg).
+    pub mass_kg: f64,
+    /// The mass whose plan was the initial guess (`None`: the default guess).
+    pub warm_start_from_kg: Option<f64>,
+    /// Solver status.
+    pub status: String,
+    /// SQP iterations.
+    pub iterations: usize,
+    /// Wall time of the solve (s).
+    pub time_s: f64,
+    /// Objective.
+    pub objective: f64,
+    /// Final distance of each tracked frame from its target (m).
+    pub tracking_error_m: BTreeMap<String, f64>,
+    /// Largest of them (m).
+    pub max_tracking_error_m: f64,
+    /// Peak actuator usage in actuator space (for the tree: mapped through the loop kinematics):
+    /// max |u| / force limit, where, and speed and stroke.
+    pub peak_force_ratio: f64,
+    /// The actuator of `peak_force_ratio`.
+    pub peak_force_actuator: String,
+    /// The interval of `peak_force_ratio`.
+    pub peak_force_interval: usize,
+    /// max |v| / speed limit.
+    pub peak_speed_ratio: f64,
+    /// The actuator of `peak_speed_ratio`.
+    pub peak_speed_actuator: String,
+    /// Largest stroke violation (m; 0 within the stroke).
+    pub stroke_violation_m: f64,
+    /// Every actuator within its force, speed and stroke limits (counts for tree plans).
+    pub executable: bool,
+    /// Effort bounds active in the plan (the tree's are joint-space torque boxes).
+    pub saturated: Vec<Saturation>,
+    /// The verdict.
+    pub verdict: Verdict,
+    /// The bracket after this solve: largest liftable mass (kg).
+    pub bracket_liftable_kg: Option<f64>,
+    /// The bracket after this solve: smallest mass above it not liftable or unknown (kg).
+    pub bracket_upper_kg: Option<f64>,
+}
+
+/// A plan written with the report: the problem it solves and its solution.
+#[derive(Clone, Debug)]
+pub struct CapacityPlan {
+    /// The problem at this mass.
+    pub problem: LiftProblem,
+    /// The plan.
+    pub trajectory: Trajectory,
+    /// Its summary.
+    pub summary: Summary,
+    /// Its record.
+    pub record: SolveRecord,
+}
+
+/// The capacity of one variant.
+#[derive(Clone, Debug, Serialize)]
+pub struct VariantCapacity {
+    /// Variant.
+    pub variant: CapacityVariant,
+    /// How the search ended.
+    pub resolution: Resolution,
+    /// Largest liftable mass found (kg per payload); `None` when none in the range.
+    pub capacity_kg: Option<f64>,
+    /// Smallest mass above it that is not liftable or unknown (kg per payload).
+    pub upper_kg: Option<f64>,
+    /// Whether `upper_kg` is not liftable or unknown.
+    pub upper_class: Option<Class>,
+    /// Why `upper_kg` is not liftable (empty when unknown or absent).
+    pub limited_by: Vec<Reason>,
+    /// Masses between the two where the solver did not converge.
+    pub unknown_inside_kg: Vec<f64>,
+    /// Every solve, in order.
+    pub solves: Vec<SolveRecord>,
+    /// Wall time of the variant's search (s).
+    pub wall_time_s: f64,
+    /// The plan at `capacity_kg`.
+    #[serde(skip)]
+    pub plan: Option<CapacityPlan>,
+    /// The plan at `upper_kg`.
+    #[serde(skip)]
+    pub plan_above: Option<CapacityPlan>,
+}
+
+/// The result of [`super::capacity()`].
+#[derive(Clone, Debug, Serialize)]
+pub struct CapacityReport {
+    /// Problem name.
+    pub problem: String,
+    /// Frames carrying the payloads (each gets the mass searched).
+    pub payload_frames: Vec<String>,
+    /// The problem file's (largest) payload mass, where every search starts (kg).
+    pub file_mass_kg: f64,
+    /// The mass range searched (kg).
+    pub mass_range: MassRange,
+    /// Bracket tolerance (kg).
+    pub tolerance_kg: f64,
+    /// Target tolerance (m).
+    pub target_tolerance_m: f64,
+    /// Iteration limit per solve.
+    pub max_iter: usize,
+    /// Time limit per solve (s).
+    pub max_time_s: f64,
+    /// Variants solved at the same time.
+    pub jobs: usize,
+    /// Threads of the pool shared by the solves.
+    pub threads: usize,
+    /// One entry per variant, in the order asked.
+    pub variants: Vec<VariantCapacity>,
+    /// Solves over all variants.
+    pub total_solves: usize,
+    /// Wall time of the whole study (s).
+    pub wall_time_s: f64,
+}

@@ -1,0 +1,217 @@
+//! The payload capacity study on our hybrid arm: the boundary it reports is confirmed by direct
+//! `sqp-solve solve --payload-mass` runs from the default guess (liftable just below, not
+//! liftable just above, with the reason), its files say the same, an unconverged solve is never
+//! counted as liftable or infeasible, and bad options are rejected before anything is written.
+//!
+//! The RH5 confirmation (full model, certified by Pinocchio) is `python_ref/confirm_capacity.py`,
+//! run by `.ci/run`.
+
+use hybrid_trajopt::io::output::{write_capacity_outputs, OutputDir};
+use hybrid_trajopt::io::problem_file::ProblemFile;
+use hybrid_trajopt::study::{
+    capacity, CapacityOptions, CapacityVariant, Class, MassRange, Reason, Resolution, Verdict,
+};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_sqp-solve");
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+fn arm() -> String {
+    format!("{ROOT}/problems/hybrid_arm_lift.toml")
+}
+
+fn temp(tag: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("capacity_{tag}_{}", std::process::id()))
+}
+
+/// Runs `sqp-solve ARGS`: (exit code, stderr).
+fn run(args: &[&str]) -> (i32, String) {
+    let out = Command::new(BIN).args(args).output().expect("run sqp-solve");
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+fn read_json(path: &Path) -> Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// A direct solve of the arm's tree abstraction (upper limit set) at `mass` from the default
+/// guess: (summary.json, whether the mapped plan is executable, stderr).
+fn direct_tree_solve(mass: f64, tag: &str) -> (Value, bool, String) {
+    let out = temp(tag);
+    let m = format!("{mass}");
+    let o = out.display().to_string();
+    let args =
+        ["solve", &arm(), "--variant", "tree", "--tree-limits", "upper", "--payload-mass", &m];
+    let (code, err) = run(&[&args[..], &["--quiet", "--out", &o]].concat());
+    assert_eq!(code, 0, "direct solve at {mass} kg did not converge: {err}");
+    let summary = read_json(&out.join("summary.json"));
+    let line =
+        err.lines().find(|l| l.contains("mapped into actuator space")).unwrap_or_else(|| {
+            panic!("no actuator-space line for the tree plan: {err}");
+        });
+    let executable = line.ends_with(": executable");
+    assert!(executable || line.contains("NOT executable"), "{line}");
+    let _ = std::fs::remove_dir_all(&out);
+    (summary, executable, err)
+}
+
+/// The tree abstraction with the upper limit set: the study brackets its capacity to 0.25 kg,
+/// and solves run by hand at both ends of the bracket agree: just below, the plan reaches the
+/// target and stays within every actuator limit once mapped into actuator space; just above, it
+/// needs more than an actuator's force limit (the reason the study gives).
+#[test]
+fn arm_tree_upper_capacity_is_confirmed_by_direct_solves() {
+    let file = ProblemFile::from_file(arm()).unwrap();
+    let options = CapacityOptions {
+        variants: vec![CapacityVariant::TreeUpper],
+        mass_range: MassRange { from: 0.0, to: Some(40.0) },
+        ..CapacityOptions::default()
+    };
+    let report = capacity(&file, &options).unwrap();
+    let v = &report.variants[0];
+    assert_eq!(v.resolution, Resolution::Resolved, "{:#?}", v.solves);
+    let (below, above) = (v.capacity_kg.unwrap(), v.upper_kg.unwrap());
+    assert!(above > below && above - below <= 0.25 + 1e-9, "bracket [{below}, {above}]");
+    assert_eq!(v.upper_class, Some(Class::NotLiftable));
+    // Every solve after the first started from the nearest mass solved before it.
+    for (i, r) in v.solves.iter().enumerate().skip(1) {
+        let from = r.warm_start_from_kg.expect("warm start");
+        let nearest = v.solves[..i]
+            .iter()
+            .filter(|p| p.status == "solved")
+            .map(|p| (p.mass_kg - r.mass_kg).abs())
+            .fold(f64::INFINITY, f64::min);
+        assert!(((from - r.mass_kg).abs() - nearest).abs() < 1e-12, "solve {}", r.solve);
+    }
+    let reason = match &v.limited_by[..] {
+        [Reason::ForceLimit { actuator, ratio }] => {
+            assert!(*ratio > 1.0);
+            actuator.clone()
+        }
+        other => panic!("expected a force limit at {above} kg, got {other:?}"),
+    };
+
+    // Just below: solved from the default guess, target reached, executable.
+    let (s, executable, err) = direct_tree_solve(below, "below");
+    assert_eq!(s["status"], "solved");
+    let worst = s["tracking_error"].as_object().unwrap().values().map(|e| e.as_f64().unwrap());
+    assert!(worst.fold(0.0, f64::max) <= 0.005, "{err}");
+    assert!(executable, "at {below} kg the mapped plan is not executable: {err}");
+    // Just above: solved, but the mapped plan needs more than the actuator's force limit.
+    let (s, executable, err) = direct_tree_solve(above, "above");
+    assert_eq!(s["status"], "solved");
+    assert!(!executable, "at {above} kg the mapped plan is executable: {err}");
+    assert!(err.contains(&format!("({reason} @")), "expected {reason} to be the limit: {err}");
+
+    // The files say the same.
+    let dir = temp("files");
+    write_capacity_outputs(OutputDir::prepare(&dir).unwrap(), &report).unwrap();
+    let j = read_json(&dir.join("capacity.json"));
+    let jv = &j["variants"][0];
+    assert_eq!(jv["variant"], "tree-upper");
+    assert_eq!(jv["capacity_kg"].as_f64(), Some(below));
+    assert_eq!(jv["solves"].as_array().unwrap().len(), v.solves.len());
+    for key in ["mass_kg", "status", "objective", "max_tracking_error_m", "peak_force_ratio"] {
+        assert!(jv["solves"][0].get(key).is_some(), "capacity.json solves lack {key}");
+    }
+    assert!(jv["solves"][0]["verdict"]["verdict"].is_string());
+    let plan = read_json(&dir.join("tree-upper/trajectory.json"));
+    assert_eq!(plan["model"]["payloads"][0]["mass"].as_f64(), Some(below));
+    let above_plan = read_json(&dir.join("tree-upper-above/summary.json"));
+    assert_eq!(above_plan["status"], "solved");
+    let svg = std::fs::read_to_string(dir.join("capacity.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    assert!(svg.contains(&format!(r#"data-variant="tree-upper" data-capacity-kg="{below}""#)));
+    assert_eq!(svg.matches("<circle data-variant=\"tree-upper\"").count(), v.solves.len());
+    let md = std::fs::read_to_string(dir.join("capacity.md")).unwrap();
+    assert!(md.contains(&format!("| tree-upper | {below:.2} |")), "{md}");
+    // A second run may replace the output (plan subdirectories included).
+    write_capacity_outputs(OutputDir::prepare(&dir).unwrap(), &report).unwrap();
+    assert!(dir.join("tree-upper/summary.json").is_file());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// With 3 SQP iterations per solve nothing converges on the full arm (its lift takes 7): every
+/// solve is unknown, none is counted liftable or infeasible, and the study says it found nothing
+/// rather than a capacity.
+#[test]
+fn unconverged_solves_are_unknown_not_infeasible() {
+    let file = ProblemFile::from_file(arm()).unwrap();
+    let options = CapacityOptions {
+        variants: vec![CapacityVariant::Full],
+        max_iter: 3,
+        ..CapacityOptions::default()
+    };
+    let report = capacity(&file, &options).unwrap();
+    let v = &report.variants[0];
+    assert!(!v.solves.is_empty());
+    for r in &v.solves {
+        assert_ne!(r.status, "solved");
+        assert!(
+            matches!(&r.verdict, Verdict::Unknown { cause } if *cause == r.status),
+            "{:?}",
+            r.verdict
+        );
+    }
+    assert_eq!(v.resolution, Resolution::UnknownBelow);
+    assert_eq!((v.capacity_kg, v.upper_kg), (None, Some(0.0)));
+    assert!(v.limited_by.is_empty());
+}
+
+/// Options that make no sense are rejected with a message naming them, and nothing is written.
+#[test]
+fn bad_capacity_options_are_rejected_and_nothing_is_written() {
+    let out = temp("bad");
+    let o = out.display().to_string();
+    let cases: &[(&[&str], &str)] = &[
+        (&["--mass-range", "5:2"], "must be above FROM"),
+        (&["--mass-range=-1:3"], "FROM must be a finite mass >= 0"),
+        (&["--mass-range", "abc"], "expected FROM:TO"),
+        (&["--mass-range", "1:x"], "`x` in `1:x` is not a number"),
+        (&["--mass-range", "0:inf"], "TO must be finite"),
+        (&["--tolerance", "0"], "tolerance: must be a finite number > 0"),
+        (&["--tolerance", "NaN"], "tolerance: must be a finite number > 0"),
+        (&["--mass-range", "0:1", "--tolerance", "2"], "is not smaller than the mass range"),
+        (&["--target-tolerance=-5"], "target tolerance: must be a finite number > 0"),
+        (&["--target-tolerance", "0.005"], "--target-tolerance is in mm (5 = 5 mm)"),
+        (&["--variants", "full,tree-sideways"], "unknown variant `tree-sideways`"),
+        (&["--variants", "full,full"], "`full` is listed twice"),
+        (&["--variants", ""], "unknown variant ``"),
+        (&["--jobs", "0"], "--jobs: expected at least 1"),
+        (&["--max-iter", "0"], "max iter: must be >= 1"),
+    ];
+    let problem = arm();
+    for (extra, message) in cases {
+        let args = [&["capacity", problem.as_str(), "--out", &o], *extra].concat();
+        let (code, err) = run(&args);
+        assert_eq!(code, 1, "{extra:?}: {err}");
+        assert!(err.contains(message), "{extra:?}: expected `{message}` in: {err}");
+        assert!(!out.exists(), "{extra:?}: {} was written", out.display());
+    }
+    // A problem without payloads has no mass to vary.
+    let text = std::fs::read_to_string(arm()).unwrap();
+    let text = text
+        .replace("\"../models/", &format!("\"{ROOT}/models/"))
+        .replace(
+            "\"hybrid_arm_limits.toml\"",
+            &format!("\"{ROOT}/problems/hybrid_arm_limits.toml\""),
+        )
+        .lines()
+        .filter(|l| !l.starts_with("payloads"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let p = temp("no_payload.toml");
+    std::fs::write(&p, text).unwrap();
+    let (code, err) = run(&["capacity", &p.display().to_string(), "--out", &o]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("has no payloads"), "{err}");
+    assert!(!out.exists());
+    let (code, err) = run(&["solve", &arm(), "--payload-mass=-2", "--out", &o]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("payload mass: must be a finite mass >= 0 kg"), "{err}");
+    assert!(!out.exists());
+    let _ = std::fs::remove_file(&p);
+}
