@@ -54,7 +54,7 @@ fn run(file: &ProblemFile, variant: VariantKind, limits: Option<TreeLimitSet>, n
     let t = Instant::now();
     let result = solve_problem(problem, SolveOptions::default()).expect("solve runs");
     let wall = t.elapsed().as_secs_f64();
-    let sqp = &result.sqp;
+    let sqp = result.sqp.as_ref().expect("the lift bench runs the SQP");
     let name = match (variant, limits) {
         (VariantKind::Full, _) => "full".to_string(),
         (VariantKind::Tree, Some(l)) => format!("tree-{l:?}").to_lowercase(),

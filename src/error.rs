@@ -42,6 +42,9 @@ pub enum Error {
     /// A study's input makes no sense.
     #[error(transparent)]
     Study(#[from] crate::study::StudyError),
+    /// Bad input to the interior-point solver.
+    #[error(transparent)]
+    Ipm(#[from] crate::ipm::IpmError),
     /// A vector or matrix argument has the wrong size.
     #[error("wrong size for {what}: expected {expected}, got {got}")]
     Dimension {

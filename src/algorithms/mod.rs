@@ -23,6 +23,7 @@ mod kinematics;
 mod loop_projection;
 mod rnea;
 mod rnea_derivatives;
+mod rnea_second_derivatives;
 
 pub use actuation::{
     compute_actuation_map, implied_joint_limits, map_independent_trajectory, ActuationBlock,
@@ -46,3 +47,4 @@ pub use rnea::{rnea, rnea_with_external_forces};
 pub use rnea_derivatives::{
     compute_rnea_derivatives, compute_rnea_derivatives_with_external_forces,
 };
+pub use rnea_second_derivatives::compute_rnea_velocity_hessian;

@@ -1,7 +1,7 @@
 //! Arguments shared by several subcommands: how a model ([`ModelArgs`]) and a problem
 //! ([`SolveArgs`]) are named on the command line.
 
-use super::options::{BackendArg, HessianArg, QpArg, TreeLimitsArg, VariantArg};
+use super::options::{BackendArg, HessianArg, QpArg, SolverArg, TreeLimitsArg, VariantArg};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use hybrid_trajopt::model::{Model, ModelOptions};
@@ -85,6 +85,21 @@ pub struct SolveArgs {
     /// Give every payload of the problem this mass (kg) instead of the file's.
     #[arg(long)]
     pub payload_mass: Option<f64>,
+    /// NLP solver: `sqp` (Gauss-Newton SQP) or `ipm` (interior point with the exact Hessian).
+    #[arg(long, value_enum)]
+    pub solver: Option<SolverArg>,
+    /// Wall-time limit of the solve in seconds; the best iterate and all outputs are written
+    /// (status `time_limit` for the IPM, `max_time` for the SQP).
+    #[arg(long)]
+    pub max_time: Option<f64>,
+    /// Interior-point log detail: 1 the iteration log (default), 2 also line-search trials and
+    /// inertia corrections.
+    #[arg(long)]
+    pub print_level: Option<u8>,
+    /// Any interior-point setting as `KEY=VALUE` in TOML syntax (repeatable), e.g.
+    /// `--ipm mu_strategy='"adaptive"' --ipm line_search.max_soc=2`.
+    #[arg(long = "ipm", value_name = "KEY=VALUE")]
+    pub ipm_options: Vec<String>,
     /// No iteration log.
     #[arg(long)]
     pub quiet: bool,

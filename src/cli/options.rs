@@ -5,10 +5,11 @@ use super::args::SolveArgs;
 use anyhow::{bail, Context, Result};
 use clap::ValueEnum;
 use hybrid_trajopt::io::problem_file::{ProblemFile, VariantKind};
+use hybrid_trajopt::ipm::IpmSettings;
 use hybrid_trajopt::model::TreeLimitSet;
 use hybrid_trajopt::ocp::guess::check_warm_start;
 use hybrid_trajopt::ocp::{
-    problem_settings, LiftProblem, OcpHessian, ProblemOptions, SolveOptions, Trajectory,
+    problem_settings, LiftProblem, NlpSolver, OcpHessian, ProblemOptions, SolveOptions, Trajectory,
 };
 use hybrid_trajopt::qp::QpBackend;
 
@@ -96,7 +97,55 @@ impl From<HessianArg> for OcpHessian {
     }
 }
 
+/// `--solver`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum SolverArg {
+    /// Gauss-Newton SQP with structured QPs.
+    Sqp,
+    /// Interior point with the exact Hessian and the structured KKT backend.
+    Ipm,
+}
+
+impl From<SolverArg> for NlpSolver {
+    fn from(v: SolverArg) -> Self {
+        match v {
+            SolverArg::Sqp => Self::Sqp,
+            SolverArg::Ipm => Self::Ipm,
+        }
+    }
+}
+
 impl SolveArgs {
+    /// The interior-point settings: defaults, `--max-iter`, `--print-level`, then every
+    /// `--ipm KEY=VALUE` (a TOML fragment; unknown keys are errors).
+    fn ipm_settings(&self) -> Result<IpmSettings> {
+        let mut table = toml::Table::new();
+        if let Some(m) = self.max_iter {
+            table.insert("max_iter".into(), toml::Value::Integer(m as i64));
+        }
+        if let Some(p) = self.print_level {
+            table.insert("print_level".into(), toml::Value::Integer(i64::from(p)));
+        }
+        let mut text = toml::to_string(&table)?;
+        let mut sections: std::collections::BTreeMap<String, Vec<String>> = Default::default();
+        for item in &self.ipm_options {
+            let Some((key, value)) = item.split_once('=') else {
+                bail!("--ipm expects KEY=VALUE, got `{item}`");
+            };
+            match key.trim().rsplit_once('.') {
+                Some((section, k)) => sections
+                    .entry(section.to_string())
+                    .or_default()
+                    .push(format!("{k} = {}", value.trim())),
+                None => text = format!("{} = {}\n{text}", key.trim(), value.trim()),
+            }
+        }
+        for (section, lines) in sections {
+            text += &format!("\n[{section}]\n{}\n", lines.join("\n"));
+        }
+        toml::from_str(&text).with_context(|| format!("--ipm options: cannot read `{text}`"))
+    }
+
     /// The problem options given on the command line (variant, limit set, model directory,
     /// intervals).
     pub fn options(&self) -> ProblemOptions {
@@ -166,6 +215,9 @@ impl SolveArgs {
             hessian: self.hessian.map_or(OcpHessian::GaussNewton, Into::into),
             max_memory: self.max_memory_bytes()?,
             target_tolerance: self.target_tolerance()?,
+            solver: self.solver.map_or(NlpSolver::default(), Into::into),
+            ipm_settings: Some(self.ipm_settings()?),
+            max_time: self.max_time,
         })
     }
 

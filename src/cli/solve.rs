@@ -56,6 +56,6 @@ impl SolveCommand {
             let rrd = dir.join("plan.rrd");
             eprintln!("  wrote {} (open it with: rerun {})", rrd.display(), rrd.display());
         }
-        Ok(if result.sqp.status.is_success() { ExitCode::SUCCESS } else { ExitCode::from(2) })
+        Ok(if result.success() { ExitCode::SUCCESS } else { ExitCode::from(2) })
     }
 }

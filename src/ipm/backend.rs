@@ -11,7 +11,8 @@
 //!   [ J               −R  ] [dλ] = − [r_c]
 //! ```
 //!
-//! with `W` the Hessian of `obj_factor · f + Σ λᵢ gᵢ` (or 0), `Σ ≥ 0` a diagonal given by the
+//! with `W` the Hessian of `obj_factor · f + Σ λᵢ gᵢ` (or 0; or a blend of it with the backend's
+//! convex model, see [`KktDiagonal::curvature`]), `Σ ≥ 0` a diagonal given by the
 //! solver, `D` a positive diagonal the backend chooses (the identity on the variables it
 //! regularizes; it must be positive definite on the null space of `J`), and `R ≥ 0` a diagonal
 //! on the rows the backend declares relaxable ([`KktBackend::relaxable_rows`]: the restoration
@@ -44,6 +45,10 @@ pub struct KktDiagonal<'a> {
     pub delta_w: f64,
     /// `R` (length m, ≥ 0, nonzero only on relaxable rows), if any.
     pub rows: Option<&'a [f64]>,
+    /// Weight `β ∈ [0, 1]` of the Hessian's curvature beyond the backend's convex model of it
+    /// (Gauss-Newton for least-squares costs): `W(β) = W_model + β (W − W_model)`; 1 is the
+    /// exact Hessian.
+    pub curvature: f64,
 }
 
 /// Inertia of a factorization.
@@ -77,6 +82,9 @@ pub enum KktError {
     /// The backend cannot handle this system (e.g. a relaxed row it does not support).
     #[error("unsupported: {0}")]
     Unsupported(String),
+    /// The deadline of [`KktBackend::set_deadline`] passed.
+    #[error("wall-time limit reached")]
+    TimeLimit,
 }
 
 /// The KKT linear algebra of the interior-point method for a problem type `P`.
@@ -87,8 +95,18 @@ pub trait KktBackend<P: ?Sized> {
     /// Rows on which [`KktDiagonal::rows`] may be nonzero (the restoration phase relaxes them).
     fn relaxable_rows(&self) -> Vec<bool>;
 
+    /// Does the backend have a convex model of the Hessian ([`KktDiagonal::curvature`] < 1
+    /// blends toward it)? Default `false`: the curvature weight is ignored.
+    fn has_convex_model(&self) -> bool {
+        false
+    }
+
     /// Prepares the system at a new point.
     fn update(&mut self, nlp: &mut P, point: &KktPoint<'_>) -> Result<(), KktError>;
+
+    /// A wall-clock deadline: long computations stop with [`KktError::TimeLimit`] once it has
+    /// passed (the default ignores it).
+    fn set_deadline(&mut self, _deadline: Option<std::time::Instant>) {}
 
     /// Factors the system with these diagonal terms.
     fn factor(&mut self, diag: &KktDiagonal<'_>) -> Result<Inertia, KktError>;

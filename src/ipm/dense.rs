@@ -3,7 +3,8 @@
 //!
 //! The entry point here is [`DenseKkt`]. It needs the problem's exact Lagrangian Hessian
 //! ([`crate::nlp::HessianKind::Lagrangian`]). Cost O((n + m)³) per factorization: for problems
-//! with up to a few hundred variables. `D = I`; every row is relaxable.
+//! with up to a few hundred variables. `D = I`; every row is relaxable; no convex model of the
+//! Hessian (a curvature weight below 1 would blend toward the objective's Hessian).
 
 use super::backend::{Inertia, KktBackend, KktDiagonal, KktError, KktPoint};
 use crate::nlp::{HessianKind, Nlp, SparsityPattern};
@@ -18,7 +19,9 @@ pub struct DenseKkt {
     jac_pattern: SparsityPattern,
     hess_pattern: Option<SparsityPattern>,
     jac: DMatrix<f64>,
+    /// Exact Hessian and its model (the objective's part).
     hess: DMatrix<f64>,
+    hess_obj: DMatrix<f64>,
     lu: Option<nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>>,
 }
 
@@ -41,6 +44,7 @@ impl DenseKkt {
             hess_pattern,
             jac: DMatrix::zeros(m, n),
             hess: DMatrix::zeros(n, n),
+            hess_obj: DMatrix::zeros(n, n),
             lu: None,
         })
     }
@@ -86,15 +90,20 @@ impl<P: Nlp + ?Sized> KktBackend<P> for DenseKkt {
             self.jac[(r, c)] += point.jacobian[e];
         }
         self.hess.fill(0.0);
+        self.hess_obj.fill(0.0);
         if point.hessian {
             if let Some(hp) = &self.hess_pattern {
-                let mut vals = vec![0.0; hp.len()];
-                nlp.hessian_values(point.x, point.obj_factor, point.lambda, &mut vals)
-                    .map_err(|e| KktError::Evaluation(e.to_string()))?;
-                for (e, (&r, &c)) in hp.rows.iter().zip(&hp.cols).enumerate() {
-                    self.hess[(r, c)] += vals[e];
-                    if r != c {
-                        self.hess[(c, r)] += vals[e];
+                let zero = vec![0.0; self.m];
+                for (lambda, obj) in [(point.lambda, true), (&zero[..], false)] {
+                    let mut vals = vec![0.0; hp.len()];
+                    nlp.hessian_values(point.x, point.obj_factor, lambda, &mut vals)
+                        .map_err(|e| KktError::Evaluation(e.to_string()))?;
+                    let target = if obj { &mut self.hess } else { &mut self.hess_obj };
+                    for (e, (&r, &c)) in hp.rows.iter().zip(&hp.cols).enumerate() {
+                        target[(r, c)] += vals[e];
+                        if r != c {
+                            target[(c, r)] += vals[e];
+                        }
                     }
                 }
             }
@@ -104,7 +113,8 @@ impl<P: Nlp + ?Sized> KktBackend<P> for DenseKkt {
 
     fn factor(&mut self, diag: &KktDiagonal<'_>) -> Result<Inertia, KktError> {
         let (n, m) = (self.n, self.m);
-        let mut w = self.hess.clone();
+        let b = diag.curvature.clamp(0.0, 1.0);
+        let mut w = &self.hess_obj + (&self.hess - &self.hess_obj) * b;
         for i in 0..n {
             w[(i, i)] += diag.sigma[i] + diag.delta_w;
         }

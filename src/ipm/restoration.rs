@@ -20,7 +20,7 @@
 
 use super::backend::{KktBackend, KktPoint};
 use super::filter::{Acceptance, Filter, LineSearchPoint};
-use super::solver::{amax, asum, max_step_positive, monotone_next, Run};
+use super::solver::{amax, asum, max_step_positive, monotone_next, Run, StepError};
 use crate::nlp::Nlp;
 use std::time::Instant;
 
@@ -71,7 +71,7 @@ where
     B: KktBackend<P>,
 {
     /// Runs the restoration phase from the current iterate.
-    pub(super) fn restore(&mut self) -> Result<Restored, String> {
+    pub(super) fn restore(&mut self) -> Result<Restored, StepError> {
         let relax = self.backend.relaxable_rows();
         let rows: Vec<usize> = (0..self.m).filter(|&i| relax[i]).collect();
         if rows.is_empty() {
@@ -138,7 +138,7 @@ where
                     self.leave_restoration(&st);
                     return Ok(Restored::Returned);
                 }
-                let floor = self.s.mu_floor();
+                let floor = self.s.mu_floor(self.sf);
                 if st.mu <= floor * 1.0001 && e_mu <= self.s.kappa_eps * floor.max(self.s.tol) {
                     let viol = amax(&self.c);
                     if viol > rs.infeasibility_tol {
@@ -160,8 +160,8 @@ where
             }
             let mut e = e_mu;
             let mut changed = false;
-            while e <= self.s.kappa_eps * st.mu && st.mu > self.s.mu_floor() {
-                st.mu = monotone_next(self.s, st.mu);
+            while e <= self.s.kappa_eps * st.mu && st.mu > self.s.mu_floor(self.sf) {
+                st.mu = monotone_next(self.s, st.mu, self.sf);
                 st.zeta = st.mu.sqrt();
                 changed = true;
                 e = self.restoration_error(&st, st.mu);
@@ -231,7 +231,7 @@ where
 
     /// One Newton step with line search on the restoration problem; false if the line search
     /// fails.
-    fn restoration_step(&mut self, st: &mut State, filter: &mut Filter) -> Result<bool, String> {
+    fn restoration_step(&mut self, st: &mut State, filter: &mut Filter) -> Result<bool, StepError> {
         let rho = self.s.restoration.rho;
         let ls = self.s.line_search.clone();
         let mu = st.mu;
@@ -245,7 +245,7 @@ where
             lambda: &hm,
             hessian: true,
         };
-        self.backend.update(self.nlp, &point).map_err(|e| e.to_string())?;
+        self.backend.update(self.nlp, &point)?;
         self.timing.kkt_update += t_update.elapsed().as_secs_f64();
         let (sl, su) = self.bounds.slacks(&self.x);
         let sigma: Vec<f64> =
@@ -254,7 +254,8 @@ where
         for (k, &i) in st.rows.iter().enumerate() {
             rdiag[i] = st.p[k] / st.zp[k] + st.nn[k] / st.zn[k];
         }
-        let (delta, t_factor) = self.factor_corrected(&sigma, Some(&rdiag))?;
+        let fac = self.factor_corrected(&sigma, Some(&rdiag))?;
+        let (delta, t_factor) = (fac.delta, fac.seconds);
         let jtl = self.jt_mul(&st.lam);
         let grad_x: Vec<f64> = (0..self.n)
             .map(|i| {
@@ -359,6 +360,7 @@ where
                     self.last_step.alpha_dual = alpha_z;
                     self.last_step.trials = trials;
                     self.last_step.regularization = delta;
+                    self.last_step.curvature = fac.beta;
                     self.last_step.restoration = true;
                     self.last_step.soc = false;
                     self.eval_derivatives()?;

@@ -13,12 +13,12 @@ use thiserror::Error;
 pub enum MuStrategy {
     /// Fiacco-McCormick: μ is fixed until the barrier problem is solved to `kappa_eps · μ`, then
     /// `μ ← max(tol / 10, min(kappa_mu · μ, μ^theta_mu))` (IPOPT's default).
-    #[default]
     Monotone,
     /// Mehrotra's rule each iteration: `μ = σ · (sᵀz / n_b)`, `σ = (μ_aff / μ_avg)³` from an
     /// affine-scaling predictor solved with the same factorization, never below the monotone
     /// rule's target for the current barrier error; falls back to the monotone rule while the
     /// KKT error does not decrease (see [`crate::ipm`]).
+    #[default]
     Adaptive,
 }
 
@@ -150,11 +150,12 @@ pub struct IpmSettings {
     pub max_time: f64,
     /// 0: quiet; 1: iteration log; 2: also line-search and inertia details. Default 0.
     pub print_level: u8,
-    /// Barrier strategy. Default `monotone`.
+    /// Barrier strategy. Default `adaptive` (fewer iterations on every lift measured, see the
+    /// README).
     pub mu_strategy: MuStrategy,
     /// Initial barrier parameter. Default 0.1.
     pub mu_init: f64,
-    /// Smallest barrier parameter (default `tol / 10` when 0). Default 0.
+    /// Smallest barrier parameter (0: see [`IpmSettings::mu_floor`]). Default 0.
     pub mu_min: f64,
     /// Linear decrease factor of the monotone rule. Default 0.2.
     pub kappa_mu: f64,
@@ -184,6 +185,10 @@ pub struct IpmSettings {
     pub scaling_max_gradient: f64,
     /// Smallest scale factor. Default `1e-8`.
     pub scaling_min_factor: f64,
+    /// Inertia correction: when the exact Hessian has the wrong inertia, blend it toward the
+    /// backend's convex model (weights 1/4, then 0) before shifting it by `δ_w`. Default
+    /// `true`.
+    pub curvature_fallback: bool,
     /// Line search.
     pub line_search: LineSearchSettings,
     /// Inertia correction.
@@ -204,7 +209,7 @@ impl Default for IpmSettings {
             max_iter: 1000,
             max_time: f64::INFINITY,
             print_level: 0,
-            mu_strategy: MuStrategy::Monotone,
+            mu_strategy: MuStrategy::Adaptive,
             mu_init: 0.1,
             mu_min: 0.0,
             kappa_mu: 0.2,
@@ -220,6 +225,7 @@ impl Default for IpmSettings {
             scaling: true,
             scaling_max_gradient: 100.0,
             scaling_min_factor: 1e-8,
+            curvature_fallback: true,
             line_search: LineSearchSettings::default(),
             regularization: RegularizationSettings::default(),
             restoration: RestorationSettings::default(),
@@ -344,12 +350,14 @@ impl IpmSettings {
         Ok(())
     }
 
-    /// The smallest barrier parameter: `mu_min`, or `tol / 10` when it is 0.
-    pub fn mu_floor(&self) -> f64 {
+    /// The smallest barrier parameter for objective scale `sf`: `mu_min`, or (when it is 0)
+    /// `min(tol, compl_inf_tol · sf) / (kappa_eps + 1)`, low enough for both the scaled and the
+    /// unscaled complementarity tests.
+    pub fn mu_floor(&self, sf: f64) -> f64 {
         if self.mu_min > 0.0 {
             self.mu_min
         } else {
-            self.tol / 10.0
+            self.tol.min(self.compl_inf_tol * sf) / (self.kappa_eps + 1.0)
         }
     }
 }

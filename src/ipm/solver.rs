@@ -142,6 +142,40 @@ pub(super) fn max_step_positive(v: &[f64], dv: &[f64], mask: &[bool], tau: f64) 
     a
 }
 
+/// Why a step could not be computed.
+#[derive(Debug)]
+pub(super) enum StepError {
+    /// The wall-time limit passed inside the linear algebra.
+    TimeLimit,
+    /// Anything else (the message says what).
+    Failed(String),
+}
+
+impl From<super::backend::KktError> for StepError {
+    fn from(e: super::backend::KktError) -> Self {
+        match e {
+            super::backend::KktError::TimeLimit => Self::TimeLimit,
+            e => Self::Failed(e.to_string()),
+        }
+    }
+}
+
+impl std::fmt::Display for StepError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::TimeLimit => write!(f, "wall-time limit reached"),
+            Self::Failed(m) => write!(f, "{m}"),
+        }
+    }
+}
+
+/// A successful factorization: its primal shift, curvature weight and duration.
+pub(super) struct Factorization {
+    pub delta: f64,
+    pub beta: f64,
+    pub seconds: f64,
+}
+
 /// KKT measures of an iterate (scaled unless marked).
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct Measures {
@@ -337,6 +371,7 @@ where
                 trials: 0,
                 restoration: false,
                 soc: false,
+                curvature: 1.0,
                 time: 0.0,
             },
         };
@@ -420,7 +455,7 @@ where
     }
 
     /// Least-squares multipliers `argmin ‖∇f − z_l + z_u + Jᵀλ‖` (in the backend's metric).
-    fn least_squares_multipliers(&mut self) -> Result<Vec<f64>, String> {
+    fn least_squares_multipliers(&mut self) -> Result<Vec<f64>, StepError> {
         let t = Instant::now();
         let hm = vec![0.0; self.m];
         let point = KktPoint {
@@ -430,18 +465,20 @@ where
             lambda: &hm,
             hessian: false,
         };
-        self.backend.update(self.nlp, &point).map_err(|e| e.to_string())?;
+        self.backend.update(self.nlp, &point)?;
         self.timing.kkt_update += t.elapsed().as_secs_f64();
         let ones = vec![1.0; self.n];
         let t = Instant::now();
-        let inertia = self
-            .backend
-            .factor(&KktDiagonal { sigma: &ones, delta_w: 0.0, rows: None })
-            .map_err(|e| e.to_string())?;
+        let inertia = self.backend.factor(&KktDiagonal {
+            sigma: &ones,
+            delta_w: 0.0,
+            rows: None,
+            curvature: 1.0,
+        })?;
         self.counts.factorizations += 1;
         self.timing.factorization += t.elapsed().as_secs_f64();
         if inertia != Inertia::Correct {
-            return Err("least-squares system has the wrong inertia".into());
+            return Err(StepError::Failed("least-squares system has the wrong inertia".into()));
         }
         let rx: Vec<f64> = (0..self.n).map(|i| self.grad[i] - self.zl[i] + self.zu[i]).collect();
         let rc = vec![0.0; self.m];
@@ -450,36 +487,44 @@ where
     }
 
     /// One back-substitution.
-    pub fn solve_kkt(&mut self, rx: &[f64], rc: &[f64]) -> Result<(Vec<f64>, Vec<f64>), String> {
+    pub fn solve_kkt(&mut self, rx: &[f64], rc: &[f64]) -> Result<(Vec<f64>, Vec<f64>), StepError> {
         let t = Instant::now();
         let mut dx = vec![0.0; self.n];
         let mut dl = vec![0.0; self.m];
-        self.backend.solve(self.nlp, rx, rc, &mut dx, &mut dl).map_err(|e| e.to_string())?;
+        self.backend.solve(self.nlp, rx, rc, &mut dx, &mut dl)?;
         self.counts.solves += 1;
         let el = t.elapsed().as_secs_f64();
         self.timing.solve += el;
         if first_non_finite(&dx).is_some() || first_non_finite(&dl).is_some() {
-            return Err("non-finite KKT solution".into());
+            return Err(StepError::Failed("non-finite KKT solution".into()));
         }
         Ok((dx, dl))
     }
 
-    /// Factors with inertia correction; returns `δ_w` and the time the factorizations took.
+    /// Factors with inertia correction: first the exact Hessian, then (with
+    /// `curvature_fallback`) blends toward the backend's convex model (`β` = 1/4, then 0), then
+    /// IPOPT's `δ_w` schedule. Returns the factorization's `δ_w`, `β` and duration.
     pub fn factor_corrected(
         &mut self,
         sigma: &[f64],
         rows: Option<&[f64]>,
-    ) -> Result<(f64, f64), String> {
+    ) -> Result<Factorization, StepError> {
         let t = Instant::now();
         let rg = &self.s.regularization;
+        let fallback = self.s.curvature_fallback && self.backend.has_convex_model();
+        let betas: &[f64] = if fallback { &[1.0, 0.25, 0.0] } else { &[1.0] };
+        let mut bi = 0;
         let mut delta = 0.0;
         let mut rows_dc: Option<Vec<f64>> = None;
         loop {
+            let beta = betas[bi];
             let r = rows_dc.as_deref().or(rows);
-            let inertia = self
-                .backend
-                .factor(&KktDiagonal { sigma, delta_w: delta, rows: r })
-                .map_err(|e| e.to_string())?;
+            let inertia = self.backend.factor(&KktDiagonal {
+                sigma,
+                delta_w: delta,
+                rows: r,
+                curvature: beta,
+            })?;
             self.counts.factorizations += 1;
             let detail = match inertia {
                 Inertia::Correct => break,
@@ -488,7 +533,9 @@ where
                     let dc = 1e-8 * self.mu.powf(0.25);
                     let relax = self.backend.relaxable_rows();
                     if !relax.iter().any(|&b| b) {
-                        return Err("the constraint Jacobian is rank deficient".into());
+                        return Err(StepError::Failed(
+                            "the constraint Jacobian is rank deficient".into(),
+                        ));
                     }
                     let mut d = rows.map_or_else(|| vec![0.0; self.m], |r| r.to_vec());
                     for (di, &ok) in d.iter_mut().zip(&relax) {
@@ -503,7 +550,13 @@ where
                 Inertia::Wrong { detail } => detail,
             };
             if self.s.print_level >= 2 {
-                self.log(&format!("      inertia wrong at delta_w = {delta:.1e}: {detail}"));
+                let line =
+                    format!("      inertia wrong at beta {beta}, delta_w {delta:.1e}: {detail}");
+                self.log(&line);
+            }
+            if delta == 0.0 && bi + 1 < betas.len() {
+                bi += 1;
+                continue;
             }
             delta = if delta == 0.0 {
                 if self.delta_w_last == 0.0 {
@@ -517,15 +570,15 @@ where
                 delta * rg.kappa_w_plus
             };
             if delta > rg.delta_w_max {
-                return Err(format!("inertia correction failed ({detail})"));
+                return Err(StepError::Failed(format!("inertia correction failed ({detail})")));
             }
         }
         if delta > 0.0 {
             self.delta_w_last = delta;
         }
-        let el = t.elapsed().as_secs_f64();
-        self.timing.factorization += el;
-        Ok((delta, el))
+        let seconds = t.elapsed().as_secs_f64();
+        self.timing.factorization += seconds;
+        Ok(Factorization { delta, beta: betas[bi], seconds })
     }
 
     /// Evaluates the scaled objective and constraints at a trial point (`None` on failure).
@@ -546,15 +599,17 @@ where
     }
 
     /// Evaluates the derivatives at the current iterate (after a trial point was accepted).
-    pub fn eval_derivatives(&mut self) -> Result<(), String> {
+    pub fn eval_derivatives(&mut self) -> Result<(), StepError> {
         let t = Instant::now();
         self.counts.derivatives += 1;
         let x = self.x.clone();
-        self.nlp.gradient(&x, &mut self.grad).map_err(|e| e.to_string())?;
-        self.nlp.jacobian_values(&x, &mut self.jac).map_err(|e| e.to_string())?;
+        self.nlp.gradient(&x, &mut self.grad).map_err(|e| StepError::Failed(e.to_string()))?;
+        self.nlp
+            .jacobian_values(&x, &mut self.jac)
+            .map_err(|e| StepError::Failed(e.to_string()))?;
         self.timing.evaluation += t.elapsed().as_secs_f64();
         if first_non_finite(&self.grad).is_some() || first_non_finite(&self.jac).is_some() {
-            return Err("non-finite derivative at an accepted point".into());
+            return Err(StepError::Failed("non-finite derivative at an accepted point".into()));
         }
         self.scale_derivatives();
         Ok(())
@@ -621,7 +676,7 @@ where
         );
         self.log(&head);
         self.log(
-            "iter    objective    inf_pr   inf_du  lg(mu)   ||d||  lg(rg) alpha_du alpha_pr ls    time",
+            "iter    objective    inf_pr   inf_du  lg(mu)   ||d||  lg(rg) beta alpha_du alpha_pr ls    time",
         );
     }
 
@@ -645,7 +700,7 @@ where
                 " "
             };
             let line = format!(
-                "{:4}{} {:13.7e} {:8.2e} {:8.2e} {} {:8.2e} {} {:8.2e} {:8.2e} {:2} {:7.2}",
+                "{:4}{} {:13.7e} {:8.2e} {:8.2e} {} {:8.2e} {} {:4.2} {:8.2e} {:8.2e} {:2} {:7.2}",
                 row.iter,
                 tag,
                 row.objective,
@@ -654,6 +709,7 @@ where
                 lg(row.mu),
                 row.step_norm,
                 lg(row.regularization),
+                row.curvature,
                 row.alpha_dual,
                 row.alpha_primal,
                 row.trials,
@@ -699,6 +755,10 @@ where
     /// The iteration.
     fn run(&mut self) -> IpmResult {
         self.log_header();
+        if self.s.max_time.is_finite() {
+            let deadline = self.start + std::time::Duration::from_secs_f64(self.s.max_time);
+            self.backend.set_deadline(Some(deadline));
+        }
         loop {
             let meas = self.measures(self.mu);
             self.record(&meas);
@@ -741,10 +801,18 @@ where
                         Ok(super::restoration::Restored::Failed(msg)) => {
                             return self.finish(IpmStatus::RestorationFailed, msg, false)
                         }
-                        Err(msg) => return self.finish(IpmStatus::NumericalError, msg, false),
+                        Err(StepError::TimeLimit) => {
+                            return self.time_limit("in the restoration phase's linear algebra")
+                        }
+                        Err(StepError::Failed(msg)) => {
+                            return self.finish(IpmStatus::NumericalError, msg, false)
+                        }
                     }
                 }
-                Err(msg) => return self.finish(IpmStatus::NumericalError, msg, false),
+                Err(StepError::TimeLimit) => return self.time_limit("in the linear algebra"),
+                Err(StepError::Failed(msg)) => {
+                    return self.finish(IpmStatus::NumericalError, msg, false)
+                }
             }
             self.iter += 1;
         }
@@ -759,7 +827,7 @@ where
     }
 
     /// Barrier update, then one Newton step with line search.
-    fn iteration(&mut self, meas: &Measures) -> Result<Search, String> {
+    fn iteration(&mut self, meas: &Measures) -> Result<Search, StepError> {
         self.update_barrier(meas)?;
         let t_update = Instant::now();
         let hm = self.hessian_multipliers(&self.lam);
@@ -770,19 +838,20 @@ where
             lambda: &hm,
             hessian: true,
         };
-        self.backend.update(self.nlp, &point).map_err(|e| e.to_string())?;
+        self.backend.update(self.nlp, &point)?;
         self.timing.kkt_update += t_update.elapsed().as_secs_f64();
         let (sl, su) = self.bounds.slacks(&self.x);
         let sigma: Vec<f64> =
             (0..self.n).map(|i| self.zl[i] / sl[i] + self.zu[i] / su[i]).collect();
-        let (delta, t_factor) = self.factor_corrected(&sigma, None)?;
+        let fac = self.factor_corrected(&sigma, None)?;
         let t_solve = Instant::now();
         if self.s.mu_strategy == MuStrategy::Adaptive && !self.monotone_fallback {
             self.probe_mu(&sl, &su)?;
         }
         let dir = self.newton_direction(self.mu, &sl, &su)?;
-        self.note_linear_solve(t_factor + t_solve.elapsed().as_secs_f64());
-        self.last_step.regularization = delta;
+        self.note_linear_solve(fac.seconds + t_solve.elapsed().as_secs_f64());
+        self.last_step.regularization = fac.delta;
+        self.last_step.curvature = fac.beta;
         self.line_search(&dir, &sl, &su)
     }
 
@@ -824,7 +893,12 @@ where
     }
 
     /// The Newton direction of the barrier problem with parameter `mu` (last factorization).
-    fn newton_direction(&mut self, mu: f64, sl: &[f64], su: &[f64]) -> Result<Direction, String> {
+    fn newton_direction(
+        &mut self,
+        mu: f64,
+        sl: &[f64],
+        su: &[f64],
+    ) -> Result<Direction, StepError> {
         let rx = self.barrier_rhs(mu, sl, su);
         let rc = self.c.clone();
         let (dx, dlam) = self.solve_kkt(&rx, &rc)?;
@@ -834,14 +908,14 @@ where
 
     /// Monotone: decrease μ while the barrier problem is solved. Adaptive: Mehrotra's probing
     /// rule (needs a factorization at the current point: done here for the affine step).
-    fn update_barrier(&mut self, meas: &Measures) -> Result<(), String> {
-        let floor = self.s.mu_floor();
+    fn update_barrier(&mut self, meas: &Measures) -> Result<(), StepError> {
+        let floor = self.s.mu_floor(self.sf);
         let monotone = self.s.mu_strategy == MuStrategy::Monotone || self.monotone_fallback;
         if monotone {
             let mut e_mu = meas.e_mu;
             let mut changed = false;
             while e_mu <= self.s.kappa_eps * self.mu && self.mu > floor {
-                self.mu = monotone_next(self.s, self.mu);
+                self.mu = monotone_next(self.s, self.mu, self.sf);
                 changed = true;
                 e_mu = self.measures(self.mu).e_mu;
             }
@@ -862,7 +936,7 @@ where
     }
 
     /// Mehrotra's probing rule with the progress safeguard (see [`crate::ipm`]).
-    fn adaptive_mu(&mut self, meas: &Measures) -> Result<(), String> {
+    fn adaptive_mu(&mut self, meas: &Measures) -> Result<(), StepError> {
         // Progress test: the KKT error must fall below 0.9999 of the largest of the last 4.
         let reference = self.e0_history.iter().fold(0.0f64, |a, &b| a.max(b));
         if self.e0_history.len() >= 4 && meas.e0 > 0.9999 * reference {
@@ -870,7 +944,7 @@ where
             let nb = self.bounds.count().max(1) as f64;
             let (sl, su) = self.bounds.slacks(&self.x);
             let avg = self.complementarity_sum(&sl, &su) / nb;
-            self.mu = (0.8 * avg).max(self.s.mu_floor());
+            self.mu = (0.8 * avg).max(self.s.mu_floor(self.sf));
             self.tau = self.s.tau_min.max(1.0 - self.mu);
             self.filter.reset();
             self.e0_history.clear();
@@ -886,10 +960,10 @@ where
 
     /// Mehrotra's probing rule: the affine-scaling step (μ = 0) with the current
     /// factorization gives `μ_aff`; `μ = (μ_aff / μ_avg)³ μ_avg`, at least the floor.
-    fn probe_mu(&mut self, sl: &[f64], su: &[f64]) -> Result<(), String> {
+    fn probe_mu(&mut self, sl: &[f64], su: &[f64]) -> Result<(), StepError> {
         let nb = self.bounds.count();
         if nb == 0 {
-            self.mu = self.s.mu_floor();
+            self.mu = self.s.mu_floor(self.sf);
             return Ok(());
         }
         let aff = self.newton_direction(0.0, sl, su)?;
@@ -908,7 +982,7 @@ where
         }
         let mu_aff = (aff_sum / nb as f64).max(0.0);
         let sigma = (mu_aff / avg).powi(3).min(1.0);
-        let mu = (sigma * avg).max(self.s.mu_floor());
+        let mu = (sigma * avg).max(self.s.mu_floor(self.sf));
         if mu != self.mu {
             self.mu = mu;
             self.tau = self.s.tau_min.max(1.0 - mu);
@@ -932,7 +1006,12 @@ where
     }
 
     /// The line search along `dir` (filter, second-order corrections).
-    fn line_search(&mut self, dir: &Direction, sl: &[f64], su: &[f64]) -> Result<Search, String> {
+    fn line_search(
+        &mut self,
+        dir: &Direction,
+        sl: &[f64],
+        su: &[f64],
+    ) -> Result<Search, StepError> {
         let ls = self.s.line_search.clone();
         let tau = self.tau;
         let alpha_max = self.bounds.max_step(sl, su, &dir.dx, tau);
@@ -953,6 +1032,20 @@ where
         let tiny =
             (0..self.n).map(|i| dir.dx[i].abs() / (1.0 + self.x[i].abs())).fold(0.0f64, f64::max)
                 < 10.0 * f64::EPSILON;
+        if self.s.print_level >= 2 {
+            let line = format!(
+                "      line search: alpha_max {alpha_max:.3e} alpha_z {alpha_z:.3e} alpha_min \
+                 {alpha_min:.3e} theta {:.3e} phi {:.6e} slope {:.3e} |dx| {:.3e} at {}",
+                cur.theta,
+                cur.phi,
+                cur.slope,
+                amax(&dir.dx),
+                (0..self.n)
+                    .max_by(|&a, &b| dir.dx[a].abs().total_cmp(&dir.dx[b].abs()))
+                    .unwrap_or(0)
+            );
+            self.log(&line);
+        }
         let mut alpha = alpha_max;
         let mut trials = 0u32;
         loop {
@@ -974,6 +1067,13 @@ where
                 } else {
                     self.filter.accepts_trial(&ls, &cur, alpha, alpha, theta_t, phi_t)
                 };
+                if self.s.print_level >= 2 {
+                    let line = format!(
+                        "        trial alpha {alpha:.3e}: theta {theta_t:.3e} phi {phi_t:.6e} \
+                         {accepted:?}"
+                    );
+                    self.log(&line);
+                }
                 if let Some(acc) = accepted {
                     self.accept(&cur, acc, xt, ft, ct, dir, alpha, alpha_z, trials, false)?;
                     return Ok(Search::Accepted);
@@ -999,7 +1099,7 @@ where
         ct: &[f64],
         sl: &[f64],
         su: &[f64],
-    ) -> Result<Option<(Vec<f64>, f64, Vec<f64>, Direction, f64, f64, Acceptance)>, String> {
+    ) -> Result<Option<(Vec<f64>, f64, Vec<f64>, Direction, f64, f64, Acceptance)>, StepError> {
         let ls = self.s.line_search.clone();
         let rx = self.barrier_rhs(self.mu, sl, su);
         let mut c_soc: Vec<f64> = (0..self.m).map(|i| alpha0 * self.c[i] + ct[i]).collect();
@@ -1049,7 +1149,7 @@ where
         alpha_z: f64,
         trials: u32,
         soc: bool,
-    ) -> Result<(), String> {
+    ) -> Result<(), StepError> {
         if acc != Acceptance::Armijo {
             self.filter.augment(&self.s.line_search, cur.theta, cur.phi);
         }
@@ -1143,8 +1243,8 @@ where
 }
 
 /// The monotone rule's next μ.
-pub(super) fn monotone_next(s: &IpmSettings, mu: f64) -> f64 {
-    s.mu_floor().max((s.kappa_mu * mu).min(mu.powf(s.theta_mu)))
+pub(super) fn monotone_next(s: &IpmSettings, mu: f64, sf: f64) -> f64 {
+    s.mu_floor(sf).max((s.kappa_mu * mu).min(mu.powf(s.theta_mu)))
 }
 
 /// `min(1, target / gmax)`, at least `min_factor`.

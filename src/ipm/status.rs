@@ -75,6 +75,9 @@ pub struct IpmIteration {
     pub restoration: bool,
     /// The step was a second-order correction.
     pub soc: bool,
+    /// Weight of the exact curvature beyond the backend's model in that step's Hessian (1:
+    /// exact).
+    pub curvature: f64,
     /// Seconds since the start.
     pub time: f64,
 }

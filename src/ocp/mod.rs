@@ -21,9 +21,12 @@
 //! `weight · ½ ‖r‖²` (frame tracking, control, posture, velocity regularization).
 
 pub mod compare;
+pub(crate) mod elimination;
 pub mod exact_hessian;
 pub mod guess;
 pub mod hessian;
+pub mod kkt;
+mod lagrangian;
 pub mod layout;
 pub mod problem;
 pub mod reduction;
@@ -38,10 +41,11 @@ pub use compare::{
     actuator_plan, compare_variants, compare_variants_with_plans, variant_label, ActuatorPlan,
     Comparison, ComparisonPlans, ComparisonRow,
 };
+pub use kkt::{KktTiming, StructuredKkt};
 pub use layout::Layout;
 pub use problem::{Bounds, FrameTarget, LiftProblem, ModelSource, ProblemOptions};
 pub use size::{SizeEstimate, TooLarge};
 pub use solution::{ActuatorUsage, ImposedLimits, Summary, Trajectory, DEFAULT_TARGET_TOLERANCE};
-pub use solve::{problem_settings, solve_problem, OcpHessian, OcpResult, SolveOptions};
+pub use solve::{problem_settings, solve_problem, NlpSolver, OcpHessian, OcpResult, SolveOptions};
 pub use tracking::{KnotReference, TrackingReference};
 pub use transcription::EulerTranscription;

@@ -23,6 +23,10 @@
 //! Diagnostics: with the environment variable `HT_QP_TIMING` set, each solve prints the time of
 //! the reduction, the interior-point solve and the recovery to stderr.
 
+use super::elimination::{
+    equality_multipliers, group_size, knot_variables, local_index, row_of, set_rhs, var_of,
+    BlockMap, Elimination, KnotOffset, StageBlocks,
+};
 use super::layout::Layout;
 use crate::qp::ocp_ipm::{solve_ocp_qp, IpmSettings, IpmStatus};
 use crate::qp::ocp_qp::{OcpQp, OcpStage};
@@ -33,93 +37,8 @@ use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 use std::time::Instant;
 
-/// Where a variable lives: (knot group, kind, index).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Var {
-    A(usize, usize),
-    U(usize, usize),
-    L(usize, usize),
-    Q(usize, usize),
-    V(usize, usize),
-}
-
-/// Which row: (stage, kind, index).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Row {
-    D(usize, usize),
-    Vi(usize, usize),
-    Qi(usize, usize),
-    L(usize, usize),
-}
-
-/// The constraint blocks of one stage k (rows of stage k).
-#[derive(Clone, Debug)]
-struct StageBlocks {
-    dq: DMatrix<f64>,
-    dv: DMatrix<f64>,
-    da: DMatrix<f64>,
-    du: DMatrix<f64>,
-    dl: DMatrix<f64>,
-    va: DVector<f64>,
-    vv1: DVector<f64>,
-    vv0: DVector<f64>,
-    qq1: DVector<f64>,
-    qq0: DVector<f64>,
-    qv1: DVector<f64>,
-    lq: DMatrix<f64>,
-    bd: DVector<f64>,
-    bv: DVector<f64>,
-    bq: DVector<f64>,
-    bl: DVector<f64>,
-}
-
-impl StageBlocks {
-    /// Sets every entry to zero (sizes unchanged).
-    fn clear(&mut self) {
-        for m in
-            [&mut self.dq, &mut self.dv, &mut self.da, &mut self.du, &mut self.dl, &mut self.lq]
-        {
-            m.fill(0.0);
-        }
-        for v in [
-            &mut self.va,
-            &mut self.vv1,
-            &mut self.vv0,
-            &mut self.qq1,
-            &mut self.qq0,
-            &mut self.qv1,
-            &mut self.bd,
-            &mut self.bv,
-            &mut self.bq,
-            &mut self.bl,
-        ] {
-            v.fill(0.0);
-        }
-    }
-
-    fn zeros(nv: usize, na: usize, nc: usize) -> Self {
-        Self {
-            dq: DMatrix::zeros(nv, nv),
-            dv: DMatrix::zeros(nv, nv),
-            da: DMatrix::zeros(nv, nv),
-            du: DMatrix::zeros(nv, na),
-            dl: DMatrix::zeros(nv, nc),
-            va: DVector::zeros(nv),
-            vv1: DVector::zeros(nv),
-            vv0: DVector::zeros(nv),
-            qq1: DVector::zeros(nv),
-            qq0: DVector::zeros(nv),
-            qv1: DVector::zeros(nv),
-            lq: DMatrix::zeros(nc, nv),
-            bd: DVector::zeros(nv),
-            bv: DVector::zeros(nv),
-            bq: DVector::zeros(nv),
-            bl: DVector::zeros(nc),
-        }
-    }
-}
-
-/// Affine maps of one knot's variables in terms of `ξ = [X_k; u_k]`.
+/// Affine maps of one knot's variables in terms of `ξ = [X_k; u_k]`, and the normalization of
+/// its bound rows.
 #[derive(Clone, Debug)]
 struct KnotMap {
     /// `[δq_k; δv_k; δa_k; δu_k; δλ_k] = gamma ξ + gamma0` (knot N: `[δq_N; δv_N]`).
@@ -127,24 +46,13 @@ struct KnotMap {
     gamma0: DVector<f64>,
     /// Normalization of each general row of the stage (original multiplier = scaled / scale).
     row_scales: Vec<f64>,
-    /// `N_k = [E_{y+} | ∂/∂λ]` (stages k < N).
-    n_mat: Option<DMatrix<f64>>,
-}
-
-impl KnotMap {
-    /// Solves `N_kᵀ y = rhs`.
-    fn n_lu_t_solve(&self, rhs: &DVector<f64>) -> Option<DVector<f64>> {
-        self.n_mat.as_ref()?.transpose().lu().solve(rhs)
-    }
 }
 
 /// The QP backend for transcription QPs.
 pub struct OcpQpSolver {
     l: Layout,
-    nz: usize,
-    row_of: Vec<Row>,
-    var_of: Vec<Var>,
     blocks: Vec<StageBlocks>,
+    block_map: BlockMap,
     /// Per knot: the Hessian entries `(row, column, value)` of the knot group in local indices
     /// (`[q, v, a, u, λ]` order), both triangles, sorted by column. The cost Hessian of a knot
     /// is sparse (tracking in q, diagonal regularization), so `P Γ` is a sparse product.
@@ -161,25 +69,6 @@ pub struct OcpQpSolver {
     settings: IpmSettings,
 }
 
-fn local_index(l: &Layout, v: Var) -> (usize, usize) {
-    let (nv, na) = (l.nv, l.na);
-    match v {
-        Var::Q(k, i) => (k, i),
-        Var::V(k, i) => (k, nv + i),
-        Var::A(k, i) => (k, 2 * nv + i),
-        Var::U(k, i) => (k, 3 * nv + i),
-        Var::L(k, i) => (k, 3 * nv + na + i),
-    }
-}
-
-fn group_size(l: &Layout, k: usize) -> usize {
-    if k < l.n {
-        3 * l.nv + l.na + l.nc
-    } else {
-        2 * l.nv
-    }
-}
-
 impl OcpQpSolver {
     /// A backend for the QPs of a transcription with `layout`; `qp` fixes the patterns.
     pub fn new(layout: &Layout, qp: &SparseQp) -> Result<Self, QpError> {
@@ -191,51 +80,25 @@ impl OcpQpSolver {
                 got: qp.n() + qp.m(),
             });
         }
-        let mut var_of = Vec::with_capacity(qp.n());
-        for j in 0..qp.n() {
-            let k = j / l.stage_vars;
-            let o = j % l.stage_vars;
-            var_of.push(if o < l.nv {
-                Var::A(k, o)
-            } else if o < l.nv + l.na {
-                Var::U(k, o - l.nv)
-            } else if o < l.nv + l.na + l.nc {
-                Var::L(k, o - l.nv - l.na)
-            } else if o < 2 * l.nv + l.na + l.nc {
-                Var::Q(k + 1, o - l.nv - l.na - l.nc)
-            } else {
-                Var::V(k + 1, o - 2 * l.nv - l.na - l.nc)
-            });
-        }
-        let mut row_of = Vec::with_capacity(qp.m());
         for r in 0..qp.m() {
-            let k = r / l.stage_rows;
-            let o = r % l.stage_rows;
-            row_of.push(if o < l.nv {
-                Row::D(k, o)
-            } else if o < 2 * l.nv {
-                Row::Vi(k, o - l.nv)
-            } else if o < 3 * l.nv {
-                Row::Qi(k, o - 2 * l.nv)
-            } else {
-                Row::L(k, o - 3 * l.nv)
-            });
-        }
-        for (r, row) in row_of.iter().enumerate() {
             if qp.l[r] != qp.u[r] {
                 return Err(QpError::Invalid {
                     what: "transcription QP",
-                    detail: format!("row {r} ({row:?}) is not an equality"),
+                    detail: format!("row {r} ({:?}) is not an equality", row_of(&l, r)),
                 });
             }
         }
-        let nz = l.nv - l.nc;
+        let (mut rows, mut cols) = (Vec::new(), Vec::new());
+        for c in 0..qp.n() {
+            for p in qp.A.colptr[c]..qp.A.colptr[c + 1] {
+                rows.push(qp.A.rowval[p]);
+                cols.push(c);
+            }
+        }
         let mut s = Self {
             l: l.clone(),
-            nz,
-            row_of,
-            var_of,
             blocks: (0..l.n).map(|_| StageBlocks::zeros(l.nv, l.na, l.nc)).collect(),
+            block_map: BlockMap::new(&l, &rows, &cols),
             p_entries: vec![Vec::new(); l.n + 1],
             grad: (0..=l.n).map(|k| DVector::zeros(group_size(&l, k))).collect(),
             lb: vec![0.0; qp.n()],
@@ -261,63 +124,19 @@ impl OcpQpSolver {
     /// Copies the QP's values into the stage blocks, checking the structure.
     fn load(&mut self, qp: &SparseQp) -> Result<(), QpError> {
         let l = self.l.clone();
-        for b in &mut self.blocks {
-            b.clear();
-        }
-        let bad = |r: usize, c: usize| QpError::Invalid {
+        self.block_map.load(&qp.A.nzval, &mut self.blocks).map_err(|(r, c)| QpError::Invalid {
             what: "transcription QP",
             detail: format!("unexpected Jacobian entry at row {r}, column {c}"),
-        };
-        for c in 0..qp.n() {
-            let var = self.var_of[c];
-            for p in qp.A.colptr[c]..qp.A.colptr[c + 1] {
-                let r = qp.A.rowval[p];
-                let v = qp.A.nzval[p];
-                match (self.row_of[r], var) {
-                    (Row::D(k, i), Var::Q(kk, j)) if kk == k => self.blocks[k].dq[(i, j)] = v,
-                    (Row::D(k, i), Var::V(kk, j)) if kk == k => self.blocks[k].dv[(i, j)] = v,
-                    (Row::D(k, i), Var::A(kk, j)) if kk == k => self.blocks[k].da[(i, j)] = v,
-                    (Row::D(k, i), Var::U(kk, j)) if kk == k => self.blocks[k].du[(i, j)] = v,
-                    (Row::D(k, i), Var::L(kk, j)) if kk == k => self.blocks[k].dl[(i, j)] = v,
-                    (Row::Vi(k, i), Var::A(kk, j)) if kk == k && i == j => self.blocks[k].va[i] = v,
-                    (Row::Vi(k, i), Var::V(kk, j)) if kk == k + 1 && i == j => {
-                        self.blocks[k].vv1[i] = v
-                    }
-                    (Row::Vi(k, i), Var::V(kk, j)) if kk == k && i == j => {
-                        self.blocks[k].vv0[i] = v
-                    }
-                    (Row::Qi(k, i), Var::Q(kk, j)) if kk == k + 1 && i == j => {
-                        self.blocks[k].qq1[i] = v
-                    }
-                    (Row::Qi(k, i), Var::Q(kk, j)) if kk == k && i == j => {
-                        self.blocks[k].qq0[i] = v
-                    }
-                    (Row::Qi(k, i), Var::V(kk, j)) if kk == k + 1 && i == j => {
-                        self.blocks[k].qv1[i] = v
-                    }
-                    (Row::L(k, i), Var::Q(kk, j)) if kk == k + 1 => self.blocks[k].lq[(i, j)] = v,
-                    _ if v == 0.0 => {}
-                    _ => return Err(bad(r, c)),
-                }
-            }
-        }
-        for (r, row) in self.row_of.iter().enumerate() {
-            let b = qp.l[r];
-            match *row {
-                Row::D(k, i) => self.blocks[k].bd[i] = b,
-                Row::Vi(k, i) => self.blocks[k].bv[i] = b,
-                Row::Qi(k, i) => self.blocks[k].bq[i] = b,
-                Row::L(k, i) => self.blocks[k].bl[i] = b,
-            }
-        }
+        })?;
+        set_rhs(&l, &qp.l, &mut self.blocks);
         for e in &mut self.p_entries {
             e.clear();
         }
         for c in 0..qp.n() {
-            let (kc, jc) = local_index(&l, self.var_of[c]);
+            let (kc, jc) = local_index(&l, var_of(&l, c));
             for p in qp.P.colptr[c]..qp.P.colptr[c + 1] {
                 let r = qp.P.rowval[p];
-                let (kr, jr) = local_index(&l, self.var_of[r]);
+                let (kr, jr) = local_index(&l, var_of(&l, r));
                 let v = qp.P.nzval[p];
                 if v == 0.0 {
                     continue;
@@ -341,7 +160,7 @@ impl OcpQpSolver {
             g.fill(0.0);
         }
         for c in 0..qp.n() {
-            let (k, j) = local_index(&l, self.var_of[c]);
+            let (k, j) = local_index(&l, var_of(&l, c));
             self.grad[k][j] = qp.q[c];
         }
         self.lb.copy_from_slice(&qp.lb);
@@ -366,160 +185,53 @@ fn sparse_mul(p: &[(usize, usize, f64)], m: &DMatrix<f64>) -> DMatrix<f64> {
     out
 }
 
-/// `diag(d) m` (rows of `m` scaled by `d`).
-fn diag_mul(d: &DVector<f64>, m: &DMatrix<f64>) -> DMatrix<f64> {
-    let mut out = m.clone();
-    for mut c in out.column_iter_mut() {
-        c.component_mul_assign(d);
-    }
-    out
-}
-
-/// An orthonormal basis of the null space of `a` (rows × nv, full row rank) and the least-norm
-/// solution of `a p = b`.
-fn null_space(a: &DMatrix<f64>, b: &DVector<f64>) -> Option<(DMatrix<f64>, DVector<f64>)> {
-    let (m, n) = a.shape();
-    if m == 0 {
-        return Some((DMatrix::identity(n, n), DVector::zeros(n)));
-    }
-    let qr = a.transpose().qr();
-    let mut qt = DMatrix::identity(n, n);
-    qr.q_tr_mul(&mut qt);
-    let q = qt.transpose();
-    let r = qr.r();
-    // a p = b with p = Y w: Rᵀ w = b.
-    let w = r.transpose().solve_lower_triangular(b)?;
-    let y = q.columns(0, m).into_owned();
-    Some((q.columns(m, n - m).into_owned(), y * w))
-}
-
 impl OcpQpSolver {
-    /// Builds the reduced OCP-QP; returns it with the per-knot affine maps.
-    fn reduce(&self) -> Result<(OcpQp, Vec<KnotMap>), QpError> {
+    /// Builds the reduced OCP-QP: the elimination, the reduced dynamics, the costs and the
+    /// bounds through the maps; returns it with the per-knot affine maps.
+    fn reduce(&self) -> Result<(OcpQp, Vec<KnotMap>, Elimination), QpError> {
         let l = &self.l;
-        let (nv, na, nc, nz, n) = (l.nv, l.na, l.nc, self.nz, l.n);
-        let nx = 2 * nz;
-        let err = |k: usize, what: &str| QpError::Backend {
+        let err = |e: super::elimination::EliminationError| QpError::Backend {
             backend: "riccati",
-            detail: format!("stage {k}: {what}"),
+            detail: e.to_string(),
         };
-        // Null spaces Z_k and particular solutions p_k for k = 0..N (Z_0 = 0, p_0 = 0).
-        let spaces: Vec<(DMatrix<f64>, DVector<f64>)> = (0..=n)
-            .into_par_iter()
-            .map(|k| {
-                if k == 0 {
-                    return Ok((DMatrix::zeros(nv, nz), DVector::zeros(nv)));
-                }
-                let b = &self.blocks[k - 1];
-                null_space(&b.lq, &b.bl).ok_or_else(|| err(k, "loop Jacobian rank deficient"))
-            })
-            .collect::<Result<_, QpError>>()?;
-        let (zs, ps): (Vec<DMatrix<f64>>, Vec<DVector<f64>>) = spaces.into_iter().unzip();
-        let div = |a: &DVector<f64>, b: &DVector<f64>| a.component_div(b);
-        // Every knot's maps depend on the null spaces only: built in parallel.
-        let knot = |k: usize| -> Result<(OcpStage, KnotMap), QpError> {
-            // β: δv_k = β1 δq_k + β0 δq_{k−1} + βc (from Q rows of stage k−1; zero for k = 0).
-            let (b1, b0, bc) = if k >= 1 {
-                let bq = &self.blocks[k - 1];
-                (-div(&bq.qq1, &bq.qv1), -div(&bq.qq0, &bq.qv1), div(&bq.bq, &bq.qv1))
-            } else {
-                (DVector::zeros(nv), DVector::zeros(nv), DVector::zeros(nv))
-            };
-            let zk = &zs[k];
-            let zm = if k >= 1 { &zs[k - 1] } else { &zs[0] };
-            let pm = if k >= 1 { ps[k - 1].clone() } else { DVector::zeros(nv) };
-            // δv_k in terms of X_k = (y_k, y_{k−1}).
-            let mut gv = DMatrix::zeros(nv, nx);
-            gv.view_mut((0, 0), (nv, nz)).copy_from(&(diag_mul(&b1, zk)));
-            gv.view_mut((0, nz), (nv, nz)).copy_from(&(diag_mul(&b0, zm)));
-            let gv0 = b1.component_mul(&ps[k]) + b0.component_mul(&pm) + &bc;
-            if k == n {
-                // Terminal knot: [δq_N; δv_N] in terms of X_N.
-                let mut gamma = DMatrix::zeros(2 * nv, nx);
-                gamma.view_mut((0, 0), (nv, nz)).copy_from(zk);
-                gamma.view_mut((nv, 0), (nv, nx)).copy_from(&gv);
-                let mut gamma0 = DVector::zeros(2 * nv);
-                gamma0.rows_mut(0, nv).copy_from(&ps[k]);
-                gamma0.rows_mut(nv, nv).copy_from(&gv0);
-                let map = KnotMap { gamma, gamma0, row_scales: Vec::new(), n_mat: None };
-                return Ok((OcpStage::zeros(nx, 0, 0, 0), map));
-            }
-            let b = &self.blocks[k];
-            let zp = &zs[k + 1];
-            let a1 = -div(&b.qq1, &b.qv1);
-            let a0 = -div(&b.qq0, &b.qv1);
-            let ac = div(&b.bq, &b.qv1);
-            let g1 = -div(&b.vv1, &b.va);
-            let g0 = -div(&b.vv0, &b.va);
-            let gc = div(&b.bv, &b.va);
-            // δa_k = diag(g1 a1) Z_{k+1} y_{k+1} + [diag(g1 a0 + g0 b1)] Z_k y_k
-            //        + diag(g0 b0) Z_{k−1} y_{k−1} + const.
-            let ca1 = g1.component_mul(&a1);
-            let cy = g1.component_mul(&a0) + g0.component_mul(&b1);
-            let cym = g0.component_mul(&b0);
-            let a_const = g1
-                .component_mul(&(a1.component_mul(&ps[k + 1]) + a0.component_mul(&ps[k]) + &ac))
-                + g0.component_mul(&gv0)
-                + &gc;
-            let ay1 = diag_mul(&ca1, zp);
-            let ay = diag_mul(&cy, zk);
-            let aym = diag_mul(&cym, zm);
-            // Dynamics rows: E_{y+} y_{k+1} + E_y y_k + E_{y−} y_{k−1} + Du u + Dl λ + e = 0.
-            let ey1 = &b.da * &ay1;
-            let ey = &b.dq * zk + &b.dv * diag_mul(&b1, zk) + &b.da * &ay;
-            let eym = &b.dv * diag_mul(&b0, zm) + &b.da * &aym;
-            let e = &b.dq * &ps[k] + &b.dv * &gv0 + &b.da * &a_const - &b.bd;
-            let mut nmat = DMatrix::zeros(nv, nv);
-            nmat.view_mut((0, 0), (nv, nz)).copy_from(&ey1);
-            nmat.view_mut((0, nz), (nv, nc)).copy_from(&b.dl);
-            let nmat_keep = nmat.clone();
-            let lu = nmat.lu();
-            let mut rhs_x = DMatrix::zeros(nv, nx);
-            rhs_x.view_mut((0, 0), (nv, nz)).copy_from(&ey);
-            rhs_x.view_mut((0, nz), (nv, nz)).copy_from(&eym);
-            let fx = -lu
-                .solve(&rhs_x)
-                .ok_or_else(|| err(k, "dynamics rows singular in (y_{k+1}, λ_k)"))?;
-            let fu = -lu.solve(&b.du).ok_or_else(|| err(k, "dynamics rows singular"))?;
-            let f0 = -lu.solve(&e).ok_or_else(|| err(k, "dynamics rows singular"))?;
-            // Dynamics of the reduced state.
-            let mut st = OcpStage::zeros(nx, na, nx, 0);
-            st.a.view_mut((0, 0), (nz, nx)).copy_from(&fx.rows(0, nz));
-            st.a.view_mut((nz, 0), (nz, nz)).copy_from(&DMatrix::identity(nz, nz));
-            st.b.view_mut((0, 0), (nz, na)).copy_from(&fu.rows(0, nz));
-            st.b_vec.rows_mut(0, nz).copy_from(&f0.rows(0, nz));
-            // Affine map of [δq_k; δv_k; δa_k; δu_k; δλ_k] in ξ = [X_k; u_k].
-            let nxi = nx + na;
-            let gs = group_size(l, k);
-            let mut gamma = DMatrix::zeros(gs, nxi);
-            let mut gamma0 = DVector::zeros(gs);
-            gamma.view_mut((0, 0), (nv, nz)).copy_from(zk);
-            gamma0.rows_mut(0, nv).copy_from(&ps[k]);
-            gamma.view_mut((nv, 0), (nv, nx)).copy_from(&gv);
-            gamma0.rows_mut(nv, nv).copy_from(&gv0);
-            // δa: ay1 (y_{k+1} = fx_top X + fu_top u + f0_top) + ay y_k + aym y_{k−1}.
-            let mut ga = DMatrix::zeros(nv, nxi);
-            ga.view_mut((0, 0), (nv, nx)).copy_from(&(&ay1 * fx.rows(0, nz)));
-            ga.view_mut((0, nx), (nv, na)).copy_from(&(&ay1 * fu.rows(0, nz)));
-            let mut add = ga.view_mut((0, 0), (nv, nz)).into_owned();
-            add += &ay;
-            ga.view_mut((0, 0), (nv, nz)).copy_from(&add);
-            let mut add = ga.view_mut((0, nz), (nv, nz)).into_owned();
-            add += &aym;
-            ga.view_mut((0, nz), (nv, nz)).copy_from(&add);
-            gamma.view_mut((2 * nv, 0), (nv, nxi)).copy_from(&ga);
-            gamma0.rows_mut(2 * nv, nv).copy_from(&(&ay1 * f0.rows(0, nz) + &a_const));
-            gamma.view_mut((3 * nv, nx), (na, na)).copy_from(&DMatrix::identity(na, na));
-            if nc > 0 {
-                gamma.view_mut((3 * nv + na, 0), (nc, nx)).copy_from(&fx.rows(nz, nc));
-                gamma.view_mut((3 * nv + na, nx), (nc, na)).copy_from(&fu.rows(nz, nc));
-                gamma0.rows_mut(3 * nv + na, nc).copy_from(&f0.rows(nz, nc));
-            }
-            Ok((st, KnotMap { gamma, gamma0, row_scales: Vec::new(), n_mat: Some(nmat_keep) }))
-        };
+        let elim = Elimination::new(l, &self.blocks, false).map_err(err)?;
+        let offsets = elim.offsets(l, &self.blocks).map_err(err)?;
         let (mut stages, mut maps): (Vec<OcpStage>, Vec<KnotMap>) =
-            (0..=n).into_par_iter().map(knot).collect::<Result<Vec<_>, _>>()?.into_iter().unzip();
-        // Costs and bounds through the maps (per knot, in parallel).
+            (0..=l.n).into_par_iter().map(|k| self.stage_dynamics(&elim, &offsets[k], k)).unzip();
+        self.map_costs_and_bounds(&mut stages, &mut maps, elim.nx);
+        let x0 = DVector::zeros(elim.nx);
+        Ok((OcpQp { stages, x0 }, maps, elim))
+    }
+
+    /// Stage k's reduced dynamics and its knot map (costs and bounds still empty).
+    fn stage_dynamics(
+        &self,
+        elim: &Elimination,
+        off: &KnotOffset,
+        k: usize,
+    ) -> (OcpStage, KnotMap) {
+        let (nx, na) = (elim.nx, self.l.na);
+        let map = KnotMap {
+            gamma: elim.knots[k].gamma.clone(),
+            gamma0: off.gamma0.clone(),
+            row_scales: Vec::new(),
+        };
+        if k == self.l.n {
+            return (OcpStage::zeros(nx, 0, 0, 0), map);
+        }
+        let mut st = OcpStage::zeros(nx, na, nx, 0);
+        let (a, b, bv) = elim.dynamics(k, off);
+        st.a = a;
+        st.b = b;
+        st.b_vec = bv;
+        (st, map)
+    }
+
+    /// Costs `Γᵀ P Γ`, `Γᵀ (P γ0 + g)` and every finite bound as a stage row (per knot, in
+    /// parallel).
+    fn map_costs_and_bounds(&self, stages: &mut [OcpStage], maps: &mut [KnotMap], nx: usize) {
+        let l = &self.l;
+        let (nv, na, n) = (l.nv, l.na, l.n);
         stages.par_iter_mut().zip(maps.par_iter_mut()).enumerate().for_each(|(k, (st, m))| {
             let p = &self.p_entries[k];
             let g = &self.grad[k];
@@ -541,7 +253,7 @@ impl OcpQpSolver {
             st.r_vec = lin.rows(nx, nuk).into_owned();
             // Bounds: u boxes directly, every other finite bound as a general row.
             let mut rows: Vec<(usize, usize)> = Vec::new(); // (local index, global variable)
-            for (local, global) in self.knot_variables(k) {
+            for (local, global) in knot_variables(&self.l, k) {
                 if !(is_finite_bound(self.lb[global]) || is_finite_bound(self.ub[global])) {
                     continue;
                 }
@@ -581,44 +293,18 @@ impl OcpQpSolver {
             }
             m.row_scales = scales;
         });
-        let x0 = DVector::zeros(nx);
-        Ok((OcpQp { stages, x0 }, maps))
-    }
-
-    /// `(local index in the knot group, global variable)` of knot k's variables.
-    fn knot_variables(&self, k: usize) -> Vec<(usize, usize)> {
-        let l = &self.l;
-        let mut out = Vec::new();
-        if k >= 1 {
-            for i in 0..l.nv {
-                out.push((i, l.q(k) + i));
-                out.push((l.nv + i, l.v(k) + i));
-            }
-        }
-        if k < l.n {
-            for i in 0..l.nv {
-                out.push((2 * l.nv + i, l.a(k) + i));
-            }
-            for i in 0..l.na {
-                out.push((3 * l.nv + i, l.u(k) + i));
-            }
-            for i in 0..l.nc {
-                out.push((3 * l.nv + l.na + i, l.lambda(k) + i));
-            }
-        }
-        out
     }
 
     /// Maps a reduced solution back: primal steps, bound multipliers, equality multipliers.
     fn recover(
         &mut self,
-        qp: &OcpQp,
         maps: &[KnotMap],
+        elim: &Elimination,
         sol: &crate::qp::ocp_qp::OcpSolution,
     ) -> Result<(), QpError> {
         let l = self.l.clone();
         let n = l.n;
-        let (nv, na, nc) = (l.nv, l.na, l.nc);
+        let (nv, na) = (l.nv, l.na);
         self.z.fill(0.0);
         for (k, map) in maps.iter().enumerate().take(n + 1) {
             let mut xi = sol.x[k].clone();
@@ -629,7 +315,7 @@ impl OcpQpSolver {
                 );
             }
             let g = &map.gamma * &xi + &map.gamma0;
-            for (local, global) in self.knot_variables(k) {
+            for (local, global) in knot_variables(&self.l, k) {
                 self.x[global] = g[local];
             }
             // Bound multipliers.
@@ -639,7 +325,7 @@ impl OcpQpSolver {
                 }
             }
             let mut r = 0;
-            for (local, global) in self.knot_variables(k) {
+            for (local, global) in knot_variables(&self.l, k) {
                 if !(is_finite_bound(self.lb[global]) || is_finite_bound(self.ub[global])) {
                     continue;
                 }
@@ -649,77 +335,15 @@ impl OcpQpSolver {
                     r += 1;
                 }
             }
-            let _ = qp;
         }
-        // w = P x + q + z; the multipliers solve Aᵀ y = −w. They are taken stage by stage from
-        // the reduced problem's costates (no recursion, which would be unstable): the dynamics
-        // rows satisfy N_kᵀ y_D = −[π^y_{k+1}; w_λ] (N_k = [E_{y+} | ∂/∂λ], the matrix that gave
-        // y_{k+1} and λ_k), then the stationarity in a_k gives y_V, in v_{k+1} gives y_Q, and in
-        // q_{k+1} gives y_L (least squares, consistent).
+        // w = P x + q + z; the multipliers solve Aᵀ y = −w (see `equality_multipliers`).
         let mut w = self.qp_q.clone();
         self.qp_p.sym_upper_mul_add(&self.x, &mut w);
         for (wi, zi) in w.iter_mut().zip(&self.z) {
             *wi += zi;
         }
-        let nz = self.nz;
-        let mut yd = Vec::with_capacity(n);
-        let mut yv = Vec::with_capacity(n);
-        for k in 0..n {
-            let b = &self.blocks[k];
-            let wl = DVector::from_fn(nc, |i, _| w[l.lambda(k) + i]);
-            let mut rhs = DVector::zeros(nv);
-            rhs.rows_mut(0, nz).copy_from(&(-sol.pi[k].rows(0, nz)));
-            rhs.rows_mut(nz, nc).copy_from(&(-wl));
-            let y = maps[k].n_lu_t_solve(&rhs).ok_or_else(|| QpError::Backend {
-                backend: "riccati",
-                detail: format!("stage {k}: multiplier system singular"),
-            })?;
-            let wa = DVector::from_fn(nv, |i, _| w[l.a(k) + i]);
-            let v = (-wa - b.da.tr_mul(&y)).component_div(&b.va);
-            yd.push(y);
-            yv.push(v);
-        }
-        let mut yq = Vec::with_capacity(n);
-        for k in 0..n {
-            let b = &self.blocks[k];
-            let mut rho =
-                DVector::from_fn(nv, |i, _| -w[l.v(k + 1) + i]) - b.vv1.component_mul(&yv[k]);
-            if k + 1 < n {
-                let bn = &self.blocks[k + 1];
-                rho -= bn.vv0.component_mul(&yv[k + 1]) + bn.dv.tr_mul(&yd[k + 1]);
-            }
-            yq.push(rho.component_div(&b.qv1));
-        }
-        for k in 0..n {
-            let b = &self.blocks[k];
-            let mut rho =
-                DVector::from_fn(nv, |i, _| -w[l.q(k + 1) + i]) - b.qq1.component_mul(&yq[k]);
-            if k + 1 < n {
-                let bn = &self.blocks[k + 1];
-                rho -= bn.qq0.component_mul(&yq[k + 1]) + bn.dq.tr_mul(&yd[k + 1]);
-            }
-            let yl = if nc > 0 {
-                let lq = &b.lq;
-                (lq * lq.transpose()).cholesky().map(|c| c.solve(&(lq * &rho))).ok_or_else(
-                    || QpError::Backend {
-                        backend: "riccati",
-                        detail: format!("stage {k}: loop rows rank deficient"),
-                    },
-                )?
-            } else {
-                DVector::zeros(0)
-            };
-            let r0 = l.dyn_row(k);
-            for i in 0..nv {
-                self.y[r0 + i] = yd[k][i];
-                self.y[r0 + nv + i] = yv[k][i];
-                self.y[r0 + 2 * nv + i] = yq[k][i];
-            }
-            for i in 0..nc {
-                self.y[r0 + 3 * nv + i] = yl[i];
-            }
-        }
-        Ok(())
+        equality_multipliers(&l, &self.blocks, elim, &sol.pi, &w, &mut self.y)
+            .map_err(|e| QpError::Backend { backend: "riccati", detail: e.to_string() })
     }
 }
 
@@ -740,12 +364,12 @@ impl QpSolver for OcpQpSolver {
 
     fn solve(&mut self) -> QpStatus {
         let t = Instant::now();
-        let result = self.reduce().and_then(|(qp, maps)| {
+        let result = self.reduce().and_then(|(qp, maps, elim)| {
             let t1 = Instant::now();
             let (sol, status, _info) = solve_ocp_qp(&qp, &self.settings);
             let t2 = Instant::now();
             self.info.iterations = sol.iterations as u32;
-            self.recover(&qp, &maps, &sol)?;
+            self.recover(&maps, &elim, &sol)?;
             if std::env::var("HT_QP_TIMING").is_ok() {
                 eprintln!(
                     "riccati backend: reduce {:.3} s, ipm {:.3} s, recover {:.3} s",

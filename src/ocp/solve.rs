@@ -6,6 +6,7 @@ use super::guess;
 use super::problem::LiftProblem;
 use super::solution::{Summary, Trajectory};
 use super::transcription::EulerTranscription;
+use crate::ipm::{Ipm, IpmResult, IpmSettings};
 use crate::sqp::{Solver, SqpResult, SqpSettings};
 use crate::Error;
 
@@ -31,6 +32,24 @@ pub struct SolveOptions {
     /// A tracked frame that ends farther than this from its target gets a "target not reached"
     /// warning in the summary (m). Default [`super::DEFAULT_TARGET_TOLERANCE`] (5 mm).
     pub target_tolerance: f64,
+    /// Which NLP solver. Default [`NlpSolver::Sqp`].
+    pub solver: NlpSolver,
+    /// Interior-point settings (solver `ipm`); default [`IpmSettings::default`].
+    pub ipm_settings: Option<IpmSettings>,
+    /// Wall-time limit in seconds for either solver (overrides the settings' `max_time`);
+    /// the status is then `time_limit` (IPM) or `max_time` (SQP) with the best iterate.
+    pub max_time: Option<f64>,
+}
+
+/// The NLP solver of [`solve_problem`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum NlpSolver {
+    /// SQP with Gauss-Newton Hessian and structured QPs ([`crate::sqp`]).
+    #[default]
+    Sqp,
+    /// Interior point with the exact Hessian and the structured KKT backend ([`crate::ipm`],
+    /// [`super::kkt`]).
+    Ipm,
 }
 
 /// The QP Hessian of the lift OCP.
@@ -56,6 +75,9 @@ impl Default for SolveOptions {
             hessian: OcpHessian::GaussNewton,
             max_memory: super::size::DEFAULT_MAX_MEMORY,
             target_tolerance: super::DEFAULT_TARGET_TOLERANCE,
+            solver: NlpSolver::default(),
+            ipm_settings: None,
+            max_time: None,
         }
     }
 }
@@ -66,8 +88,18 @@ pub struct OcpResult {
     pub trajectory: Trajectory,
     /// Checks and statistics.
     pub summary: Summary,
-    /// The SQP result (status, multipliers, iteration statistics).
-    pub sqp: SqpResult,
+    /// The SQP result (status, multipliers, iteration statistics), if the SQP solved it.
+    pub sqp: Option<SqpResult>,
+    /// The interior-point result, if the IPM solved it.
+    pub ipm: Option<IpmResult>,
+}
+
+impl OcpResult {
+    /// Did the solver converge (solved or acceptable)?
+    pub fn success(&self) -> bool {
+        self.sqp.as_ref().is_some_and(|r| r.status.is_success())
+            || self.ipm.as_ref().is_some_and(|r| r.status.is_success())
+    }
 }
 
 /// The SQP settings of a problem: its `[solver]` table over the defaults.
@@ -90,15 +122,8 @@ pub fn problem_settings(problem: &LiftProblem) -> Result<SqpSettings, Error> {
 /// Transcribes and solves `problem`. A solve that does not converge is not an error: the result
 /// carries the best iterate and the status says how the solve ended.
 pub fn solve_problem(problem: LiftProblem, options: SolveOptions) -> Result<OcpResult, Error> {
-    let mut settings = match options.settings {
-        Some(s) => s,
-        None => problem_settings(&problem)?,
-    };
-    if options.log {
-        settings.print_level = settings.print_level.max(1);
-    }
     let size = super::SizeEstimate::of(&problem, options.structured_qp)?;
-    if size.is_large() && settings.print_level > 0 {
+    if size.is_large() && options.log {
         eprintln!("{size}");
     }
     size.check(options.max_memory).map_err(Box::new)?;
@@ -107,7 +132,25 @@ pub fn solve_problem(problem: LiftProblem, options: SolveOptions) -> Result<OcpR
         Some(t) => Some(guess::from_trajectory(&problem, &layout, t)?),
         None => None,
     };
-    let mut nlp = EulerTranscription::new(problem, x0)?;
+    let nlp = EulerTranscription::new(problem, x0)?;
+    match options.solver {
+        NlpSolver::Sqp => solve_sqp(nlp, options),
+        NlpSolver::Ipm => solve_ipm(nlp, options),
+    }
+}
+
+/// The SQP path of [`solve_problem`].
+fn solve_sqp(mut nlp: EulerTranscription, options: SolveOptions) -> Result<OcpResult, Error> {
+    let mut settings = match options.settings {
+        Some(s) => s,
+        None => problem_settings(nlp.problem())?,
+    };
+    if options.log {
+        settings.print_level = settings.print_level.max(1);
+    }
+    if let Some(t) = options.max_time {
+        settings.max_time = t;
+    }
     nlp.set_loop_curvature(options.hessian == OcpHessian::LoopCurvature);
     let start = std::time::Instant::now();
     let mut solver = Solver::new(&nlp, settings)?;
@@ -127,6 +170,7 @@ pub fn solve_problem(problem: LiftProblem, options: SolveOptions) -> Result<OcpR
     let mut trajectory = Trajectory::from_solution(problem, &sqp.x, sqp.objective)?;
     trajectory.status = sqp.status.name().to_string();
     let stats = serde_json::json!({
+        "solver": "sqp",
         "timing_s": {
             "total": sqp.timing.total,
             "evaluation": sqp.timing.evaluation,
@@ -145,5 +189,59 @@ pub fn solve_problem(problem: LiftProblem, options: SolveOptions) -> Result<OcpR
     let summary =
         Summary::new(problem, &trajectory, sqp.status.name(), sqp.iterations, wall, stats)?
             .with_target_tolerance(options.target_tolerance);
-    Ok(OcpResult { trajectory, summary, sqp })
+    Ok(OcpResult { trajectory, summary, sqp: Some(sqp), ipm: None })
+}
+
+/// The interior-point path of [`solve_problem`].
+fn solve_ipm(mut nlp: EulerTranscription, options: SolveOptions) -> Result<OcpResult, Error> {
+    let mut settings = options.ipm_settings.unwrap_or_default();
+    if options.log {
+        settings.print_level = settings.print_level.max(1);
+    }
+    if let Some(t) = options.max_time {
+        settings.max_time = t;
+    }
+    nlp.set_loop_curvature(false);
+    let start = std::time::Instant::now();
+    let mut kkt = super::kkt::StructuredKkt::new(&nlp)
+        .map_err(|e| crate::ipm::IpmError::Start(e.to_string()))?;
+    let mut ipm = Ipm::new(settings)?;
+    let r = ipm.solve(&mut nlp, &mut kkt)?;
+    let wall = start.elapsed().as_secs_f64();
+    let problem = nlp.problem();
+    let mut trajectory = Trajectory::from_solution(problem, &r.x, r.objective)?;
+    trajectory.status = r.status.name().to_string();
+    let kt = kkt.timing();
+    let per_iter = |t: f64| if r.iterations > 0 { t / r.iterations as f64 } else { 0.0 };
+    let share = |t: f64| if r.timing.total > 0.0 { t / r.timing.total } else { 0.0 };
+    let stats = serde_json::json!({
+        "solver": "ipm",
+        "message": r.message,
+        "timing_s": {
+            "total": r.timing.total,
+            "evaluation": r.timing.evaluation,
+            "kkt_update": r.timing.kkt_update,
+            "factorization": r.timing.factorization,
+            "solve": r.timing.solve,
+            "longest_linear_solve": r.timing.longest_linear_solve,
+            "exact_hessian": kt.hessian,
+            "elimination": kt.elimination,
+            "reduction": kt.reduction,
+            "riccati_factorization": kt.factorization,
+            "kkt_solve": kt.solve,
+            "exact_hessian_per_iteration": per_iter(kt.hessian),
+            "exact_hessian_share": share(kt.hessian),
+        },
+        "longest_linear_solve_s": r.timing.longest_linear_solve,
+        "factorizations": r.counts.factorizations,
+        "kkt_solves": r.counts.solves,
+        "restoration_iterations": r.counts.restoration_iterations,
+        "inf_pr": r.inf_pr,
+        "inf_du": r.inf_du,
+        "variables": nlp.layout().num_variables(),
+        "constraints": nlp.layout().num_constraints(),
+    });
+    let summary = Summary::new(problem, &trajectory, r.status.name(), r.iterations, wall, stats)?
+        .with_target_tolerance(options.target_tolerance);
+    Ok(OcpResult { trajectory, summary, sqp: None, ipm: Some(r) })
 }

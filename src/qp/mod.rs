@@ -42,6 +42,7 @@
 
 pub mod clarabel;
 mod csc;
+pub mod lq;
 pub mod ocp_ipm;
 pub mod ocp_qp;
 #[cfg(feature = "osqp")]

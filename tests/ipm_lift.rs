@@ -1,0 +1,96 @@
+//! The interior-point solver on lift problems: the hybrid arm (its optimum against the SQP's,
+//! and with the elbow force limit lowered to 100 N, where the Gauss-Newton SQP does not
+//! converge, against IPOPT's optimum on the same transcription), and the wall-time limit of the
+//! command line (`--max-time`: status `time_limit`, outputs written, within the limit + 0.5 s).
+
+use hybrid_trajopt::io::problem_file::ProblemFile;
+use hybrid_trajopt::ocp::{solve_problem, LiftProblem, NlpSolver, ProblemOptions, SolveOptions};
+use std::process::Command;
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+fn arm(force_limit: Option<f64>) -> LiftProblem {
+    let path = match force_limit {
+        None => format!("{ROOT}/problems/hybrid_arm_lift.toml"),
+        Some(f) => {
+            // A copy of the problem whose limits file has the elbow actuator's force lowered
+            // (README, "Where the Gauss-Newton SQP is weak").
+            let dir = std::env::temp_dir().join(format!("ipm_arm_{f}_{}", std::process::id()));
+            std::fs::create_dir_all(dir.join("problems")).unwrap();
+            let limits = std::fs::read_to_string(format!("{ROOT}/problems/hybrid_arm_limits.toml"))
+                .unwrap()
+                .replace("force = 450.0", &format!("force = {f:.1}"));
+            std::fs::write(dir.join("problems/limits.toml"), limits).unwrap();
+            let problem = std::fs::read_to_string(format!("{ROOT}/problems/hybrid_arm_lift.toml"))
+                .unwrap()
+                .replace("hybrid_arm_limits.toml", "limits.toml")
+                .replace("../models/", &format!("{ROOT}/models/"));
+            let p = dir.join("problems/arm.toml");
+            std::fs::write(&p, problem).unwrap();
+            p.display().to_string()
+        }
+    };
+    let file = ProblemFile::from_file(&path).unwrap();
+    LiftProblem::from_file(&file, &ProblemOptions::default()).unwrap()
+}
+
+#[test]
+fn hybrid_arm_lift_reaches_the_sqp_optimum() {
+    let ipm =
+        solve_problem(arm(None), SolveOptions { solver: NlpSolver::Ipm, ..Default::default() })
+            .unwrap();
+    let sqp = solve_problem(arm(None), SolveOptions::default()).unwrap();
+    assert!(ipm.success() && sqp.success(), "{} / {}", ipm.summary.status, sqp.summary.status);
+    assert_eq!(ipm.summary.status, "solved");
+    let (a, b) = (ipm.summary.objective, sqp.summary.objective);
+    assert!((a - b).abs() <= 1e-6 * b.abs(), "IPM {a} vs SQP {b}");
+}
+
+/// IPOPT (exact Hessian, `python_ref/solve_ipopt.py`) reaches 3.9216310 on this transcription in
+/// 73 iterations; the SQP does not converge in 500 (README).
+#[test]
+fn hybrid_arm_at_a_100_newton_elbow_limit_reaches_ipopts_optimum() {
+    let r = solve_problem(
+        arm(Some(100.0)),
+        SolveOptions { solver: NlpSolver::Ipm, ..Default::default() },
+    )
+    .unwrap();
+    assert_eq!(r.summary.status, "solved");
+    let ipopt = 3.9216310;
+    let f = r.summary.objective;
+    assert!((f - ipopt).abs() <= 1e-6 * ipopt + 5e-8, "IPM {f} vs IPOPT {ipopt}");
+    assert!(r.summary.iterations <= 73, "{} iterations", r.summary.iterations);
+    let ipm = r.ipm.as_ref().unwrap();
+    assert!(ipm.timing.longest_linear_solve > 0.0);
+}
+
+#[test]
+fn max_time_ends_with_time_limit_and_writes_the_outputs() {
+    let dir = std::env::temp_dir().join(format!("ipm_time_limit_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = Command::new(env!("CARGO_BIN_EXE_sqp-solve"))
+        .args([
+            "solve",
+            &format!("{ROOT}/problems/rh5_lift_15kg.toml"),
+            "--model-dir",
+            &format!("{ROOT}/../shared/models/rh5v2"),
+            "--solver",
+            "ipm",
+            "--max-time",
+            "3",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    let summary: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(summary["status"], "time_limit");
+    let wall = summary["wall_time_s"].as_f64().unwrap();
+    assert!(wall <= 3.5, "the solve took {wall} s with --max-time 3");
+    assert!(dir.join("trajectory.json").exists());
+    let msg = summary["solver"]["message"].as_str().unwrap();
+    assert!(msg.contains("wall-time limit"), "{msg}");
+}
