@@ -74,7 +74,7 @@ fn hybrid_arm_closed_loop_tracks_within_limits_and_beats_open_loop() {
     let problem = load("hybrid_arm_lift.toml");
     let options = SolveOptions { log: false, ..SolveOptions::default() };
     let plan = solve_problem(problem.clone(), options).unwrap();
-    assert!(plan.sqp.status.is_success());
+    assert!(plan.success());
     let plan = plan.trajectory;
     // Effort noise: 0.5 % of each actuator's largest effort in the plan.
     let noise: Vec<f64> = (0..problem.model.active_joints().len())
@@ -115,7 +115,7 @@ fn rh5_lift_closed_loop_at_100_hz_with_heavier_payload_and_a_push() {
     let problem = load("rh5_lift_15kg.toml");
     let options = SolveOptions { log: false, ..SolveOptions::default() };
     let plan = solve_problem(problem.clone(), options).unwrap();
-    assert!(plan.sqp.status.is_success());
+    assert!(plan.success());
     let plan = plan.trajectory;
     let settings = MpcSettings::default();
     assert_eq!((settings.horizon, settings.rate), (20, 100.0));

@@ -141,7 +141,7 @@ impl MpcCommand {
 
         let options = self.args.solve_options(&problem)?;
         let plan = solve_problem(problem.clone(), options)?;
-        if !plan.sqp.status.is_success() {
+        if !plan.success() {
             bail!("the offline plan did not converge ({}): no plan to track", plan.summary.status);
         }
         let plan_info = serde_json::json!({

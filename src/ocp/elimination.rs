@@ -350,7 +350,9 @@ fn loop_spaces(a: &DMatrix<f64>) -> Option<(DMatrix<f64>, DMatrix<f64>, DMatrix<
     let q = qt.transpose();
     let r = qr.r();
     let dmax = (0..m).fold(0.0f64, |acc, i| acc.max(r[(i, i)].abs()));
-    if (0..m).any(|i| !(r[(i, i)].abs() > 1e-12 * dmax.max(1e-300))) {
+    // NaN pivots count as singular.
+    let regular = |i: usize| r[(i, i)].abs() > 1e-12 * dmax.max(1e-300);
+    if (0..m).any(|i| !regular(i)) {
         return None;
     }
     Some((q.columns(m, n - m).into_owned(), q.columns(0, m).into_owned(), r))

@@ -404,7 +404,9 @@ impl StructuredKkt {
     fn map_reduced(&self, elim: Elimination) -> Reduced {
         let l = &self.l;
         let nz = elim.nz;
-        let parts: Vec<((DMatrix<f64>, DMatrix<f64>), DMatrix<f64>)> = (0..=l.n)
+        // Per knot: (exact, model) reduced Hessians and the reduced metric.
+        type KnotParts = ((DMatrix<f64>, DMatrix<f64>), DMatrix<f64>);
+        let parts: Vec<KnotParts> = (0..=l.n)
             .into_par_iter()
             .map(|k| {
                 let e = &elim.knots[k];
@@ -549,7 +551,8 @@ impl KktBackend<EulerTranscription> for StructuredKkt {
             let r = diag.rows.unwrap_or(&[]);
             for (i, &v) in r.iter().enumerate() {
                 let is_d = matches!(row_of(&l, i), Row::D(..));
-                if (is_d && !(v > 0.0)) || (!is_d && v != 0.0) {
+                let positive = v > 0.0; // false for NaN
+                if (is_d && !positive) || (!is_d && v != 0.0) {
                     return Err(KktError::Unsupported(format!(
                         "row {i} ({:?}): relaxed rows must be exactly the dynamics rows, with R > 0",
                         row_of(&l, i)
@@ -760,9 +763,9 @@ impl KktBackend<EulerTranscription> for StructuredKkt {
             })
             .collect::<Result<_, KktError>>()?;
         let mut w = vec![0.0; rx.len()];
-        for k in 0..=l.n {
+        for (k, hk) in hdx.iter().enumerate() {
             for (local, global) in knot_variables(&l, k) {
-                w[global] = rx[global] + fact.diag[global] * dx[global] + hdx[k][local];
+                w[global] = rx[global] + fact.diag[global] * dx[global] + hk[local];
             }
         }
         equality_multipliers(&l, &self.blocks, elim, &pi, &w, dlam)
