@@ -1,5 +1,5 @@
 //! The interior-point method's KKT backend for the lift transcription: each KKT system is
-//! solved by the exact stage elimination ([`super::elimination`]) and a Riccati recursion
+//! solved by the exact stage elimination (`ocp::elimination`) and a Riccati recursion
 //! ([`crate::qp::lq`]), which is also the inertia test; the exact Hessian of the Lagrangian is
 //! formed only in the directions the elimination keeps.
 //!
@@ -9,7 +9,7 @@
 //! # The exact Hessian, cheaply
 //! The reduced Hessian of knot k is `Γ_kᵀ H_k Γ_k`. `Γ_k` maps `δq_k = Z_k y_k + p_k`: every
 //! q-direction that survives the elimination is a column of `Z_k` (nz = nv − n_c of them). The
-//! Lagrangian's curvature splits ([`super::lagrangian`]):
+//! Lagrangian's curvature splits (`ocp::lagrangian`):
 //! - everything involving q (`H_qq, H_vq, H_aq, H_λq`, with the loop, dynamics and tracking
 //!   curvature) is needed only times `Z_k`: `H Z_k` by forward differences of the analytic knot
 //!   gradient along the nz columns (one gradient evaluation each);
@@ -26,7 +26,7 @@
 //! `Σ + δ_w D` is diagonal in the original variables and mapped by `Γᵀ (·) Γ` (`D` = 1 on q and
 //! v, `1/s_u²` on each effort with `s_u` its bound, as the variables' scales). Relaxed rows
 //! (the restoration phase): the dynamics rows only; each gets the elastic control `e` with cost
-//! `½ eᵀ R⁻¹ e` ([`super::elimination`]).
+//! `½ eᵀ R⁻¹ e` (`ocp::elimination`).
 
 use super::elimination::{
     equality_multipliers, group_size, knot_variables, row_of, set_rhs, BlockMap, Elimination,
