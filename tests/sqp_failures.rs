@@ -252,3 +252,27 @@ fn bad_input_is_an_error() {
     };
     assert!(matches!(Solver::new(&nlp, s), Err(SqpError::BfgsTooLarge { n: 4, max: 3 })));
 }
+
+/// With a main-QP factory (the lift's structured backend) the elastic QP, which has no
+/// structured form, is never handed to the settings' sparse backend unless allowed: an
+/// infeasible linearization then ends the solve at once with `qp_failed` (issue 12: an elastic
+/// QP on the unreduced RH5 QP ran for more than 9 minutes). Allowed, the same problem is found
+/// locally infeasible through the elastic QPs as without a factory.
+#[test]
+fn with_a_qp_factory_the_elastic_qp_needs_permission() {
+    let p = Hs::new("no_root", "x", &[0.7, 0.3], &[Con::Eq], no_root::<f64>, no_root);
+    for allow in [false, true] {
+        let mut nlp = HsNlp::new(p.clone());
+        let mut solver = Solver::new(&nlp, settings(QpBackend::Clarabel)).unwrap();
+        let qp = hybrid_trajopt::qp::QpSettings::default();
+        solver.set_qp_factory(
+            "clarabel (as a factory)",
+            Box::new(move |q| hybrid_trajopt::qp::create_solver(QpBackend::Clarabel, q, &qp)),
+        );
+        solver.allow_unstructured_elastic(allow);
+        let r = solver.solve(&mut nlp).unwrap();
+        let expected = if allow { SqpStatus::LocallyInfeasible } else { SqpStatus::QpFailed };
+        assert_eq!(r.status, expected, "allow_unstructured_elastic({allow})");
+        assert!(r.timing.longest_qp_solve > 0.0 && r.timing.longest_qp_solve <= r.timing.qp_solve);
+    }
+}

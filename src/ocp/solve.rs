@@ -169,7 +169,7 @@ fn solve_sqp(mut nlp: EulerTranscription, options: SolveOptions) -> Result<OcpRe
     let problem = nlp.problem();
     let mut trajectory = Trajectory::from_solution(problem, &sqp.x, sqp.objective)?;
     trajectory.status = sqp.status.name().to_string();
-    let stats = serde_json::json!({
+    let mut stats = serde_json::json!({
         "solver": "sqp",
         "timing_s": {
             "total": sqp.timing.total,
@@ -178,7 +178,9 @@ fn solve_sqp(mut nlp: EulerTranscription, options: SolveOptions) -> Result<OcpRe
             "qp_assembly": sqp.timing.qp_assembly,
             "qp_setup": sqp.timing.qp_setup,
             "qp_solve": sqp.timing.qp_solve,
+            "longest_qp_solve": sqp.timing.longest_qp_solve,
         },
+        "longest_linear_solve_s": sqp.timing.longest_qp_solve,
         "qp_solves": sqp.counts.qp_solves,
         "qp_iterations": sqp.stats.iter().map(|s| s.qp_iterations as usize).sum::<usize>(),
         "inf_pr": sqp.inf_pr,
@@ -186,6 +188,13 @@ fn solve_sqp(mut nlp: EulerTranscription, options: SolveOptions) -> Result<OcpRe
         "variables": nlp.layout().num_variables(),
         "constraints": nlp.layout().num_constraints(),
     });
+    if sqp.status == crate::sqp::SqpStatus::QpFailed && options.structured_qp {
+        stats["message"] = serde_json::json!(
+            "a QP subproblem could not be solved; an infeasible one (inconsistent linearization) \
+             would need the elastic QP, which has no structured form and is solved only with \
+             --qp sparse (slow); the interior-point solver (--solver ipm) does not need it"
+        );
+    }
     let summary =
         Summary::new(problem, &trajectory, sqp.status.name(), sqp.iterations, wall, stats)?
             .with_target_tolerance(options.target_tolerance);

@@ -128,6 +128,13 @@ impl IterationLog {
         }
     }
 
+    /// A line printed at every print level above 0 (why the solve stops).
+    pub(crate) fn notice(&mut self, text: std::fmt::Arguments<'_>) {
+        if let Some(w) = self.active() {
+            let _ = writeln!(w, "      {text}");
+        }
+    }
+
     pub(crate) fn summary(&mut self, r: &SqpResult) {
         let Some(w) = self.active() else { return };
         let t = &r.timing;
@@ -140,14 +147,15 @@ impl IterationLog {
         let _ = writeln!(
             w,
             "time {:.4} s: evaluation {:.4}, hessian {:.4}, qp assembly {:.4}, qp setup {:.4}, \
-             qp solve {:.4}  ({} QP solves)",
+             qp solve {:.4}  ({} QP solves, longest {:.4} s)",
             t.total,
             t.evaluation,
             t.hessian,
             t.qp_assembly,
             t.qp_setup,
             t.qp_solve,
-            r.counts.qp_solves
+            r.counts.qp_solves,
+            t.longest_qp_solve
         );
         let _ = w.flush();
     }

@@ -83,6 +83,8 @@ pub struct Solver {
     pub(crate) qp_factory: Option<QpFactory>,
     /// Name of the factory's backend (for the log).
     qp_factory_name: Option<&'static str>,
+    /// With a factory: may the elastic QP go to the settings' (unstructured) backend?
+    pub(crate) unstructured_elastic: bool,
     start: Instant,
     finite_kinds: Vec<(bool, bool)>,
 }
@@ -143,6 +145,7 @@ impl Solver {
             callback: None,
             qp_factory: None,
             qp_factory_name: None,
+            unstructured_elastic: false,
             start: Instant::now(),
             finite_kinds: Vec::new(),
             settings,
@@ -161,10 +164,20 @@ impl Solver {
     }
 
     /// Uses `factory` (a backend called `name` in the log) to build the backend of the main QP
-    /// instead of the settings' backend; elastic QPs keep the settings' backend.
+    /// instead of the settings' backend. The elastic QP has no structured form: with a factory it
+    /// is not solved (it would go to the settings' backend on the unreduced QP, minutes on a
+    /// large problem), and an iteration that needs it ends the solve with
+    /// [`SqpStatus::QpFailed`](super::SqpStatus::QpFailed) and a message, unless
+    /// [`Solver::allow_unstructured_elastic`] allows it.
     pub fn set_qp_factory(&mut self, name: &'static str, factory: QpFactory) {
         self.qp_factory = Some(factory);
         self.qp_factory_name = Some(name);
+    }
+
+    /// With a [`Solver::set_qp_factory`] backend: let the elastic QP go to the settings'
+    /// (unstructured) backend. Default `false`.
+    pub fn allow_unstructured_elastic(&mut self, allow: bool) {
+        self.unstructured_elastic = allow;
     }
 
     /// Installs a progress callback (see [`ProgressCallback`]).
@@ -244,7 +257,10 @@ impl Solver {
         self.radius = self.initial_radius();
         self.hess.bfgs_reset();
         let backend = match self.qp_factory_name {
-            Some(name) => format!("{name} (elastic QPs: {})", self.settings.backend.name()),
+            Some(name) if self.unstructured_elastic => {
+                format!("{name} (elastic QPs: {})", self.settings.backend.name())
+            }
+            Some(name) => format!("{name} (no elastic QPs)"),
             None => self.settings.backend.name().to_string(),
         };
         self.log.header(n, m, &backend, self.hess.describe());

@@ -102,6 +102,9 @@ pub struct Timing {
     pub qp_setup: f64,
     /// QP solves.
     pub qp_solve: f64,
+    /// The longest single QP solve (main, elastic or second-order correction).
+    #[serde(default)]
+    pub longest_qp_solve: f64,
 }
 
 /// Callback counts.

@@ -78,7 +78,9 @@ impl Solver {
         let st = qp.solve();
         *qp_iters += qp.info().iterations;
         self.ev.counts.qp_solves += 1;
-        self.timing.qp_solve += t.elapsed().as_secs_f64();
+        let seconds = t.elapsed().as_secs_f64();
+        self.timing.qp_solve += seconds;
+        self.timing.longest_qp_solve = self.timing.longest_qp_solve.max(seconds);
         st
     }
 
@@ -254,6 +256,15 @@ impl Solver {
         extra_shifts: u32,
         qp_iters: &mut u32,
     ) -> Step {
+        if self.qp_factory.is_some() && !self.unstructured_elastic {
+            self.log.notice(format_args!(
+                "the QP is infeasible (the linearization is inconsistent) and its elastic form \
+                 has no structured solver; the unreduced elastic QP is not attempted (minutes on \
+                 a large problem: allowed with --qp sparse). The interior-point solver handles \
+                 this case (--solver ipm)"
+            ));
+            return Step::Fail(SqpStatus::QpFailed);
+        }
         if self.w.lam_el.iter().any(|&v| v != 0.0) {
             if let Err(st) = self.prepare_qp(nlp, extra_shifts, true) {
                 return Step::Fail(st);
