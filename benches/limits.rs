@@ -1,0 +1,251 @@
+//! `cargo bench --bench limits`: the lifts at the actuator limits (issue 12), solved by the
+//! Gauss-Newton SQP, by the interior-point method (`--solver ipm`) and by IPOPT on the same
+//! transcription (`python_ref/solve_ipopt.py`), one after the other in one run; the rows go to
+//! `target/limits_bench.json`.
+//!
+//! Cases:
+//! - the hybrid arm with the elbow actuator's force limit at 450, 200, 150, 100 and 30 N (the
+//!   README's "Where the Gauss-Newton SQP is weak" table; copies of `problems/hybrid_arm_lift.toml`
+//!   with `force = 450.0` of the elbow changed in a copy of its limits file);
+//! - RH5 tree, lower limit set (`problems/rh5_lift_15kg.toml --variant tree --tree-limits lower`);
+//! - RH5 full, N = 120, payload per hand 7.5 kg (the 15 kg lift), 12.5, 20 and 30 kg (copies of
+//!   the problem file with both masses changed).
+//!
+//! Per case and solver: status, iterations, wall time of the solve, objective and the longest
+//! single linear solve (a QP for the SQP, a KKT factorization and solve for the IPM); for IPOPT
+//! its status, iterations and solve time (`summary.json`'s `wall_time_s`, without building the
+//! CasADi functions) and the ratio IPOPT / IPM of the wall times. RH5 runs read the model from
+//! `../shared/models/rh5v2` (or `$RH5V2_DIR`).
+//!
+//! Environment (for the bench only): `LIMITS_BENCH_CASES` (comma-separated substrings of case
+//! names to run, default all), `LIMITS_BENCH_MAX_TIME` (wall-time limit per solve of ours, s,
+//! default 300), `LIMITS_BENCH_IPOPT` (`0`: skip IPOPT), `LIMITS_BENCH_IPOPT_MAX_TIME` (IPOPT's
+//! `max_wall_time`, default 600 s), `PYTHON` (default `/work/venv/bin/python` if present, else
+//! `python3`). IPOPT uses the exact Hessian on the arm and the tree, and on the full RH5 model a
+//! Gauss-Newton phase first (`--hessian gn-exact`: from the start the exact Hessian does not
+//! converge in 25 min there, README).
+
+use hybrid_trajopt::io::problem_file::{ProblemFile, VariantKind};
+use hybrid_trajopt::model::TreeLimitSet;
+use hybrid_trajopt::ocp::{solve_problem, LiftProblem, NlpSolver, ProblemOptions, SolveOptions};
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+/// One bench case: a problem file (written by [`write_cases`]) and its variant.
+struct Case {
+    name: String,
+    file: PathBuf,
+    variant: VariantKind,
+    tree_limits: Option<TreeLimitSet>,
+    /// IPOPT's `--hessian` option.
+    ipopt_hessian: &'static str,
+}
+
+/// Writes the problem copies into `dir` and returns the cases.
+fn write_cases(dir: &Path) -> Vec<Case> {
+    std::fs::create_dir_all(dir).expect("bench directory");
+    let read = |p: &str| std::fs::read_to_string(format!("{ROOT}/{p}")).expect("problem file");
+    let mut cases = Vec::new();
+    let arm = read("problems/hybrid_arm_lift.toml");
+    let arm_limits = read("problems/hybrid_arm_limits.toml");
+    for f in [450, 200, 150, 100, 30] {
+        let limits = arm_limits.replace("force = 450.0", &format!("force = {f}.0"));
+        std::fs::write(dir.join(format!("arm_limits_{f}.toml")), limits).expect("write");
+        let text = arm
+            .replace("hybrid_arm_limits.toml", &format!("arm_limits_{f}.toml"))
+            .replace("../models/", &format!("{ROOT}/models/"))
+            .replace("name = \"hybrid_arm_lift\"", &format!("name = \"arm_elbow_{f}N\""));
+        let file = dir.join(format!("arm_elbow_{f}N.toml"));
+        std::fs::write(&file, text).expect("write");
+        cases.push(Case {
+            name: format!("arm_elbow_{f}N"),
+            file,
+            variant: VariantKind::Full,
+            tree_limits: None,
+            ipopt_hessian: "exact",
+        });
+    }
+    let rh5 = read("problems/rh5_lift_15kg.toml")
+        .replace("\"rh5v2_limits.toml\"", &format!("\"{ROOT}/problems/rh5v2_limits.toml\""));
+    cases.push(Case {
+        name: "rh5_tree_lower".into(),
+        file: PathBuf::from(format!("{ROOT}/problems/rh5_lift_15kg.toml")),
+        variant: VariantKind::Tree,
+        tree_limits: Some(TreeLimitSet::Lower),
+        ipopt_hessian: "exact",
+    });
+    for m in ["7.5", "12.5", "20", "30"] {
+        let name = format!("rh5_full_{m}kg_per_hand");
+        let text = rh5
+            .replace("mass = 7.5", &format!("mass = {m}"))
+            .replace("name = \"rh5_lift_15kg\"", &format!("name = \"{name}\""));
+        let file = dir.join(format!("{name}.toml"));
+        std::fs::write(&file, text).expect("write");
+        cases.push(Case {
+            name,
+            file,
+            variant: VariantKind::Full,
+            tree_limits: None,
+            ipopt_hessian: "gn-exact",
+        });
+    }
+    cases
+}
+
+fn env_f64(name: &str, default: f64) -> f64 {
+    std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
+}
+
+/// Solves `case` with `solver` (our code, in this process).
+fn ours(case: &Case, solver: NlpSolver, max_time: f64) -> Value {
+    let options = ProblemOptions {
+        variant: Some(case.variant),
+        tree_limits: case.tree_limits,
+        model_dir: std::env::var_os("RH5V2_DIR").map(PathBuf::from),
+        intervals: None,
+    };
+    let file = ProblemFile::from_file(&case.file).expect("problem file");
+    let problem = LiftProblem::from_file(&file, &options).expect("problem");
+    let t = Instant::now();
+    let r = solve_problem(
+        problem,
+        SolveOptions { solver, max_time: Some(max_time), ..Default::default() },
+    )
+    .expect("solve runs");
+    let wall = t.elapsed().as_secs_f64();
+    let name = match solver {
+        NlpSolver::Sqp => "sqp",
+        NlpSolver::Ipm => "ipm",
+    };
+    json!({
+        "solver": name,
+        "status": r.summary.status,
+        "iterations": r.summary.iterations,
+        "wall_s": wall,
+        "objective": r.summary.objective,
+        "longest_linear_solve_s": r.summary.solver.get("longest_linear_solve_s"),
+    })
+}
+
+/// Solves `case` with IPOPT (`python_ref/solve_ipopt.py`, a child process).
+fn ipopt(case: &Case, out: &Path, max_time: f64) -> Value {
+    let python = std::env::var("PYTHON").unwrap_or_else(|_| {
+        if Path::new("/work/venv/bin/python").exists() {
+            "/work/venv/bin/python".into()
+        } else {
+            "python3".into()
+        }
+    });
+    let mut cmd = Command::new(python);
+    cmd.current_dir(ROOT)
+        .arg("python_ref/solve_ipopt.py")
+        .arg(&case.file)
+        .arg("--out")
+        .arg(out)
+        .args(["--hessian", case.ipopt_hessian, "--print-level", "0"])
+        .args(["--ipopt", &format!("max_wall_time={max_time}")]);
+    cmd.args(["--variant", if case.variant == VariantKind::Tree { "tree" } else { "full" }]);
+    if let Some(l) = case.tree_limits {
+        cmd.args(["--tree-limits", &format!("{l:?}").to_lowercase()]);
+    }
+    let t = Instant::now();
+    let run = cmd.output();
+    let process = t.elapsed().as_secs_f64();
+    let summary: Option<Value> = std::fs::read_to_string(out.join("summary.json"))
+        .ok()
+        .and_then(|s| serde_json::from_str(&s).ok());
+    match (run, summary) {
+        (Ok(_), Some(s)) => json!({
+            "status": s["status"],
+            "iterations": s["iterations"],
+            "wall_s": s["wall_time_s"],
+            "objective": s["objective"],
+            "hessian": case.ipopt_hessian,
+            "process_s": process,
+        }),
+        (run, _) => {
+            let why = match run {
+                Ok(o) => String::from_utf8_lossy(&o.stderr)
+                    .chars()
+                    .rev()
+                    .take(600)
+                    .collect::<String>()
+                    .chars()
+                    .rev()
+                    .collect(),
+                Err(e) => e.to_string(),
+            };
+            json!({ "status": "not_run", "error": why })
+        }
+    }
+}
+
+fn main() {
+    let dir = PathBuf::from(format!("{ROOT}/target/limits_bench"));
+    let cases = write_cases(&dir.join("problems"));
+    let filter: Vec<String> = std::env::var("LIMITS_BENCH_CASES")
+        .map(|s| s.split(',').map(str::to_string).collect())
+        .unwrap_or_default();
+    let max_time = env_f64("LIMITS_BENCH_MAX_TIME", 300.0);
+    let ipopt_time = env_f64("LIMITS_BENCH_IPOPT_MAX_TIME", 600.0);
+    let with_ipopt = std::env::var("LIMITS_BENCH_IPOPT").map_or(true, |v| v != "0");
+    let mut rows = Vec::new();
+    println!(
+        "{:<24} {:<4} {:<18} {:>5} {:>9} {:>13} {:>9}",
+        "case", "", "status", "iter", "wall s", "objective", "longest"
+    );
+    for case in &cases {
+        if !filter.is_empty() && !filter.iter().any(|f| case.name.contains(f.as_str())) {
+            continue;
+        }
+        let mut solvers = Vec::new();
+        for solver in [NlpSolver::Sqp, NlpSolver::Ipm] {
+            let r = ours(case, solver, max_time);
+            println!(
+                "{:<24} {:<4} {:<18} {:>5} {:>9.3} {:>13.7e} {:>9.3}",
+                case.name,
+                r["solver"].as_str().unwrap_or(""),
+                r["status"].as_str().unwrap_or(""),
+                r["iterations"],
+                r["wall_s"].as_f64().unwrap_or(f64::NAN),
+                r["objective"].as_f64().unwrap_or(f64::NAN),
+                r["longest_linear_solve_s"].as_f64().unwrap_or(f64::NAN),
+            );
+            solvers.push(r);
+        }
+        let ip = if with_ipopt {
+            let r = ipopt(case, &dir.join("ipopt").join(&case.name), ipopt_time);
+            println!(
+                "{:<24} {:<4} {:<18} {:>5} {:>9.3} {:>13.7e}",
+                case.name,
+                "ipopt",
+                r["status"].as_str().unwrap_or(""),
+                r["iterations"],
+                r["wall_s"].as_f64().unwrap_or(f64::NAN),
+                r["objective"].as_f64().unwrap_or(f64::NAN),
+            );
+            r
+        } else {
+            json!({ "status": "skipped" })
+        };
+        let ipm_wall = solvers[1]["wall_s"].as_f64().unwrap_or(f64::NAN);
+        let ratio = ip["wall_s"].as_f64().map(|w| w / ipm_wall);
+        rows.push(json!({
+            "case": case.name,
+            "sqp": solvers[0],
+            "ipm": solvers[1],
+            "ipopt": ip,
+            "ipopt_over_ipm_wall": ratio,
+        }));
+    }
+    let out = json!({ "max_time_s": max_time, "ipopt_max_wall_time_s": ipopt_time, "cases": rows });
+    let path = format!("{ROOT}/target/limits_bench.json");
+    match serde_json::to_string_pretty(&out).map(|s| std::fs::write(&path, s)) {
+        Ok(Ok(())) => println!("wrote {path}"),
+        _ => eprintln!("cannot write {path}"),
+    }
+}
