@@ -36,6 +36,9 @@ pub enum Error {
     /// A warm start does not fit its own name lists.
     #[error(transparent)]
     WarmStart(#[from] crate::ocp::guess::WarmStartError),
+    /// A problem that cannot start (singular mass matrix, actuators far too weak).
+    #[error(transparent)]
+    Start(#[from] Box<crate::ocp::checks::StartError>),
     /// A problem too large for the memory bound.
     #[error(transparent)]
     TooLarge(#[from] Box<crate::ocp::TooLarge>),

@@ -210,11 +210,13 @@ fn solve_with_infeasible_limits_reports_the_active_limits() {
     std::fs::create_dir_all(&dir).unwrap();
     let limits = std::fs::read_to_string(format!("{root}/problems/hybrid_arm_limits.toml"))
         .unwrap()
-        .replace("force = 450.0", "force = 2.0")
-        .replace("force = 750.0", "force = 2.0")
-        .replace("effort = 40.0", "effort = 0.5")
-        .replace("effort = 30.0", "effort = 0.5")
-        .replace("effort = 15.0", "effort = 0.5");
+        // Too weak to lift, but not more than 10 times too weak to hold the start (such limits
+        // are refused before the solve: ocp::checks::MAX_STATIC_RATIO).
+        .replace("force = 450.0", "force = 40.0")
+        .replace("force = 750.0", "force = 40.0")
+        .replace("effort = 40.0", "effort = 2.0")
+        .replace("effort = 30.0", "effort = 2.0")
+        .replace("effort = 15.0", "effort = 2.0");
     std::fs::write(dir.join("limits.toml"), limits).unwrap();
     let problem = std::fs::read_to_string(format!("{root}/problems/hybrid_arm_lift.toml"))
         .unwrap()

@@ -277,6 +277,108 @@ fn case07_start_in_degrees_is_rejected() {
     r.expect(1, &msg);
 }
 
+/// Case 8: `joint_position_limits` naming a joint the URDF does not have is an error naming the
+/// file and the joint (was: ignored).
+#[test]
+fn case08_position_limits_of_unknown_joints_are_rejected() {
+    let s = Scratch::new("case08");
+    std::fs::write(s.path("problems/positions.toml"), "[positions]\nelbw = [-1.0, 0.0]\n").unwrap();
+    let limits = "limits = \"hybrid_arm_limits.toml\"";
+    s.edit(ARM, limits, &format!("{limits}\njoint_position_limits = \"positions.toml\""));
+    let r = s.run(&["solve", ARM, "--quiet", "--out", "out/t"]);
+    r.expect(1, &["positions.toml", "`elbw`", "not a movable joint"]);
+    assert!(!s.path("out/t").exists());
+    // A known joint is accepted and bounds the solve.
+    std::fs::write(s.path("problems/positions.toml"), "[positions]\nelbow = [-1.0, 0.0]\n")
+        .unwrap();
+    let r = s.run(&["solve", ARM, "--quiet", "--max-iter", "0", "--out", "out/t"]);
+    assert_eq!(r.code, Some(2), "{}", r.stderr);
+}
+
+/// The URDF with every `<inertial>` element removed.
+fn massless(urdf: &str) -> String {
+    let mut out = String::new();
+    let mut rest = urdf;
+    while let Some(start) = rest.find("<inertial>") {
+        out.push_str(&rest[..start]);
+        let end = rest[start..].find("</inertial>").unwrap() + start + "</inertial>".len();
+        rest = &rest[end..];
+    }
+    out.push_str(rest);
+    out
+}
+
+/// Case 11: each of these had the wrong cause ("the limits at their bounds say which constraints
+/// conflict"), some after minutes. Now each gets its own message at once: NaN in the file, a
+/// massless URDF (singular mass matrix), gravity of -1e6 m/s² or a 1e6 kg payload (the start
+/// cannot be held), and `--max-iter 0` (no iteration ran).
+#[test]
+fn case11_wrong_causes_get_their_own_message() {
+    let s = Scratch::new("case11");
+    s.edit(ARM, "linear_scale = 0.05", "linear_scale = nan");
+    let r = s.run(&["solve", ARM, "--quiet", "--out", "out/t"]);
+    r.expect(1, &["hybrid_arm_lift.toml", "[cost.control] linear_scale", "NaN"]);
+    s.edit(ARM, "linear_scale = nan", "linear_scale = 0.05");
+
+    let urdf = std::fs::read_to_string(s.path("models/hybrid_arm.urdf")).unwrap();
+    std::fs::write(s.path("models/massless.urdf"), massless(&urdf)).unwrap();
+    s.edit(ARM, "models/hybrid_arm.urdf", "models/massless.urdf");
+    let r = s.run(&["solve", ARM, "--quiet", "--out", "out/t"]);
+    r.expect(1, &["mass matrix at the start is singular", "massless.urdf"]);
+    s.edit(ARM, "mass = 3.0", "mass = 0.0");
+    let r = s.run(&["solve", ARM, "--quiet", "--out", "out/t"]);
+    r.expect(1, &["mass matrix at the start is zero", "massless.urdf", "<inertial>"]);
+    s.edit(ARM, "mass = 0.0", "mass = 3.0");
+    s.edit(ARM, "models/massless.urdf", "models/hybrid_arm.urdf");
+
+    let t = std::time::Instant::now();
+    s.edit(ARM, "gravity = [0.0, 0.0, -9.81]", "gravity = [0.0, 0.0, -1e6]");
+    let r = s.run(&["solve", ARM, "--quiet", "--out", "out/t"]);
+    r.expect(1, &["cannot be held against gravity", "`shoulder_pitch`", "-1000000"]);
+    s.edit(ARM, "gravity = [0.0, 0.0, -1e6]", "gravity = [0.0, 0.0, -9.81]");
+    s.edit(ARM, "mass = 3.0", "mass = 1e6");
+    let r = s.run(&["solve", ARM, "--quiet", "--out", "out/t"]);
+    r.expect(1, &["cannot be held against gravity", "1000000 kg on hand"]);
+    s.edit(ARM, "mass = 1e6", "mass = 3.0");
+    assert!(t.elapsed().as_secs() < 20, "no early verdict: {:?}", t.elapsed());
+    assert!(!s.path("out/t").exists());
+
+    let r = s.run(&["solve", ARM, "--quiet", "--max-iter", "0", "--out", "out/t"]);
+    r.expect(2, &["NOT SOLVED (max_iterations)", "the iteration limit is 0", "initial guess"]);
+    assert!(!r.stderr.contains("Gauss-Newton"), "{}", r.stderr);
+    assert_eq!(s.json("out/t/summary.json")["status"], "max_iterations");
+}
+
+/// Case 12, the other parts: an inverted tree `range` and a negative `tree_default_torque` are
+/// errors naming the culprit (were: blamed on the start; "variable 8 has bounds [400, -400]"),
+/// and RH5 without its model directory names `--model-dir` and RH5V2_DIR.
+#[test]
+fn case12_inverted_ranges_negative_torque_and_missing_model_dir() {
+    let s = Scratch::new("case12b");
+    let limits = "problems/hybrid_arm_limits.toml";
+    let text = std::fs::read_to_string(s.path(limits)).unwrap();
+    let group = "[[tree]]\njoints = [\"elbow\"]\nrange = [0.0, -1.8]\ntorque = [20.0, 30.0]\n\
+                 speed = [1.0, 2.0]\n";
+    std::fs::write(s.path(limits), format!("{text}\n{group}")).unwrap();
+    let r = s.run(&["solve", ARM, "--quiet", "--variant", "tree", "--out", "out/t"]);
+    r.expect(1, &["hybrid_arm_limits.toml", "[\"elbow\"]", "range [0, -1.8]", "lower below upper"]);
+    std::fs::write(s.path(limits), text).unwrap();
+
+    s.edit(ARM, "tree_default_torque = 400.0", "tree_default_torque = -400.0");
+    let r = s.run(&["solve", ARM, "--quiet", "--variant", "tree", "--out", "out/t"]);
+    r.expect(1, &["hybrid_arm_lift.toml", "tree_default_torque", "-400", "> 0"]);
+
+    let r = Run::from(
+        Command::new(BIN)
+            .args(["solve", "problems/rh5_lift_15kg.toml", "--quiet", "--out", "out/rh5"])
+            .env_remove("RH5V2_DIR")
+            .current_dir(&s.dir)
+            .output()
+            .unwrap(),
+    );
+    r.expect(1, &["RH5v2.urdf", "--model-dir", "RH5V2_DIR"]);
+}
+
 /// Case 9: a solve that is optimal but misses the target says so in the log and in
 /// summary.json (default tolerance 5 mm, `--target-tolerance` changes it).
 #[test]

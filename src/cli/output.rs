@@ -79,25 +79,55 @@ fn print_active_limits(s: &Summary) {
     }
 }
 
-/// What the best iterate of an unconverged solve is: feasible but not optimal, or infeasible.
+/// What the best iterate of an unconverged solve is (feasible but not optimal, or infeasible),
+/// and why the solve stopped: the iteration limit (none at all with `--max-iter 0`) or another
+/// cause.
 fn print_not_solved(s: &Summary) {
     let measure = |k: &str| s.solver.get(k).and_then(|v| v.as_f64());
-    match (measure("inf_pr"), measure("inf_du")) {
-        // Feasible to the acceptable tolerance but not optimal: no constraint conflict.
-        (Some(pr), Some(du)) if pr <= SqpSettings::default().acceptable_tol_primal => {
-            eprintln!(
-                "  NOT SOLVED ({}): the trajectory written is the best iterate; it is feasible \
-                 (violation {pr:.1e}) but not optimal to tolerance (dual infeasibility {du:.1e}). \
-                 With limits at their bounds on many intervals the Gauss-Newton Hessian converges \
-                 slowly or not at all (README: \"Where the Gauss-Newton SQP is weak\"); more \
-                 iterations (--max-iter) or a warm start (--warm-start) may help",
-                s.status
-            )
-        }
-        _ => eprintln!(
-            "  NOT SOLVED ({}): the trajectory written is the best iterate; the violations and \
-             the limits at their bounds above say which constraints conflict",
-            s.status
+    let acceptable = SqpSettings::default().acceptable_tol_primal;
+    let (pr, du) = (measure("inf_pr"), measure("inf_du"));
+    let feasible = pr.is_some_and(|pr| pr <= acceptable);
+    let state = match (pr, du) {
+        (Some(pr), Some(du)) if feasible => format!(
+            "it is feasible (violation {pr:.1e}) but not optimal to tolerance (dual \
+             infeasibility {du:.1e})"
         ),
+        (Some(pr), _) => format!("it violates the constraints by {pr:.1e}"),
+        _ => "its violations are above".into(),
+    };
+    let conflict = "violations and the limits at their bounds above say which constraints \
+                    conflict";
+    let gauss_newton = "With limits at their bounds on many intervals the Gauss-Newton Hessian \
+                        converges slowly or not at all (README: \"Where the Gauss-Newton SQP is \
+                        weak\"); more iterations (--max-iter) or a warm start (--warm-start) may \
+                        help";
+    if s.status == "max_iterations" && s.iterations == 0 {
+        eprintln!(
+            "  NOT SOLVED (max_iterations): the iteration limit is 0 (--max-iter 0 or [solver] \
+             max_iter = 0), so no iteration ran; the trajectory written is the initial guess \
+             (the start held still, or the warm start); {state}"
+        );
+    } else if s.status == "max_iterations" {
+        let why = match (feasible, s.iterations >= 100) {
+            (true, true) => gauss_newton.to_string(),
+            (true, false) => "More iterations (--max-iter) may help".to_string(),
+            (false, _) => format!("The {conflict}, unless more iterations (--max-iter) help"),
+        };
+        eprintln!(
+            "  NOT SOLVED (max_iterations): stopped at the iteration limit after {} iterations; \
+             the trajectory written is the best iterate; {state}. {why}",
+            s.iterations
+        );
+    } else if feasible {
+        eprintln!(
+            "  NOT SOLVED ({}): the trajectory written is the best iterate; {state}. \
+             {gauss_newton}",
+            s.status
+        );
+    } else {
+        eprintln!(
+            "  NOT SOLVED ({}): the trajectory written is the best iterate; {state}; the {conflict}",
+            s.status
+        );
     }
 }

@@ -334,6 +334,18 @@ impl ProblemFile {
         finite("[cost.posture] terminal", c.posture.terminal)?;
         finite("[cost.velocity] running", c.velocity.running)?;
         finite("[cost.velocity] terminal", c.velocity.terminal)?;
+        use crate::ocp::validate;
+        validate::control_scales(
+            c.control.linear_scale,
+            c.control.motor_scale,
+            c.control.tree_scale,
+        )?;
+        validate::tree_defaults(self.limits.tree_default_torque, self.limits.tree_default_speed)?;
+        validate::gravity(&self.model.gravity)?;
+        validate::payloads(&self.model.payloads)?;
+        validate::joint_values("[model] locked", &self.model.locked)?;
+        validate::joint_values("[start] independent", &self.start.independent)?;
+        validate::joint_values("[start] velocity", &self.start.velocity)?;
         Ok(())
     }
 
@@ -344,6 +356,17 @@ impl ProblemFile {
             .map_err(|reason| IoError::Format { path: self.path.display().to_string(), reason })?;
         let p = PathBuf::from(&expanded);
         let p = if p.is_absolute() || expanded.starts_with("${") { p } else { self.dir.join(p) };
+        if raw.contains("${RH5V2_DIR}") && !p.exists() {
+            return Err(IoError::File {
+                path: p.display().to_string(),
+                reason: format!(
+                    "no such file; `{raw}` in `{}` uses `${{RH5V2_DIR}}`, the RH5v2 model \
+                     directory (../shared/models/rh5v2 by default): give it with `--model-dir DIR` \
+                     or the environment variable RH5V2_DIR",
+                    self.path.display()
+                ),
+            });
+        }
         Ok(p)
     }
 }

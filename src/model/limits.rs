@@ -286,14 +286,33 @@ impl LimitsFile {
             };
             positive("tree torque (lower)", g.torque[0])?;
             positive("tree speed (lower)", speed[0])?;
+            positive("tree torque (upper)", g.torque[1])?;
+            positive("tree speed (upper)", speed[1])?;
             if g.torque[1] < g.torque[0] || speed[1] < speed[0] {
                 return Err(err(format!("tree group {:?}: upper below lower", g.joints)));
+            }
+            if let Some(r) = range {
+                if !(r[0].is_finite() && r[1].is_finite() && r[0] < r[1]) {
+                    return Err(err(format!(
+                        "tree group {:?}: range [{}, {}] rad must be two finite numbers, lower \
+                         below upper",
+                        g.joints, r[0], r[1]
+                    )));
+                }
             }
             for name in &g.joints {
                 let j = model.joint_index(name)?;
                 if !model.independent_joints().contains(&j) {
                     return Err(err(format!(
                         "tree limits name `{name}`, not an independent joint"
+                    )));
+                }
+                let urdf = model.joints()[j].limits;
+                if let Some(r) = range.filter(|r| r[1] < urdf.lower || r[0] > urdf.upper) {
+                    return Err(err(format!(
+                        "tree range [{}, {}] rad of `{name}` does not overlap its URDF limits \
+                         [{}, {}] rad",
+                        r[0], r[1], urdf.lower, urdf.upper
                     )));
                 }
                 out.tree.push(TreeJointLimit { joint: j, range, torque: g.torque, speed });

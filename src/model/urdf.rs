@@ -105,6 +105,20 @@ fn tree_from_robot(robot: &urdf_rs::Robot, source: &str) -> Result<KinematicTree
             urdf_rs::JointType::Fixed => TreeJointKind::Fixed,
             urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic => {
                 let l = &j.limit;
+                let numbers = [("lower", l.lower), ("upper", l.upper)]
+                    .into_iter()
+                    .chain([("velocity", l.velocity), ("effort", l.effort)]);
+                for (what, x) in numbers {
+                    if !x.is_finite() {
+                        return Err(ModelError::Urdf {
+                            file: source.into(),
+                            reason: format!(
+                                "joint `{}` has limit {what} = {x}, not a finite number",
+                                j.name
+                            ),
+                        });
+                    }
+                }
                 if l.lower < l.upper {
                     limits.lower = l.lower;
                     limits.upper = l.upper;
@@ -161,7 +175,14 @@ fn link_inertia(l: &urdf_rs::Link, source: &str) -> Result<Inertia, ModelError> 
     let tensor = Matrix3::new(t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz);
     check_inertia(&format!("link `{}` in {source}", l.name), m, &tensor)?;
     // The inertial frame: centre of mass at `origin.xyz`, tensor axes rotated by `origin.rpy`.
-    let frame = Se3::from_xyz_rpy(i.origin.xyz.0, i.origin.rpy.0);
+    let (xyz, rpy) = (i.origin.xyz.0, i.origin.rpy.0);
+    if !xyz.iter().chain(rpy.iter()).all(|x| x.is_finite()) {
+        return Err(ModelError::InvalidInertia {
+            what: format!("link `{}` in {source}", l.name),
+            reason: format!("inertial origin xyz {xyz:?} m, rpy {rpy:?} rad is not finite"),
+        });
+    }
+    let frame = Se3::from_xyz_rpy(xyz, rpy);
     Ok(Inertia::new(m, Vector3::zeros(), tensor).transformed(&frame))
 }
 

@@ -20,6 +20,7 @@
 //! joint-space limits. The objective is `Σ_k dt ℓ(x_k, u_k) + ℓ_N(x_N)`, every term
 //! `weight · ½ ‖r‖²` (frame tracking, control, posture, velocity regularization).
 
+pub mod checks;
 pub mod compare;
 pub(crate) mod elimination;
 pub mod exact_hessian;
@@ -36,6 +37,7 @@ pub mod solve;
 pub mod tracking;
 pub mod transcription;
 pub mod units;
+pub mod validate;
 
 pub use compare::{
     actuator_plan, compare_variants, compare_variants_with_plans, variant_label, ActuatorPlan,

@@ -7,8 +7,8 @@
 use crate::algorithms::{assemble, compute_actuation_map, AssemblySettings};
 use crate::io::problem_file::{glob_match, ProblemFile, VariantKind};
 use crate::model::{
-    read_joint_position_limits, ActuatorLimits, JointKind, LimitsFile, Model, ModelError,
-    ModelOptions, TreeLimitSet,
+    check_joint_position_limits, read_joint_position_limits, ActuatorLimits, JointKind, LimitsFile,
+    Model, ModelError, ModelOptions, TreeLimitSet,
 };
 use crate::Error;
 use nalgebra::{DVector, Vector3};
@@ -199,7 +199,12 @@ impl LiftProblem {
             None => None,
         };
         let position_limits = match &file.model.joint_position_limits {
-            Some(l) => Some(read_joint_position_limits(file.resolve_path(l, md)?)?),
+            Some(l) => {
+                let path = file.resolve_path(l, md)?;
+                let limits = read_joint_position_limits(&path)?;
+                check_joint_position_limits(&limits, &full, &path.display().to_string())?;
+                Some(limits)
+            }
             None => None,
         };
         let variant = options.variant.unwrap_or(file.variant.kind);

@@ -122,6 +122,7 @@ pub fn problem_settings(problem: &LiftProblem) -> Result<SqpSettings, Error> {
 /// Transcribes and solves `problem`. A solve that does not converge is not an error: the result
 /// carries the best iterate and the status says how the solve ended.
 pub fn solve_problem(problem: LiftProblem, options: SolveOptions) -> Result<OcpResult, Error> {
+    super::checks::check_start(&problem)?;
     let size = super::SizeEstimate::of(&problem, options.structured_qp)?;
     if size.is_large() && options.log {
         eprintln!("{size}");
