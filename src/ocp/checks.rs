@@ -109,12 +109,13 @@ fn check_mass_matrix(problem: &LiftProblem) -> Result<(), Error> {
         return Err(Box::new(StartError::NonFiniteMass { joint, value: m[(r, c)], urdf }).into());
     }
     let max = m.diagonal().iter().copied().fold(0.0, f64::max);
-    if !(max > 0.0) {
+    // Every entry is finite here.
+    if max <= 0.0 {
         return Err(Box::new(StartError::Massless { urdf }).into());
     }
     for i in 0..n {
         let pivot = m[(i, i)];
-        if !(pivot > MASS_PIVOT_TOLERANCE * max) {
+        if pivot.is_nan() || pivot <= MASS_PIVOT_TOLERANCE * max {
             let joint = model.joints()[i].name.clone();
             return Err(Box::new(StartError::SingularMass { joint, pivot, max, urdf }).into());
         }
