@@ -119,6 +119,11 @@ fn compare_file_p(
     let mut ours = OcpQpSolver::new(&layout, &qp).unwrap();
     let st = ours.solve();
     assert!(st.is_solved(), "riccati: {st:?}");
+    // The solve's parts (reduction, reduced solve, recovery) add up to at most its time.
+    let info = ours.info();
+    let parts = info.reduce_time + info.reduced_solve_time + info.recover_time;
+    assert!(info.reduce_time > 0.0 && info.reduced_solve_time > 0.0, "{info:?}");
+    assert!(parts <= info.solve_time + 1e-9, "{info:?}");
     let s = ours.solution();
     let scale = |v: &[f64]| v.iter().fold(1.0f64, |a, x| a.max(x.abs()));
     let ex = s.x.iter().zip(ref_sol.x).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)

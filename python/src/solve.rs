@@ -10,8 +10,10 @@ use crate::errors::{to_py, value_error};
 use crate::problem::{Problem, ProblemInput};
 use hybrid_trajopt::io::problem_file::ProblemFile;
 use hybrid_trajopt::io::write_solution;
+use hybrid_trajopt::ipm::IpmSettings;
 use hybrid_trajopt::ocp::{
-    problem_settings, solve_problem, LiftProblem, ProblemOptions, SolveOptions, Summary, Trajectory,
+    problem_settings, solve_problem, LiftProblem, NlpSolver, ProblemOptions, SolveOptions, Summary,
+    Trajectory,
 };
 use pyo3::exceptions::PyOSError;
 use pyo3::prelude::*;
@@ -74,9 +76,11 @@ pub fn solve(
     log: bool,
     settings: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<SolveResult> {
-    if solver != "sqp" {
-        return Err(value_error(format!("solver: expected `sqp`, got `{solver}`")));
-    }
+    let nlp_solver = match solver {
+        "sqp" => NlpSolver::Sqp,
+        "ipm" => NlpSolver::Ipm,
+        _ => return Err(value_error(format!("solver: expected `sqp` or `ipm`, got `{solver}`"))),
+    };
     let p = problem.get();
     // Settings over the file's [solver] table: the table edited, the problem resolved again (so
     // the settings are read and checked exactly as a problem file's).
@@ -92,7 +96,17 @@ pub fn solve(
         sqp.max_time = t;
     }
     let warm_start = warm_start.filter(|w| !w.is_none()).map(warm_start_trajectory).transpose()?;
-    let options = SolveOptions { settings: Some(sqp), warm_start, log, ..SolveOptions::default() };
+    // The interior point's iteration limit; its other settings are the defaults.
+    let ipm_settings = max_iter.map(|m| IpmSettings { max_iter: m, ..IpmSettings::default() });
+    let options = SolveOptions {
+        settings: Some(sqp),
+        warm_start,
+        log,
+        solver: nlp_solver,
+        ipm_settings,
+        max_time,
+        ..SolveOptions::default()
+    };
     let lift = (*lift).clone();
     let r = py.detach(move || solve_problem(lift, options)).map_err(to_py)?;
     let success = is_success(&r.summary.status);

@@ -73,6 +73,17 @@ def test_options_reach_the_solver():
     assert r.status == "max_time"
 
 
+def test_interior_point_reaches_the_sqp_optimum():
+    p = ht.Problem.from_file(ARM)
+    sqp = ht.solve(p)
+    ipm = ht.solve(p, solver="ipm")
+    assert ipm.status == "solved" and ipm.success
+    assert abs(ipm.objective - sqp.objective) <= 1e-6 * abs(sqp.objective)
+    assert ipm.summary["solver"]["solver"] == "ipm"
+    assert ht.solve(p, solver="ipm", max_iter=2).status == "max_iterations"
+    assert ht.solve(p, solver="ipm", max_time=1e-9).status == "time_limit"
+
+
 def test_pickled_problems_and_results_are_equal():
     p = ht.Problem.from_file(ARM).with_intervals(15).with_payload("hand", 2.0)
     q = pickle.loads(pickle.dumps(p))

@@ -20,8 +20,9 @@
 //! RH5 (55 joints, 30 loop rows) the Riccati recursion works on 50 states instead of 25,000
 //! coupled variables.
 //!
-//! Diagnostics: with the environment variable `HT_QP_TIMING` set, each solve prints the time of
-//! the reduction, the interior-point solve and the recovery to stderr.
+//! Diagnostics: each solve's [`QpInfo`] splits its time into the reduction, the interior-point
+//! solve and the recovery (`reduce_time`, `reduced_solve_time`, `recover_time`); the SQP sums
+//! reduction and recovery into `Timing::qp_reduction` (`summary.json`: `timing_s.qp_reduction`).
 
 use super::elimination::{
     equality_multipliers, group_size, knot_variables, local_index, row_of, set_rhs, var_of,
@@ -370,14 +371,9 @@ impl QpSolver for OcpQpSolver {
             let t2 = Instant::now();
             self.info.iterations = sol.iterations as u32;
             self.recover(&maps, &elim, &sol)?;
-            if std::env::var("HT_QP_TIMING").is_ok() {
-                eprintln!(
-                    "riccati backend: reduce {:.3} s, ipm {:.3} s, recover {:.3} s",
-                    (t1 - t).as_secs_f64(),
-                    (t2 - t1).as_secs_f64(),
-                    t2.elapsed().as_secs_f64()
-                );
-            }
+            self.info.reduce_time = (t1 - t).as_secs_f64();
+            self.info.reduced_solve_time = (t2 - t1).as_secs_f64();
+            self.info.recover_time = t2.elapsed().as_secs_f64();
             Ok(status)
         });
         self.info.solve_time = t.elapsed().as_secs_f64();

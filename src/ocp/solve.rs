@@ -180,6 +180,7 @@ fn solve_sqp(mut nlp: EulerTranscription, options: SolveOptions) -> Result<OcpRe
             "qp_setup": sqp.timing.qp_setup,
             "qp_solve": sqp.timing.qp_solve,
             "longest_qp_solve": sqp.timing.longest_qp_solve,
+            "qp_reduction": sqp.timing.qp_reduction,
         },
         "longest_linear_solve_s": sqp.timing.longest_qp_solve,
         "qp_solves": sqp.counts.qp_solves,

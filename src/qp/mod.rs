@@ -242,6 +242,14 @@ pub struct QpInfo {
     /// Wall time of setup in seconds (symbolic analysis, scaling, first factorization where the
     /// backend does it there).
     pub setup_time: f64,
+    /// Parts of the last solve's `solve_time`, for backends that reduce the QP first (the lift's
+    /// structured backend, `ocp::reduction`; zero elsewhere): reduction to the stage QP,
+    /// its interior-point solve, recovery of the full solution (s).
+    pub reduce_time: f64,
+    /// See [`QpInfo::reduce_time`].
+    pub reduced_solve_time: f64,
+    /// See [`QpInfo::reduce_time`].
+    pub recover_time: f64,
 }
 
 /// Errors of QP setup and data updates (bad input, not how a solve ended).

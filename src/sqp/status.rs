@@ -105,6 +105,10 @@ pub struct Timing {
     /// The longest single QP solve (main, elastic or second-order correction).
     #[serde(default)]
     pub longest_qp_solve: f64,
+    /// The part of `qp_solve` spent reducing QPs to stage form and recovering their solutions
+    /// (backends that report it in [`crate::qp::QpInfo::reduce_time`]).
+    #[serde(default)]
+    pub qp_reduction: f64,
 }
 
 /// Callback counts.

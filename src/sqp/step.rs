@@ -76,7 +76,9 @@ impl Solver {
             qp.warm_start(&self.zero_n, &w.lam, &self.tmp_n);
         }
         let st = qp.solve();
-        *qp_iters += qp.info().iterations;
+        let info = qp.info();
+        *qp_iters += info.iterations;
+        self.timing.qp_reduction += info.reduce_time + info.recover_time;
         self.ev.counts.qp_solves += 1;
         let seconds = t.elapsed().as_secs_f64();
         self.timing.qp_solve += seconds;

@@ -209,9 +209,11 @@ def solve(
     """Solves `problem` (the GIL is released meanwhile).
 
     Args:
-        solver: ``"sqp"``.
+        solver: ``"sqp"`` (Gauss-Newton SQP) or ``"ipm"`` (interior point with the exact
+            Hessian; `settings` apply to the SQP only).
         max_iter: iteration limit instead of the problem file's.
-        max_time: wall-time limit (s).
+        max_time: wall-time limit (s); the status is then ``"max_time"`` (SQP) or
+            ``"time_limit"`` (IPM).
         warm_start: a previous Result or a trajectory.json path (matched by joint name,
             resampled in time).
         log: print the iteration log to stderr.
