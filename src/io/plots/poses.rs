@@ -293,7 +293,7 @@ fn legend(s: &mut String, cx: f64, y: f64) {
     let x = x + 300.0;
     let _ = writeln!(
         s,
-        r##"<circle cx="{:.1}" cy="{:.1}" r="4" fill="none" stroke="#008080" stroke-width="1.5"/><text x="{:.1}" y="{y:.1}">loop closure</text><circle cx="{:.1}" cy="{:.1}" r="6" fill="#d7191c" fill-opacity="0.25" stroke="#d7191c" stroke-width="1.5"/><text x="{:.1}" y="{y:.1}">target</text><circle cx="{:.1}" cy="{:.1}" r="5" fill="#111"/><text x="{:.1}" y="{y:.1}">payload</text><line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="#0072B2" stroke-width="1.5" stroke-dasharray="2,3"/><text x="{:.1}" y="{y:.1}">tracked frame path</text></g>"##,
+        r##"<circle cx="{:.1}" cy="{:.1}" r="4" fill="none" stroke="#008080" stroke-width="1.5"/><text x="{:.1}" y="{y:.1}">loop closure</text><circle cx="{:.1}" cy="{:.1}" r="6" fill="#d7191c" fill-opacity="0.25" stroke="#d7191c" stroke-width="1.5"/><text x="{:.1}" y="{y:.1}">target</text><circle cx="{:.1}" cy="{:.1}" r="5" fill="#111"/><text x="{:.1}" y="{y:.1}">payload (kg)</text><line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="#0072B2" stroke-width="1.5" stroke-dasharray="2,3"/><text x="{:.1}" y="{y:.1}">tracked frame path</text></g>"##,
         x + 4.0,
         y - 4.0,
         x + 12.0,
@@ -303,11 +303,11 @@ fn legend(s: &mut String, cx: f64, y: f64) {
         x + 160.0,
         y - 4.0,
         x + 170.0,
-        x + 228.0,
+        x + 248.0,
         y - 4.0,
-        x + 252.0,
+        x + 272.0,
         y - 4.0,
-        x + 258.0
+        x + 278.0
     );
 }
 
@@ -445,13 +445,13 @@ fn draw_pose(
             s,
             r##"<circle cx="{x:.1}" cy="{y:.1}" r="{r:.1}" fill="#111" data-mass="{mass}"/>"##
         );
-        // Labels in the front view only: in the side view the two hands' payloads coincide.
+        // The mass (kg) inside the disc, never over a target or a link; in the front view only:
+        // in the side view the two hands' payloads coincide.
         if view.name == "front" {
             let _ = writeln!(
                 s,
-                r#"<text x="{:.1}" y="{:.1}" font-size="10">{mass} kg</text>"#,
-                x + r + 2.0,
-                y + r + 6.0
+                r#"<text x="{x:.1}" y="{:.1}" font-size="9" fill="white" text-anchor="middle">{mass}</text>"#,
+                y + 3.0
             );
         }
     }
