@@ -241,11 +241,17 @@ fn main() {
             "ipopt": ip,
             "ipopt_over_ipm_wall": ratio,
         }));
+        // Written after every case: a long run stopped early keeps the rows it has.
+        write_rows(&rows, max_time, ipopt_time);
     }
+    println!("wrote {ROOT}/target/limits_bench.json");
+}
+
+/// Writes `target/limits_bench.json`.
+fn write_rows(rows: &[Value], max_time: f64, ipopt_time: f64) {
     let out = json!({ "max_time_s": max_time, "ipopt_max_wall_time_s": ipopt_time, "cases": rows });
     let path = format!("{ROOT}/target/limits_bench.json");
-    match serde_json::to_string_pretty(&out).map(|s| std::fs::write(&path, s)) {
-        Ok(Ok(())) => println!("wrote {path}"),
-        _ => eprintln!("cannot write {path}"),
+    if !matches!(serde_json::to_string_pretty(&out).map(|s| std::fs::write(&path, s)), Ok(Ok(()))) {
+        eprintln!("cannot write {path}");
     }
 }
