@@ -4,7 +4,8 @@
 //! degrees (×180/π), keys and names renamed, files truncated. Every stage a solve runs is run up
 //! to and including the first SQP iteration: reading the problem file, building the model
 //! (URDF, loops, limits, assembly of the start), reading and checking the warm start, the
-//! checks at the start, the size guard, transcription and one SQP iteration.
+//! checks at the start, the size guard, transcription and one iteration of the SQP (or, in one
+//! case in four, of the interior-point solver).
 //!
 //! Required of every case: no panic, no hang (each case runs on its own thread and must end
 //! within [`CASE_LIMIT`]) and a message for every rejection. The cases are seeded
@@ -14,9 +15,11 @@
 //! Two tests of [`CASES`] cases each (they run in parallel, one per core): 5000 cases per run.
 
 use hybrid_trajopt::io::problem_file::ProblemFile;
+use hybrid_trajopt::ipm::IpmSettings;
 use hybrid_trajopt::ocp::guess::check_warm_start;
 use hybrid_trajopt::ocp::{
-    problem_settings, solve_problem, LiftProblem, ProblemOptions, SolveOptions, Trajectory,
+    problem_settings, solve_problem, LiftProblem, NlpSolver, ProblemOptions, SolveOptions,
+    Trajectory,
 };
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, RngSeed, TestCaseError, TestRunner};
@@ -68,13 +71,15 @@ enum Mutation {
     Truncate(usize),
 }
 
-/// A test case: which file, its mutations in order, and whether the solve starts from the warm
-/// start (always when the warm start is the file mutated).
+/// A test case: which file, its mutations in order, whether the solve starts from the warm
+/// start (always when the warm start is the file mutated), and whether the interior-point solver
+/// runs its first iteration instead of the SQP.
 #[derive(Clone, Debug)]
 struct Case {
     file: usize,
     mutations: Vec<Mutation>,
     warm_start: bool,
+    ipm: bool,
 }
 
 fn flip() -> impl Strategy<Value = Flip> {
@@ -101,9 +106,13 @@ fn mutation() -> impl Strategy<Value = Mutation> {
 }
 
 fn case() -> impl Strategy<Value = Case> {
-    (0..FILES.len(), prop::collection::vec(mutation(), 1..=3), any::<bool>()).prop_map(
-        |(file, mutations, warm)| Case { file, mutations, warm_start: warm || file == WARM },
-    )
+    let files = (0..FILES.len(), prop::collection::vec(mutation(), 1..=3));
+    (files, any::<bool>(), 0..4u8).prop_map(|((file, mutations), warm, solver)| Case {
+        file,
+        mutations,
+        warm_start: warm || file == WARM,
+        ipm: solver == 0,
+    })
 }
 
 /// Byte spans of the numbers in `text` (not parts of names such as `RH5v2` or `x1`).
@@ -324,7 +333,7 @@ enum Stage {
 
 /// Runs every stage up to the first SQP iteration on the files in `dir`. `Err` holds the stage
 /// that rejected the input and its message.
-fn run_stages(dir: &Path, warm_start: bool) -> Result<(), (Stage, String)> {
+fn run_stages(dir: &Path, warm_start: bool, ipm: bool) -> Result<(), (Stage, String)> {
     let at = |stage: Stage| move |e: &dyn std::fmt::Display| (stage, e.to_string());
     let file =
         ProblemFile::from_file(dir.join(FILES[0])).map_err(|e| at(Stage::ProblemFile)(&e))?;
@@ -342,12 +351,17 @@ fn run_stages(dir: &Path, warm_start: bool) -> Result<(), (Stage, String)> {
     } else {
         None
     };
-    let options = SolveOptions {
+    let mut options = SolveOptions {
         settings: Some(settings),
         warm_start: warm,
         log: false,
         ..Default::default()
     };
+    if ipm {
+        options.solver = NlpSolver::Ipm;
+        options.ipm_settings =
+            Some(IpmSettings { max_iter: 1, print_level: 0, ..Default::default() });
+    }
     solve_problem(problem, options).map_err(|e| at(Stage::Solve)(&e))?;
     Ok(())
 }
@@ -365,14 +379,15 @@ fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
 fn check(scratch: &Scratch, case: &Case) -> Result<Reached, TestCaseError> {
     let text = scratch.write_case(case);
     let (tx, rx) = channel();
-    let (dir, warm) = (scratch.dir.clone(), case.warm_start);
+    let (dir, warm, ipm) = (scratch.dir.clone(), case.warm_start, case.ipm);
     let start = Instant::now();
     std::thread::spawn(move || {
-        let r = std::panic::catch_unwind(|| run_stages(&dir, warm));
+        let r = std::panic::catch_unwind(|| run_stages(&dir, warm, ipm));
         let _ = tx.send(r.map_err(|p| panic_text(p.as_ref())));
     });
     let outcome = rx.recv_timeout(CASE_LIMIT);
-    let what = || format!("{} mutated by {:?}", FILES[case.file], case.mutations);
+    let what =
+        || format!("{} mutated by {:?} (ipm: {})", FILES[case.file], case.mutations, case.ipm);
     let reached = match outcome {
         Err(RecvTimeoutError::Timeout) => {
             // The thread still runs; the scratch directory is not restored for it.
@@ -441,7 +456,7 @@ fn fuzz(tag: &str, seed: u64) {
     eprintln!(
         "fuzz {tag} (seed {seed}): {} cases in {:.1} s; rejected reading the problem file {}, \
          building the problem {}, reading the warm start {}, at the start or in the solve {}; \
-         one SQP iteration run {}",
+         one iteration (SQP, or IPM in one case in four) run {}",
         n.iter().sum::<usize>(),
         started.elapsed().as_secs_f64(),
         n[0],
@@ -454,7 +469,10 @@ fn fuzz(tag: &str, seed: u64) {
     if let Err(e) = result {
         panic!("fuzz {tag} (seed {seed}): {e}");
     }
-    assert!(n[4] * 5 >= n.iter().sum::<usize>(), "fewer than 1 in 5 cases reach the SQP: {n:?}");
+    assert!(
+        n[4] * 5 >= n.iter().sum::<usize>(),
+        "fewer than 1 in 5 cases reach an iteration: {n:?}"
+    );
 }
 
 #[test]
@@ -475,7 +493,7 @@ fn verdict_with(tag: &str, file: usize, from: &str, to: &str) -> Result<(), (Sta
     let text = &scratch.base[file];
     assert!(text.contains(from), "{} has no `{from}`", FILES[file]);
     std::fs::write(scratch.dir.join(FILES[file]), text.replacen(from, to, 1)).unwrap();
-    let verdict = run_stages(&scratch.dir, file == WARM);
+    let verdict = run_stages(&scratch.dir, file == WARM, false);
     let _ = std::fs::remove_dir_all(&scratch.dir);
     verdict
 }
