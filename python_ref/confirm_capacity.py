@@ -11,7 +11,7 @@ with --variants) whose bracket is resolved, with C = capacity_kg and U = upper_k
               by `solve`), and the plan must pass python_ref/certify.py (Pinocchio: dynamics, loop
               closures, integration, every imposed limit, start, objective; tracking within the
               target tolerance);
-  just above: the same solve at U, warm-started from the plan just below; must end `solved` (or
+  just above: the same solve at U (also when the study left U unknown), warm-started from the plan just below; must end `solved` (or
               `locally_infeasible`) and not be liftable, for a reason printed here: a frame beyond
               the target tolerance, or a tree plan that the actuators cannot execute.
 
@@ -77,10 +77,14 @@ def reasons(summary: dict, stderr: str, variant: str, tol: float) -> list[str]:
 def confirm(args, report: dict, v: dict, work: Path) -> bool:
     name = v["variant"]
     tol = report["target_tolerance_m"]
-    if v["resolution"] != "resolved":
-        print(f"{name}: bracket not resolved ({v['resolution']}); nothing to confirm")
-        return False
     c, u = v["capacity_kg"], v["upper_kg"]
+    if c is None or u is None:
+        print(f"{name}: no bracket ({v['resolution']}); nothing to confirm")
+        return False
+    if v["resolution"] != "resolved":
+        # The study's upper end is unknown (the solver did not converge there): the point below is
+        # still checked, and the point above is tried again with this script's iteration limit.
+        print(f"{name}: bracket [{c}, {u}] kg not resolved ({v['resolution']}): checking both ends")
     ok = True
     below = work / f"{name}-below"
     s, err = solve(args, name, c, Path(args.dir) / name / "trajectory.json", below)
