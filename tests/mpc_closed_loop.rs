@@ -20,9 +20,21 @@ use nalgebra::Vector3;
 /// The plant: the controller's model with 20 % more payload, a downward push of `force` N on
 /// `hand` from 0.5 s for 0.1 s, effort noise of standard deviations `noise`.
 fn plant(problem: &LiftProblem, hand: &str, force: f64, noise: &[f64]) -> Plant {
+    delayed_plant(problem, hand, force, noise, 0)
+}
+
+/// [`plant`] with an actuator delay of `delay` ticks.
+fn delayed_plant(
+    problem: &LiftProblem,
+    hand: &str,
+    force: f64,
+    noise: &[f64],
+    delay: usize,
+) -> Plant {
     let model = payload_scaled_model(&problem.model, 1.2).unwrap();
     let (u0, _) = static_efforts(problem).unwrap();
-    let settings = PlantSettings { noise_seed: 3, ..PlantSettings::default() };
+    let settings =
+        PlantSettings { noise_seed: 3, actuator_delay: delay, ..PlantSettings::default() };
     let frame = model.frame_index(hand).unwrap();
     let mut p = Plant::new(model, &problem.q0, &problem.v0, &u0, settings).unwrap();
     let push = Push { frame, force: Vector3::new(0.0, 0.0, -force), start: 0.5, duration: 0.1 };
@@ -103,6 +115,40 @@ fn hybrid_arm_closed_loop_tracks_within_limits_and_beats_open_loop() {
     let during = run.ticks.iter().filter(|t| t.t > 0.5 && t.t < 0.7);
     let worst = during.map(|t| t.reference_error[0]).fold(0.0, f64::max);
     assert!(worst > 2.0 * e_mpc, "the push left no trace ({:.3} mm)", worst * 1e3);
+}
+
+/// A plant that applies each command one tick late (and the arm's other mismatch): the
+/// controller that knows the delay (`[mpc] delay = 1`: it predicts through the command in
+/// flight) still ends within 2 mm of the target with every command within the limits; the one
+/// that does not know it ends at least 10x farther (it diverges: measured 0.8 mm against 692 mm
+/// with `sqp-solve mpc problems/hybrid_arm_lift.toml --mismatch payload=+20%,delay=1 --delay D
+/// --push hand:10:0.5:0.1 --horizon 10`).
+#[test]
+fn hybrid_arm_closed_loop_compensates_a_known_actuator_delay() {
+    let problem = load("hybrid_arm_lift.toml");
+    let options = SolveOptions { log: false, ..SolveOptions::default() };
+    let plan = solve_problem(problem.clone(), options).unwrap().trajectory;
+    let quiet = vec![0.0; problem.model.active_joints().len()];
+    let settings = MpcSettings { horizon: 10, hold: 0.2, ..MpcSettings::default() };
+    let ticks = ((1.0 + settings.hold) * settings.rate).round() as usize;
+    let run = |delay: usize| {
+        let s = MpcSettings { delay, ..settings.clone() };
+        let mut mpc = Mpc::new(&problem, &plan, s).unwrap();
+        let mut p = delayed_plant(&problem, "hand", 10.0, &quiet, 1);
+        run_closed_loop(&mut mpc, &mut p, &problem, ticks).unwrap()
+    };
+    let known = run(1);
+    let e_known = final_error(&known);
+    assert!(e_known < 2e-3, "with the delay known: {:.3} mm from the target", e_known * 1e3);
+    check_limits_and_loops(&problem, &known, 1e-9);
+    assert!(known.ticks.iter().all(|t| !t.rejected), "a step was rejected");
+    let unknown = final_error(&run(0));
+    assert!(
+        unknown > 10.0 * e_known,
+        "delay unknown: {:.3} mm, known: {:.3} mm",
+        unknown * 1e3,
+        e_known * 1e3
+    );
 }
 
 /// Issue 18's acceptance: the RH5 15 kg lift at 100 Hz (N = 20), plant payload +20 %, 30 N on

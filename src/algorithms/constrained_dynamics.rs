@@ -185,11 +185,11 @@ fn backward_substitution(l: &nalgebra::DMatrix<f64>, b: &mut [f64]) {
     let s = l.as_slice();
     for j in (0..n).rev() {
         let col = &s[j * n..j * n + n];
-        let mut x = b[j];
-        for i in j + 1..n {
-            x -= col[i] * b[i];
-        }
-        b[j] = x / col[j];
+        // nalgebra's dot product keeps several partial sums (it vectorizes; a plain running
+        // sum does not, and this loop was a quarter of a closed-loop run's time).
+        let below = nalgebra::DVectorView::from_slice(&col[j + 1..], n - j - 1)
+            .dot(&nalgebra::DVectorView::from_slice(&b[j + 1..], n - j - 1));
+        b[j] = (b[j] - below) / col[j];
     }
 }
 

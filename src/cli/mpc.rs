@@ -36,6 +36,10 @@ pub struct MpcCommand {
     /// Receding-horizon intervals instead of `[mpc] horizon`.
     #[arg(long)]
     horizon: Option<usize>,
+    /// The actuator delay (ticks) the controller compensates, instead of `[mpc] delay`
+    /// (`--mismatch delay=D` is the plant's).
+    #[arg(long)]
+    delay: Option<usize>,
     /// Seed of the effort noise.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -131,6 +135,9 @@ impl MpcCommand {
         let mut settings = MpcSettings::from_table(file.mpc.as_ref(), "[mpc] table")?;
         if let Some(n) = self.horizon {
             settings.horizon = n;
+        }
+        if let Some(d) = self.delay {
+            settings.delay = d;
         }
         settings.validate()?;
         let mismatch = parse_mismatch(&self.mismatch)?;
@@ -243,6 +250,12 @@ fn print_report(r: &MpcReport) {
         "  plant loop residual max {:.1e} m (drift before projection {:.1e} m); efforts outside the limits before clamping: {:.1e} (relative)",
         m.max_loop_residual, m.max_loop_drift, m.max_limit_excess
     );
+    if m.rejected_steps > 0 {
+        eprintln!(
+            "  {} of {} ticks rejected their step (failed QP or efforts outside the limits)",
+            m.rejected_steps, m.ticks
+        );
+    }
     let usage: Vec<String> = m
         .effort_usage
         .iter()

@@ -46,6 +46,8 @@ pub struct TickLog {
     /// Relative excess of the controller's efforts over the actuator limits before clamping
     /// (0 open loop).
     pub limit_excess: f64,
+    /// Whether the controller rejected its step this tick ([`super::TickStats::rejected`]).
+    pub rejected: bool,
 }
 
 /// A run: its ticks and the final state's errors.
@@ -122,6 +124,7 @@ fn log(
         loop_drift: record.drift,
         disturbance: 0.0,
         limit_excess: 0.0,
+        rejected: false,
     }
 }
 
@@ -168,6 +171,7 @@ pub fn run_closed_loop(
         entry.qp_status = format!("{:?}", step.stats.qp_status);
         entry.disturbance = step.stats.disturbance;
         entry.limit_excess = step.stats.limit_excess;
+        entry.rejected = step.stats.rejected;
         out.push(entry);
     }
     finish("mpc", h, out, plant, &mut tracker)
@@ -252,6 +256,8 @@ pub struct RunSummary {
     pub max_loop_drift: f64,
     /// Largest relative excess of the controller's efforts over the limits before clamping.
     pub max_limit_excess: f64,
+    /// Ticks whose real-time iteration step was rejected (the shifted previous solution kept).
+    pub rejected_steps: usize,
     /// Per actuator: largest |applied effort| / limit (null without a limit), by name.
     pub effort_usage: Vec<(String, Option<f64>)>,
 }
@@ -299,6 +305,7 @@ impl Run {
             max_loop_residual: fold(|t| t.loop_residual),
             max_loop_drift: fold(|t| t.loop_drift),
             max_limit_excess: fold(|t| t.limit_excess),
+            rejected_steps: self.ticks.iter().filter(|t| t.rejected).count(),
             effort_usage,
         }
     }

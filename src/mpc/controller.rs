@@ -6,11 +6,13 @@ use super::rti::{RtiQp, RtiStats};
 use super::settings::MpcSettings;
 use crate::algorithms::{project_onto_loops, ProjectionSettings};
 use crate::model::Data;
-use crate::ocp::guess::from_trajectory;
+use crate::ocp::guess::{from_trajectory, static_efforts};
 use crate::ocp::{EulerTranscription, Layout, LiftProblem, TrackingReference, Trajectory};
 use crate::qp::QpStatus;
+use crate::sim::{Plant, PlantSettings};
 use crate::Error;
 use nalgebra::DVector;
+use std::collections::VecDeque;
 use std::time::Instant;
 
 /// The controller's prediction over its horizon after a tick (knots at `t`, `t + h`, ...).
@@ -47,12 +49,21 @@ pub struct TickStats {
     /// was clamped to them, relative to the limit (0 when inside; round-off of the QP
     /// otherwise).
     pub limit_excess: f64,
+    /// Whether a real-time iteration's step was rejected (non-finite, a failed QP, or first
+    /// efforts more than 1e-6 (relative) outside the actuator limits): the iterate stayed at the
+    /// shifted previous solution.
+    pub rejected: bool,
 }
+
+/// Relative excess of the first efforts over the actuator limits above which a step is
+/// rejected (an interior-point iterate lies inside the limits; more is a failed QP).
+const REJECT_EXCESS: f64 = 1e-6;
 
 /// The output of one tick.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MpcStep {
-    /// The actuator commands to apply now ([`crate::model::Model::active_joints`] order).
+    /// The actuator commands to send now ([`crate::model::Model::active_joints`] order); with
+    /// [`MpcSettings::delay`] d they act d ticks later.
     pub command: DVector<f64>,
     /// The predicted trajectory.
     pub prediction: Prediction,
@@ -76,10 +87,15 @@ pub struct Mpc {
     step: Vec<f64>,
     data: Data,
     tick: usize,
-    /// Projected state and command of the last tick (for the observer).
+    /// Projected state of the last tick and the efforts applied during it (for the observer).
     last: Option<(DVector<f64>, DVector<f64>, DVector<f64>)>,
     u_lower: DVector<f64>,
     u_upper: DVector<f64>,
+    /// Commands sent but not yet acting ([`MpcSettings::delay`] of them, oldest first).
+    in_flight: VecDeque<DVector<f64>>,
+    /// The controller's model as a simulator, to predict through the commands in flight (with
+    /// a delay only).
+    predictor: Option<Plant>,
 }
 
 impl Mpc {
@@ -108,7 +124,22 @@ impl Mpc {
         let mut nlp = EulerTranscription::new(horizon, Some(x.clone()))?;
         let rti = RtiQp::new(&mut nlp, settings.qp_iterations)?;
         let model = &problem.model;
+        let (in_flight, predictor) = if settings.delay > 0 {
+            let (hold, _) = static_efforts(problem)?;
+            let plant = Plant::new(
+                model.clone(),
+                &problem.q0,
+                &problem.v0,
+                &hold,
+                PlantSettings::default(),
+            )?;
+            (std::iter::repeat_n(hold, settings.delay).collect(), Some(plant))
+        } else {
+            (VecDeque::new(), None)
+        };
         Ok(Self {
+            in_flight,
+            predictor,
             model: model.clone(),
             observer: DisturbanceObserver::new(model, settings.observer_gain),
             data: model.create_data(),
@@ -159,24 +190,40 @@ impl Mpc {
             self.shift();
         }
         let t = self.tick as f64 * h;
+        // The state when this tick's command will act, and its time.
+        let delay = self.in_flight.len();
+        let t_plan = t + delay as f64 * h;
+        let (q_plan, v_plan) = match &mut self.predictor {
+            Some(p) if delay > 0 => {
+                p.set_state(&q, &v, t)?;
+                for u in &self.in_flight {
+                    p.advance(u, h)?;
+                }
+                (p.q().clone(), p.v().clone())
+            }
+            _ => (q.clone(), v.clone()),
+        };
         let n = self.layout.n;
         let tracking = TrackingReference {
-            knots: (0..=n).map(|k| self.reference.knot(t + k as f64 * h)).collect(),
+            knots: (0..=n).map(|k| self.reference.knot(t_plan + k as f64 * h)).collect(),
         };
         self.nlp.set_tracking(Some(tracking))?;
-        self.nlp.set_start(&q, &v)?;
+        self.nlp.set_start(&q_plan, &v_plan)?;
         let offset = (self.settings.observer_gain > 0.0).then(|| self.observer.estimate().clone());
         self.nlp.set_effort_offset(offset)?;
         let iterations = if self.tick == 0 { self.settings.initial_iterations.max(1) } else { 1 };
         let mut total_qp = 0;
         let mut last: Option<RtiStats> = None;
+        let mut rejected = false;
         for _ in 0..iterations {
             let s = self.rti.solve(&mut self.nlp, &self.x, &mut self.step)?;
             total_qp += s.qp_iterations;
-            if s.status != QpStatus::NumericalError && self.step.iter().all(|d| d.is_finite()) {
+            if self.step_is_acceptable(s.status) {
                 for (x, d) in self.x.iter_mut().zip(&self.step) {
                     *x += d;
                 }
+            } else {
+                rejected = true;
             }
             last = Some(s);
         }
@@ -195,8 +242,15 @@ impl Mpc {
             limit_excess = limit_excess.max(excess / lo.abs().max(hi.abs()).max(1.0));
             command[a] = command[a].clamp(lo, hi);
         }
-        let prediction = self.prediction(t, &q, &v);
-        self.last = Some((q, v, command.clone()));
+        let prediction = self.prediction(t_plan, &q_plan, &v_plan);
+        // The efforts acting during this tick: the oldest command in flight, or this one.
+        let applied = if delay > 0 {
+            self.in_flight.push_back(command.clone());
+            self.in_flight.pop_front().unwrap_or_else(|| command.clone())
+        } else {
+            command.clone()
+        };
+        self.last = Some((q, v, applied));
         self.tick += 1;
         Ok(MpcStep {
             command,
@@ -210,7 +264,23 @@ impl Mpc {
                 measured_loop_residual: projection.residual_before,
                 disturbance: self.observer.estimate().amax(),
                 limit_excess,
+                rejected,
             },
+        })
+    }
+
+    /// Whether the step in `self.step` may be taken: finite, from a QP that did not fail, and
+    /// with the first efforts within the actuator limits (to [`REJECT_EXCESS`]).
+    fn step_is_acceptable(&self, status: QpStatus) -> bool {
+        if status == QpStatus::NumericalError || !self.step.iter().all(|d| d.is_finite()) {
+            return false;
+        }
+        let l = &self.layout;
+        (0..l.na).all(|a| {
+            let u = self.x[l.u(0) + a] + self.step[l.u(0) + a];
+            let (lo, hi) = (self.u_lower[a], self.u_upper[a]);
+            let excess = (lo - u).max(u - hi).max(0.0);
+            excess <= REJECT_EXCESS * lo.abs().max(hi.abs()).max(1.0)
         })
     }
 
@@ -222,7 +292,8 @@ impl Mpc {
         self.x.copy_within(sv..n * sv, 0);
     }
 
-    /// The current iterate as a prediction from `(q, v)` at time `t`.
+    /// The current iterate as a prediction from `(q, v)` at time `t` (with a delay: the
+    /// predicted state when this tick's command acts).
     fn prediction(&self, t: f64, q: &DVector<f64>, v: &DVector<f64>) -> Prediction {
         let l = &self.layout;
         let h = self.settings.tick();

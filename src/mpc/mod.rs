@@ -40,7 +40,13 @@
 //! [`MpcSettings::qp_iterations`] iterations; take the full step. The command is the first
 //! interval's efforts (within the actuator limits by construction, clamped against round-off).
 //! The first tick runs [`MpcSettings::initial_iterations`] iterations from the plan (the robot
-//! waits at rest).
+//! waits at rest). A step that is not finite, comes from a failed QP or puts the first efforts
+//! outside the limits is rejected (the shifted previous solution is kept, and the tick says so).
+//!
+//! **A known actuator delay** of d ticks ([`MpcSettings::delay`]): the command sent now acts d
+//! ticks later, so each tick first predicts the measured state d ticks ahead through the
+//! commands still in flight (the controller's model as a [`crate::sim::Plant`]) and plans from
+//! that state and time.
 
 mod closed_loop;
 mod controller;

@@ -42,6 +42,12 @@ pub struct MpcSettings {
     /// the generalized effort the model lacks that enters the running estimate (0: no observer).
     /// Default 0.3.
     pub observer_gain: f64,
+    /// Whole ticks between a command and its effect on the robot (an actuator delay the
+    /// controller knows). With d > 0 each tick predicts the measured state d ticks ahead through
+    /// the commands still in flight (the controller's model, without the disturbance estimate)
+    /// and plans from there; the commands in flight at the start are the static holding efforts
+    /// of the start state. Default 0.
+    pub delay: usize,
 }
 
 impl Default for MpcSettings {
@@ -60,6 +66,7 @@ impl Default for MpcSettings {
             velocity_terminal: 1.0,
             control: 1e-3,
             observer_gain: 0.3,
+            delay: 0,
         }
     }
 }
@@ -111,6 +118,9 @@ impl MpcSettings {
         if self.control <= 0.0 {
             return bad("control", "must be > 0 (the QP needs curvature in every effort)");
         }
+        if self.delay > self.horizon {
+            return bad("delay", "must not exceed the horizon");
+        }
         if !(0.0..=1.0).contains(&self.observer_gain) {
             return bad("observer_gain", "must lie in [0, 1]");
         }
@@ -139,5 +149,8 @@ mod tests {
         let t: toml::Table = toml::from_str("observer_gain = 2.0").unwrap();
         let e = MpcSettings::from_table(Some(&t), "[mpc]").unwrap_err().to_string();
         assert!(e.contains("observer_gain"), "{e}");
+        let t: toml::Table = toml::from_str("horizon = 5\ndelay = 6").unwrap();
+        let e = MpcSettings::from_table(Some(&t), "[mpc]").unwrap_err().to_string();
+        assert!(e.contains("delay"), "{e}");
     }
 }

@@ -54,6 +54,7 @@ pub use clarabel::ClarabelQp;
 pub use csc::CscMatrix;
 #[cfg(feature = "osqp")]
 pub use osqp::OsqpQp;
+pub use riccati::{reset_riccati_counters, riccati_counters, RiccatiCounters};
 pub use settings::{ClarabelLinearSolver, ClarabelOptions, OsqpOptions, QpSettings};
 
 use serde::{Deserialize, Serialize};

@@ -24,6 +24,78 @@ use super::ocp_qp::OcpQp;
 use faer::{Accum, MatMut, MatRef, Par};
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
+use std::cell::Cell;
+use std::time::Instant;
+
+/// What the Riccati recursion did on the calling thread since the last
+/// [`reset_riccati_counters`]: a profile of the interior point's linear algebra (the bench
+/// `benches/mpc.rs` turns it into GFLOP/s).
+///
+/// Flops count one multiply-add as 2 and follow the kernels as executed on the actual stage
+/// dimensions (the dense rows of `[B A]` and of the inequalities, the selection rows, the
+/// sparse bound rows): per stage `2·nx⁺·n_d·d` for `T = Lᵀ[B A]`, `nx⁺·d(d+1)` for `TᵀT`,
+/// `n_w·d(d+1)` for `WᵀW`, `d³/3` for the Cholesky factorization (d = nu + nx, nx⁺ the next
+/// state, n_d the dense dynamics rows, n_w the dense inequality rows), and the triangular and
+/// dynamics products of each solve.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RiccatiCounters {
+    /// Factorizations (one per interior-point iteration, plus the start).
+    pub factorizations: u64,
+    /// Solves with a factorization (predictor, corrector, refinement sweeps).
+    pub solves: u64,
+    /// Floating-point operations of the factorizations.
+    pub factorization_flops: f64,
+    /// Floating-point operations of the solves.
+    pub solve_flops: f64,
+    /// Wall time in the factorizations (s).
+    pub factorization_time: f64,
+    /// Wall time in the solves (s).
+    pub solve_time: f64,
+    /// Flops per second of the fastest factorization (the least disturbed on a loaded machine).
+    pub fastest_factorization_rate: f64,
+}
+
+impl RiccatiCounters {
+    /// All flops per second of wall time in the recursion (0 before any work).
+    pub fn flops_per_second(&self) -> f64 {
+        let t = self.factorization_time + self.solve_time;
+        if t > 0.0 {
+            (self.factorization_flops + self.solve_flops) / t
+        } else {
+            0.0
+        }
+    }
+}
+
+thread_local! {
+    static COUNTERS: Cell<RiccatiCounters> = const { Cell::new(RiccatiCounters {
+        factorizations: 0,
+        solves: 0,
+        factorization_flops: 0.0,
+        solve_flops: 0.0,
+        factorization_time: 0.0,
+        solve_time: 0.0,
+        fastest_factorization_rate: 0.0,
+    }) };
+}
+
+/// The Riccati counters of the calling thread.
+pub fn riccati_counters() -> RiccatiCounters {
+    COUNTERS.with(Cell::get)
+}
+
+/// Sets the calling thread's Riccati counters to zero.
+pub fn reset_riccati_counters() {
+    COUNTERS.with(|c| c.set(RiccatiCounters::default()));
+}
+
+fn count(update: impl FnOnce(&mut RiccatiCounters)) {
+    COUNTERS.with(|c| {
+        let mut v = c.get();
+        update(&mut v);
+        c.set(v);
+    });
+}
 
 /// Inequality rows of one stage in the stage variables `ξ = [u; x]`, split by structure.
 #[derive(Clone, Debug)]
@@ -441,6 +513,71 @@ impl Riccati {
         sigma: Option<&[DVector<f64>]>,
         r_shift: f64,
     ) -> bool {
+        let start = Instant::now();
+        let ok = self.factorize_stages(rows, sigma, r_shift);
+        let flops = self.factorization_flops(rows, sigma.is_some());
+        let time = start.elapsed().as_secs_f64();
+        count(|c| {
+            c.factorizations += 1;
+            c.factorization_flops += flops;
+            c.factorization_time += time;
+            if time > 0.0 {
+                c.fastest_factorization_rate = c.fastest_factorization_rate.max(flops / time);
+            }
+        });
+        ok
+    }
+
+    /// Flops of one [`Riccati::factorize`] (see [`RiccatiCounters`]); `barrier`: with the
+    /// inequality rows' weights.
+    fn factorization_flops(&self, rows: &[StageRows], barrier: bool) -> f64 {
+        let n = self.m.len() - 1;
+        (0..=n)
+            .map(|k| {
+                let d = (self.nu[k] + self.nx[k]) as f64;
+                let mut f = d * d * d / 3.0 + d * d / 2.0;
+                if barrier {
+                    let rk = &rows[k];
+                    let sparse: usize = rk.sparse.iter().map(|(_, r)| 3 * r.len() * r.len()).sum();
+                    let nw = rk.dense.len() as f64;
+                    f += sparse as f64 + nw * d + nw * d * (d + 1.0);
+                }
+                if k < n {
+                    let nxn = self.nx[k + 1] as f64;
+                    let ba = &self.ba[k];
+                    let nd = ba.dense_rows.len() as f64;
+                    let sel: usize = ba.sel.iter().map(|&(r, _)| r + 1).sum();
+                    f += 2.0 * nxn * nd * d + sel as f64 + nxn * d * (d + 1.0);
+                }
+                f
+            })
+            .sum()
+    }
+
+    /// Flops of one [`Riccati::solve`] (see [`RiccatiCounters`]).
+    fn solve_flops(&self) -> f64 {
+        let n = self.m.len() - 1;
+        (0..n)
+            .map(|k| {
+                let (nu, nx) = (self.nu[k] as f64, self.nx[k] as f64);
+                let nxn = self.nx[k + 1] as f64;
+                let ba = &self.ba[k];
+                let nd = ba.dense_rows.len() as f64;
+                let sel = ba.sel.len() as f64;
+                // Backward: L Lᵀ c (2 nx⁺²), [B A]ᵀ w, Lr⁻¹, v update; forward: Lsᵀ x, Lr⁻ᵀ,
+                // [B A] ξ, L Lᵀ x.
+                4.0 * nxn * nxn + 4.0 * nd * (nu + nx) + 2.0 * sel + 2.0 * nu * nu + 4.0 * nu * nx
+            })
+            .sum()
+    }
+
+    /// [`Riccati::factorize`] without the counters.
+    fn factorize_stages(
+        &mut self,
+        rows: &[StageRows],
+        sigma: Option<&[DVector<f64>]>,
+        r_shift: f64,
+    ) -> bool {
         let n = self.m.len() - 1;
         self.reg = 0.0;
         // Stage matrices without the cost-to-go term: independent per stage, built in parallel.
@@ -518,6 +655,25 @@ impl Riccati {
     /// the costate of `x_{k+1}`.
     #[allow(clippy::type_complexity)]
     pub fn solve(
+        &self,
+        gx: &[DVector<f64>],
+        gu: &[DVector<f64>],
+        c: &[DVector<f64>],
+    ) -> (Vec<DVector<f64>>, Vec<DVector<f64>>, Vec<DVector<f64>>) {
+        let start = Instant::now();
+        let out = self.solve_stages(gx, gu, c);
+        let (flops, time) = (self.solve_flops(), start.elapsed().as_secs_f64());
+        count(|c| {
+            c.solves += 1;
+            c.solve_flops += flops;
+            c.solve_time += time;
+        });
+        out
+    }
+
+    /// [`Riccati::solve`] without the counters.
+    #[allow(clippy::type_complexity)]
+    fn solve_stages(
         &self,
         gx: &[DVector<f64>],
         gu: &[DVector<f64>],

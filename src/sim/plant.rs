@@ -2,7 +2,8 @@
 
 use super::disturbance::{add_frame_force, GaussianNoise, Push};
 use crate::algorithms::{
-    constrained_forward_dynamics, forward_kinematics, project_onto_loops, ProjectionSettings,
+    constrained_forward_dynamics, forward_kinematics, project_onto_loops, Projection,
+    ProjectionSettings,
 };
 use crate::model::{Data, Model, ModelError};
 use crate::spatial::Force;
@@ -258,15 +259,7 @@ impl Plant {
     /// most [`MAX_HALVINGS`] times), so fast motions stay on the manifold.
     fn adaptive_step(&mut self, h: f64, depth: u32, record: &mut TickRecord) -> Result<(), Error> {
         let (q0, v0, t0) = (self.q.clone(), self.v.clone(), self.t);
-        let attempt = self.step(h).and_then(|()| {
-            project_onto_loops(
-                &self.model,
-                &mut self.data,
-                self.q.as_mut_slice(),
-                self.v.as_mut_slice(),
-                &self.settings.projection,
-            )
-        });
+        let attempt = self.step(h).and_then(|()| self.project());
         let retry = match &attempt {
             Ok(p) => p.residual_before > self.settings.max_drift,
             Err(_) => true,
@@ -350,6 +343,32 @@ impl Plant {
     /// Joint velocities (nv), tangent to the loop manifold.
     pub fn v(&self) -> &DVector<f64> {
         &self.v
+    }
+
+    /// Moves the plant to `(q, v)` (nv each; projected onto the loop manifold) at time `t` (s),
+    /// keeping its pending commands, pushes and noise (a controller's one-model predictor).
+    pub fn set_state(&mut self, q: &DVector<f64>, v: &DVector<f64>, t: f64) -> Result<(), Error> {
+        self.model.check_size("q", q.len())?;
+        self.model.check_size("v", v.len())?;
+        if !t.is_finite() {
+            return Err(ModelError::NonFinite { what: "plant time".into() }.into());
+        }
+        self.q.copy_from(q);
+        self.v.copy_from(v);
+        self.project()?;
+        self.t = t;
+        Ok(())
+    }
+
+    /// Projects the state onto the loop manifold (positions, then velocities).
+    fn project(&mut self) -> Result<Projection, Error> {
+        project_onto_loops(
+            &self.model,
+            &mut self.data,
+            self.q.as_mut_slice(),
+            self.v.as_mut_slice(),
+            &self.settings.projection,
+        )
     }
 
     /// The plant's model.
