@@ -51,6 +51,12 @@ impl Run {
     }
 }
 
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
 impl Scratch {
     fn new(tag: &str) -> Self {
         let root = Path::new(env!("CARGO_MANIFEST_DIR"));
