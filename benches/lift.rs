@@ -24,7 +24,8 @@
 
 use hybrid_trajopt::io::problem_file::{ProblemFile, VariantKind};
 use hybrid_trajopt::model::TreeLimitSet;
-use hybrid_trajopt::ocp::{solve_problem, LiftProblem, ProblemOptions, SolveOptions};
+use hybrid_trajopt::ocp::{solve_problem, LiftProblem, SolveOptions};
+use hybrid_trajopt::ProblemOptions;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -47,7 +48,10 @@ fn run(file: &ProblemFile, variant: VariantKind, limits: Option<TreeLimitSet>, n
     let options = ProblemOptions {
         variant: Some(variant),
         tree_limits: limits,
-        model_dir: std::env::var_os("RH5V2_DIR").map(PathBuf::from),
+        model_dir: Some(
+            std::env::var_os("RH5V2_DIR")
+                .map_or_else(|| "../shared/models/rh5v2".into(), PathBuf::from),
+        ),
         intervals: Some(n),
     };
     let problem = LiftProblem::from_file(file, &options).expect("problem loads");

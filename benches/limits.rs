@@ -27,7 +27,8 @@
 
 use hybrid_trajopt::io::problem_file::{ProblemFile, VariantKind};
 use hybrid_trajopt::model::TreeLimitSet;
-use hybrid_trajopt::ocp::{solve_problem, LiftProblem, NlpSolver, ProblemOptions, SolveOptions};
+use hybrid_trajopt::ocp::{solve_problem, LiftProblem, NlpSolver, SolveOptions};
+use hybrid_trajopt::ProblemOptions;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -105,7 +106,10 @@ fn ours(case: &Case, solver: NlpSolver, max_time: f64) -> Value {
     let options = ProblemOptions {
         variant: Some(case.variant),
         tree_limits: case.tree_limits,
-        model_dir: std::env::var_os("RH5V2_DIR").map(PathBuf::from),
+        model_dir: Some(
+            std::env::var_os("RH5V2_DIR")
+                .map_or_else(|| format!("{ROOT}/../shared/models/rh5v2").into(), PathBuf::from),
+        ),
         intervals: None,
     };
     let file = ProblemFile::from_file(&case.file).expect("problem file");

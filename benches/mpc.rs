@@ -23,9 +23,10 @@ use faer::{Accum, Mat, Par};
 use hybrid_trajopt::io::problem_file::ProblemFile;
 use hybrid_trajopt::mpc::{run_closed_loop, Mpc, MpcSettings};
 use hybrid_trajopt::ocp::guess::static_efforts;
-use hybrid_trajopt::ocp::{solve_problem, LiftProblem, ProblemOptions, SolveOptions, Trajectory};
+use hybrid_trajopt::ocp::{solve_problem, LiftProblem, SolveOptions, Trajectory};
 use hybrid_trajopt::qp::{reset_riccati_counters, riccati_counters};
 use hybrid_trajopt::sim::{payload_scaled_model, Plant, PlantSettings, Push};
+use hybrid_trajopt::ProblemOptions;
 use nalgebra::Vector3;
 use serde_json::json;
 use std::path::PathBuf;
@@ -55,10 +56,10 @@ fn gemm_gflops(n: usize, repeats: usize) -> f64 {
 
 /// The plant of the acceptance case.
 fn plant(problem: &LiftProblem) -> Plant {
-    let model = payload_scaled_model(&problem.model, 1.2).expect("payload scales");
+    let model = payload_scaled_model(problem.model(), 1.2).expect("payload scales");
     let (u0, _) = static_efforts(problem).expect("static efforts");
     let frame = model.frame_index("GLBase_Link").expect("left hand frame");
-    let mut p = Plant::new(model, &problem.q0, &problem.v0, &u0, PlantSettings::default())
+    let mut p = Plant::new(model, problem.q0(), problem.v0(), &u0, PlantSettings::default())
         .expect("plant builds");
     let push = Push { frame, force: Vector3::new(0.0, 0.0, -30.0), start: 0.5, duration: 0.1 };
     p.add_push(push).expect("push");
@@ -146,7 +147,10 @@ fn main() {
     let file = ProblemFile::from_file(format!("{root}/problems/rh5_lift_15kg.toml"))
         .expect("problem file reads");
     let options = ProblemOptions {
-        model_dir: std::env::var_os("RH5V2_DIR").map(PathBuf::from),
+        model_dir: Some(
+            std::env::var_os("RH5V2_DIR")
+                .map_or_else(|| format!("{root}/../shared/models/rh5v2").into(), PathBuf::from),
+        ),
         ..ProblemOptions::default()
     };
     let problem = LiftProblem::from_file(&file, &options).expect("problem loads");

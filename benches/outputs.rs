@@ -15,11 +15,9 @@
 //! most 10 % of the solve, static figures at most 100 ms).
 
 use hybrid_trajopt::io::plots::{write_compare_plots, write_plots, write_poses};
-use hybrid_trajopt::io::problem_file::{ProblemFile, VariantKind};
+use hybrid_trajopt::io::problem_file::{ProblemFile, ProblemOptions, VariantKind};
 use hybrid_trajopt::model::TreeLimitSet;
-use hybrid_trajopt::ocp::{
-    actuator_plan, solve_problem, LiftProblem, OcpResult, ProblemOptions, SolveOptions,
-};
+use hybrid_trajopt::ocp::{actuator_plan, solve_problem, LiftProblem, OcpResult, SolveOptions};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -33,11 +31,16 @@ fn fastest(repeats: usize, mut f: impl FnMut()) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
 fn load(file: &ProblemFile, variant: VariantKind) -> LiftProblem {
     let options = ProblemOptions {
         variant: Some(variant),
         tree_limits: Some(TreeLimitSet::Upper),
-        model_dir: std::env::var_os("RH5V2_DIR").map(PathBuf::from),
+        model_dir: Some(
+            std::env::var_os("RH5V2_DIR")
+                .map_or_else(|| format!("{ROOT}/../shared/models/rh5v2").into(), PathBuf::from),
+        ),
         intervals: None,
     };
     LiftProblem::from_file(file, &options).expect("problem loads")
@@ -78,7 +81,9 @@ fn main() {
         fastest(repeats, || write_compare_plots(&dir, &full, &plans).expect("elbow figure"));
     println!(
         "RH5 15 kg lift, full model, N = {}: solve {:.3} s ({} SQP iterations)",
-        full.intervals, solve, r.summary.iterations
+        full.intervals(),
+        solve,
+        r.summary.iterations
     );
     println!(
         "static figures of a solve (full plan):       {:7.1} ms = {:5.2} % of the solve",

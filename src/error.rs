@@ -15,6 +15,9 @@ pub enum Error {
     /// Reading an input file or writing an output failed.
     #[error(transparent)]
     Io(#[from] crate::io::IoError),
+    /// A lift problem is inconsistent in itself or with its model.
+    #[error(transparent)]
+    Problem(#[from] crate::ocp::ProblemError),
     /// Loops could not be closed.
     #[error(transparent)]
     Assembly(#[from] Box<crate::algorithms::AssemblyError>),

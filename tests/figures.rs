@@ -6,7 +6,8 @@
 
 use hybrid_trajopt::io::groups::actuator_groups;
 use hybrid_trajopt::io::problem_file::ProblemFile;
-use hybrid_trajopt::ocp::{LiftProblem, ProblemOptions};
+use hybrid_trajopt::io::problem_file::ProblemOptions;
+use hybrid_trajopt::ocp::LiftProblem;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -64,7 +65,7 @@ fn load_rh5() -> LiftProblem {
 #[test]
 fn rh5_actuators_are_grouped_as_torso_left_arm_right_arm() {
     let problem = load_rh5();
-    let model = &problem.model;
+    let model = problem.model();
     let groups = actuator_groups(model);
     let names: Vec<&str> = groups.iter().map(|g| g.name.as_str()).collect();
     assert_eq!(names, ["torso", "left", "right"]);
@@ -121,8 +122,8 @@ fn solve_writes_figures_that_parse_with_poses_at_start_middle_end() {
     let lp = load_rh5();
     let targets: Vec<Vec<f64>> =
         doc.descendants().filter_map(|n| n.attribute("data-target")).map(numbers).collect();
-    assert_eq!(targets.len(), 6 * lp.frames.len());
-    for (t, f) in targets.iter().zip(lp.frames.iter().cycle()) {
+    assert_eq!(targets.len(), 6 * lp.frames().len());
+    for (t, f) in targets.iter().zip(lp.frames().iter().cycle()) {
         assert!((0..3).all(|c| (t[c] - f.target[c]).abs() < 1e-12), "{t:?} vs {:?}", f.target);
     }
     // The efforts figure groups its panels in the torso, left and right columns.

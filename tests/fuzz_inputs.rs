@@ -18,9 +18,9 @@ use hybrid_trajopt::io::problem_file::ProblemFile;
 use hybrid_trajopt::ipm::IpmSettings;
 use hybrid_trajopt::ocp::guess::check_warm_start;
 use hybrid_trajopt::ocp::{
-    problem_settings, solve_problem, LiftProblem, NlpSolver, ProblemOptions, SolveOptions,
-    Trajectory,
+    problem_settings, solve_problem, LiftProblem, NlpSolver, SolveOptions, Trajectory,
 };
+use hybrid_trajopt::ProblemOptions;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, RngSeed, TestCaseError, TestRunner};
 use std::path::{Path, PathBuf};

@@ -4,7 +4,8 @@
 //! command line (`--max-time`: status `time_limit`, outputs written, within the limit + 0.5 s).
 
 use hybrid_trajopt::io::problem_file::ProblemFile;
-use hybrid_trajopt::ocp::{solve_problem, LiftProblem, NlpSolver, ProblemOptions, SolveOptions};
+use hybrid_trajopt::ocp::{solve_problem, LiftProblem, NlpSolver, SolveOptions};
+use hybrid_trajopt::ProblemOptions;
 use std::process::Command;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");

@@ -7,7 +7,8 @@
 use hybrid_trajopt::io::problem_file::{ProblemFile, VariantKind};
 use hybrid_trajopt::ipm::{Inertia, KktBackend, KktDiagonal, KktPoint};
 use hybrid_trajopt::nlp::Nlp;
-use hybrid_trajopt::ocp::{EulerTranscription, LiftProblem, ProblemOptions, StructuredKkt};
+use hybrid_trajopt::ocp::{EulerTranscription, LiftProblem, StructuredKkt};
+use hybrid_trajopt::ProblemOptions;
 use nalgebra::{DMatrix, DVector};
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");

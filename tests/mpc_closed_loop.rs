@@ -11,9 +11,10 @@
 //! clamp against round-off included), and that the plant's loops stay closed.
 
 use hybrid_trajopt::io::problem_file::ProblemFile;
+use hybrid_trajopt::io::problem_file::ProblemOptions;
 use hybrid_trajopt::mpc::{run_closed_loop, run_open_loop, Mpc, MpcSettings, Reference, Run};
 use hybrid_trajopt::ocp::guess::static_efforts;
-use hybrid_trajopt::ocp::{solve_problem, LiftProblem, ProblemOptions, SolveOptions};
+use hybrid_trajopt::ocp::{solve_problem, LiftProblem, SolveOptions};
 use hybrid_trajopt::sim::{payload_scaled_model, Plant, PlantSettings, Push};
 use nalgebra::Vector3;
 
@@ -31,12 +32,12 @@ fn delayed_plant(
     noise: &[f64],
     delay: usize,
 ) -> Plant {
-    let model = payload_scaled_model(&problem.model, 1.2).unwrap();
+    let model = payload_scaled_model(problem.model(), 1.2).unwrap();
     let (u0, _) = static_efforts(problem).unwrap();
     let settings =
         PlantSettings { noise_seed: 3, actuator_delay: delay, ..PlantSettings::default() };
     let frame = model.frame_index(hand).unwrap();
-    let mut p = Plant::new(model, &problem.q0, &problem.v0, &u0, settings).unwrap();
+    let mut p = Plant::new(model, problem.q0(), problem.v0(), &u0, settings).unwrap();
     let push = Push { frame, force: Vector3::new(0.0, 0.0, -force), start: 0.5, duration: 0.1 };
     p.add_push(push).unwrap();
     p.set_effort_noise(noise).unwrap();
@@ -46,7 +47,7 @@ fn delayed_plant(
 /// Every command within the actuator limits (also before the clamp, up to round-off), the
 /// plant's loops closed to `loop_tol` (m), no QP failed numerically.
 fn check_limits_and_loops(problem: &LiftProblem, run: &Run, loop_tol: f64) {
-    let (lo, hi) = (&problem.bounds.u_lower, &problem.bounds.u_upper);
+    let (lo, hi) = (&problem.bounds().u_lower, &problem.bounds().u_upper);
     for t in &run.ticks {
         assert!(
             t.limit_excess <= 1e-6,
@@ -74,7 +75,9 @@ fn check_limits_and_loops(problem: &LiftProblem, run: &Run, loop_tol: f64) {
 fn load(file: &str) -> LiftProblem {
     let root = env!("CARGO_MANIFEST_DIR");
     let file = ProblemFile::from_file(format!("{root}/problems/{file}")).unwrap();
-    LiftProblem::from_file(&file, &ProblemOptions::default()).unwrap()
+    let model_dir = Some(format!("{root}/../shared/models/rh5v2").into());
+    LiftProblem::from_file(&file, &ProblemOptions { model_dir, ..ProblemOptions::default() })
+        .unwrap()
 }
 
 fn final_error(run: &Run) -> f64 {
@@ -89,7 +92,7 @@ fn hybrid_arm_closed_loop_tracks_within_limits_and_beats_open_loop() {
     assert!(plan.success());
     let plan = plan.trajectory;
     // Effort noise: 0.5 % of each actuator's largest effort in the plan.
-    let noise: Vec<f64> = (0..problem.model.active_joints().len())
+    let noise: Vec<f64> = (0..problem.model().active_joints().len())
         .map(|a| 0.005 * plan.u.iter().map(|r| r[a].abs()).fold(0.0, f64::max))
         .collect();
     let settings = MpcSettings { horizon: 10, hold: 0.2, ..MpcSettings::default() };
@@ -128,7 +131,7 @@ fn hybrid_arm_closed_loop_compensates_a_known_actuator_delay() {
     let problem = load("hybrid_arm_lift.toml");
     let options = SolveOptions { log: false, ..SolveOptions::default() };
     let plan = solve_problem(problem.clone(), options).unwrap().trajectory;
-    let quiet = vec![0.0; problem.model.active_joints().len()];
+    let quiet = vec![0.0; problem.model().active_joints().len()];
     let settings = MpcSettings { horizon: 10, hold: 0.2, ..MpcSettings::default() };
     let ticks = ((1.0 + settings.hold) * settings.rate).round() as usize;
     let run = |delay: usize| {
@@ -167,7 +170,7 @@ fn rh5_lift_closed_loop_at_100_hz_with_heavier_payload_and_a_push() {
     assert_eq!((settings.horizon, settings.rate), (20, 100.0));
     let ticks = ((plan.t.last().unwrap() + settings.hold) * settings.rate).round() as usize;
 
-    let quiet = vec![0.0; problem.model.active_joints().len()];
+    let quiet = vec![0.0; problem.model().active_joints().len()];
     let mut mpc = Mpc::new(&problem, &plan, settings.clone()).unwrap();
     let mut closed = plant(&problem, "GLBase_Link", 30.0, &quiet);
     let run = run_closed_loop(&mut mpc, &mut closed, &problem, ticks).unwrap();

@@ -4,9 +4,10 @@
 use hybrid_trajopt::io::problem_file::ProblemFile;
 use hybrid_trajopt::nlp::Nlp;
 use hybrid_trajopt::ocp::reduction::OcpQpSolver;
-use hybrid_trajopt::ocp::{EulerTranscription, Layout, LiftProblem, ProblemOptions};
+use hybrid_trajopt::ocp::{EulerTranscription, Layout, LiftProblem};
 use hybrid_trajopt::qp::{ClarabelQp, CscMatrix, QpSettings, QpSolver, SparseQp};
 use hybrid_trajopt::sqp::GaussNewtonPlan;
+use hybrid_trajopt::ProblemOptions;
 
 /// The QP of the SQP at `x`: P the problem's Hessian (or Gauss-Newton), A the Jacobian,
 /// equality rows `A d = −c`, bounds `x_l − x ≤ d ≤ x_u − x`.
@@ -85,12 +86,16 @@ fn compare_file_p(
 ) {
     let root = env!("CARGO_MANIFEST_DIR");
     let file = ProblemFile::from_file(format!("{root}/problems/{name}.toml")).unwrap();
-    let mut opts = ProblemOptions { intervals: Some(intervals), ..ProblemOptions::default() };
+    let mut opts = ProblemOptions {
+        intervals: Some(intervals),
+        model_dir: Some(format!("{root}/../shared/models/rh5v2").into()),
+        ..ProblemOptions::default()
+    };
     if variant == Some("tree") {
-        opts.variant = Some(hybrid_trajopt::io::problem_file::VariantKind::Tree);
+        opts.variant = Some(hybrid_trajopt::VariantKind::Tree);
     }
     let problem = LiftProblem::from_file(&file, &opts).unwrap();
-    let layout = Layout::new(&problem.model, intervals);
+    let layout = Layout::new(problem.model(), intervals);
     let mut nlp = EulerTranscription::new(problem, None).unwrap();
     let mut x = vec![0.0; nlp.num_variables()];
     nlp.initial_point(&mut x);

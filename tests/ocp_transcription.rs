@@ -7,12 +7,12 @@
 //! The Pinocchio evaluation of the same plans is `python_ref/certify.py` (run by `.ci/run`).
 
 use hybrid_trajopt::algorithms::{forward_kinematics, frame_placement, rnea};
-use hybrid_trajopt::io::problem_file::{ProblemFile, VariantKind};
 use hybrid_trajopt::model::TreeLimitSet;
 use hybrid_trajopt::nlp::{check_derivatives, Nlp};
 use hybrid_trajopt::ocp::{
-    solve_problem, EulerTranscription, LiftProblem, OcpResult, ProblemOptions, SolveOptions,
+    solve_problem, EulerTranscription, LiftProblem, OcpResult, SolveOptions,
 };
+use hybrid_trajopt::{ProblemFile, ProblemOptions, VariantKind};
 use nalgebra::DVector;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
@@ -40,7 +40,7 @@ fn noise(state: &mut u64) -> f64 {
 /// Gradient, Jacobian and (exact) Lagrangian Hessian of the transcription at a perturbed start
 /// guess with random multipliers, against central differences.
 fn check_at_random_point(problem: LiftProblem, exact_hessian: bool, seed: u64) {
-    let name = format!("{} {:?}", problem.name, problem.variant);
+    let name = format!("{} {:?}", problem.name(), problem.variant());
     let mut nlp = EulerTranscription::new(problem, None).unwrap();
     nlp.set_exact_hessian(exact_hessian, false);
     let (n, m) = (nlp.num_variables(), nlp.num_constraints());
@@ -86,12 +86,12 @@ fn rh5_derivatives_match_finite_differences() {
 
 /// Checks a solved full-model plan from the trajectory alone.
 fn check_full_plan(problem: &LiftProblem, r: &OcpResult, tracking_tol: f64) {
-    let name = &problem.name;
+    let name = &problem.name();
     assert_eq!(r.summary.status, "solved", "{name}: {}", r.summary.status);
-    let model = &problem.model;
+    let model = &problem.model();
     let traj = &r.trajectory;
     let mut data = model.create_data();
-    let b = &problem.bounds;
+    let b = &problem.bounds();
     // Loop closure at every knot, from forward kinematics.
     let mut phi_max = 0.0f64;
     for q in &traj.q {
@@ -123,9 +123,9 @@ fn check_full_plan(problem: &LiftProblem, r: &OcpResult, tracking_tol: f64) {
         }
     }
     // The limits are the limits file's: the elbow actuators' force bound equals the table value.
-    if let Some(lim) = &problem.actuator_limits {
+    if let Some(lim) = &problem.actuator_limits() {
         for (a, &j) in model.active_joints().iter().enumerate() {
-            let fj = problem.full_model.joint_index(&model.joints()[j].name).unwrap();
+            let fj = problem.full_model().joint_index(&model.joints()[j].name).unwrap();
             if let Some(l) = lim.actuator(fj) {
                 if l.linear {
                     assert!(
@@ -137,7 +137,7 @@ fn check_full_plan(problem: &LiftProblem, r: &OcpResult, tracking_tol: f64) {
         }
     }
     // Dynamics: RNEA(q, v, a) = Sᵀu + J_cᵀλ at every interval.
-    for k in 0..problem.intervals {
+    for k in 0..problem.intervals() {
         let mut r = rnea(model, &mut data, &traj.q[k], &traj.v[k], &traj.a[k]).unwrap().clone();
         for (a, &j) in model.active_joints().iter().enumerate() {
             r[j] -= traj.u[k][a];
@@ -147,8 +147,8 @@ fn check_full_plan(problem: &LiftProblem, r: &OcpResult, tracking_tol: f64) {
         assert!(r.amax() <= 1e-6, "{name}: dynamics residual {:e} at {k}", r.amax());
     }
     // The tracked frames end at their targets.
-    forward_kinematics(model, &mut data, &traj.q[problem.intervals]).unwrap();
-    for f in &problem.frames {
+    forward_kinematics(model, &mut data, &traj.q[problem.intervals()]).unwrap();
+    for f in problem.frames() {
         let e = (frame_placement(model, &data, f.frame).translation - f.target).norm();
         assert!(e <= tracking_tol, "{name}: {} ends {:.3} mm from its target", f.name, e * 1e3);
     }
@@ -182,10 +182,10 @@ fn tree_abstraction_keeps_the_serial_motors_effort_limits() {
         for (joint, effort) in
             [("shoulder_pitch", 40.0), ("shoulder_roll", 30.0), ("shoulder_yaw", 15.0)]
         {
-            let j = tree.model.joint_index(joint).unwrap();
-            let a = tree.model.active_joints().iter().position(|&x| x == j).unwrap();
+            let j = tree.model().joint_index(joint).unwrap();
+            let a = tree.model().active_joints().iter().position(|&x| x == j).unwrap();
             assert_eq!(
-                (tree.bounds.u_lower[a], tree.bounds.u_upper[a]),
+                (tree.bounds().u_lower[a], tree.bounds().u_upper[a]),
                 (-effort, effort),
                 "{set:?}: {joint}"
             );

@@ -1,7 +1,6 @@
 //! Bad problem files give clear errors naming the key, joint, frame or mechanism; never a panic.
 
-use hybrid_trajopt::io::problem_file::ProblemFile;
-use hybrid_trajopt::ocp::{LiftProblem, ProblemOptions};
+use hybrid_trajopt::{LiftProblem, ProblemFile, ProblemOptions};
 use std::path::PathBuf;
 
 /// Writes a variant of problems/hybrid_arm_lift.toml (with absolute model paths) and loads it.
@@ -34,8 +33,8 @@ fn rand_tag(s: &str) -> u64 {
 #[test]
 fn the_unmodified_file_loads() {
     let p = load(|t| t).unwrap();
-    assert_eq!(p.model.nv(), 14);
-    assert_eq!(p.intervals, 50);
+    assert_eq!(p.model().nv(), 14);
+    assert_eq!(p.intervals(), 50);
 }
 
 #[test]

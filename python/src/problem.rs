@@ -12,7 +12,8 @@ use crate::errors::{to_py, value_error};
 use crate::model::Model;
 use hybrid_trajopt::io::problem_file::{ProblemFile, VariantKind};
 use hybrid_trajopt::model::{Payload, TreeLimitSet};
-use hybrid_trajopt::ocp::{LiftProblem, ProblemOptions};
+use hybrid_trajopt::ocp::LiftProblem;
+use hybrid_trajopt::ProblemOptions;
 use pyo3::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -44,7 +45,7 @@ impl ProblemInput {
         ProblemOptions {
             variant: self.variant,
             tree_limits: self.tree_limits,
-            model_dir: self.model_dir.clone(),
+            model_dir: Some(model_dir_or_default(self.model_dir.clone())),
             intervals: self.intervals,
         }
     }
@@ -62,6 +63,16 @@ impl ProblemInput {
         let problem = LiftProblem::from_file(&self.file, &self.options()).map_err(to_py)?;
         Ok(Problem { input: self, problem: Arc::new(problem) })
     }
+}
+
+/// What `${RH5V2_DIR}` stands for: `model_dir`, else the environment variable RH5V2_DIR, else
+/// `../shared/models/rh5v2` relative to the current directory (as `sqp-solve --model-dir`; the
+/// core library takes the directory from its caller).
+pub(crate) fn model_dir_or_default(model_dir: Option<PathBuf>) -> PathBuf {
+    model_dir.or_else(|| std::env::var_os("RH5V2_DIR").map(PathBuf::from)).unwrap_or_else(|| {
+        let default = PathBuf::from("../shared/models/rh5v2");
+        std::env::current_dir().map_or_else(|_| default.clone(), |c| c.join(&default))
+    })
 }
 
 /// A string option parsed as the core's serde enum (`full`/`tree`, `lower`/`middle`/`upper`),
@@ -164,13 +175,13 @@ impl Problem {
     /// Problem name.
     #[getter]
     fn name(&self) -> String {
-        self.problem.name.clone()
+        self.problem.name().to_string()
     }
 
     /// `"full"` or `"tree"`.
     #[getter]
     fn variant(&self) -> &'static str {
-        match self.problem.variant {
+        match self.problem.variant() {
             VariantKind::Full => "full",
             VariantKind::Tree => "tree",
         }
@@ -179,7 +190,7 @@ impl Problem {
     /// The tree variant's limit set (`"lower"`, `"middle"`, `"upper"`); None for `full`.
     #[getter]
     fn tree_limits(&self) -> Option<&'static str> {
-        (self.problem.variant == VariantKind::Tree).then_some(match self.problem.tree_limits {
+        (self.problem.variant() == VariantKind::Tree).then_some(match self.problem.tree_limits() {
             TreeLimitSet::Lower => "lower",
             TreeLimitSet::Middle => "middle",
             TreeLimitSet::Upper => "upper",
@@ -189,56 +200,56 @@ impl Problem {
     /// Number of intervals N.
     #[getter]
     fn intervals(&self) -> usize {
-        self.problem.intervals
+        self.problem.intervals()
     }
 
     /// Interval length (s).
     #[getter]
     fn dt(&self) -> f64 {
-        self.problem.dt
+        self.problem.dt()
     }
 
     /// Duration T = N dt (s).
     #[getter]
     fn duration(&self) -> f64 {
-        self.problem.dt * self.problem.intervals as f64
+        self.problem.dt() * self.problem.intervals() as f64
     }
 
     /// The model the problem is solved on (the tree abstraction for the tree variant), with the
     /// problem's locked joints and payloads.
     #[getter]
     fn model(&self) -> Model {
-        Model::wrap(self.problem.model.clone())
+        Model::wrap(self.problem.model().clone())
     }
 
     /// The full closed-loop model (the same as `model` for the full variant).
     #[getter]
     fn full_model(&self) -> Model {
-        Model::wrap(self.problem.full_model.clone())
+        Model::wrap(self.problem.full_model().clone())
     }
 
     /// Start configuration (nq), assembled.
     #[getter]
     fn q0<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        array1(py, self.problem.q0.as_slice())
+        array1(py, self.problem.q0().as_slice())
     }
 
     /// Start velocity (nv).
     #[getter]
     fn v0<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        array1(py, self.problem.v0.as_slice())
+        array1(py, self.problem.v0().as_slice())
     }
 
     /// `{frame: [x, y, z]}`: the targets of the frame tracking terms (m, base frame).
     #[getter]
     fn targets(&self) -> BTreeMap<String, [f64; 3]> {
-        self.problem.frames.iter().map(|f| (f.name.clone(), f.target.into())).collect()
+        self.problem.frames().iter().map(|f| (f.name.clone(), f.target.into())).collect()
     }
 
     /// The payloads: `[{"frame", "mass", "offset", ("inertia")}]` (kg, m).
     #[getter]
     fn payloads<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_python(py, &self.problem.source.payloads)
+        to_python(py, &self.problem.source().payloads)
     }
 
     /// The problem file's path.
@@ -251,11 +262,11 @@ impl Problem {
         let p = &self.problem;
         format!(
             "Problem({:?}, variant={:?}, intervals={}, duration={} s, {} joints)",
-            p.name,
+            p.name(),
             self.variant(),
-            p.intervals,
+            p.intervals(),
             self.duration(),
-            p.model.nv()
+            p.model().nv()
         )
     }
 

@@ -12,9 +12,9 @@ use hybrid_trajopt::io::problem_file::ProblemFile;
 use hybrid_trajopt::io::write_solution;
 use hybrid_trajopt::ipm::IpmSettings;
 use hybrid_trajopt::ocp::{
-    problem_settings, solve_problem, LiftProblem, NlpSolver, ProblemOptions, SolveOptions, Summary,
-    Trajectory,
+    problem_settings, solve_problem, LiftProblem, NlpSolver, SolveOptions, Summary, Trajectory,
 };
+use hybrid_trajopt::ProblemOptions;
 use pyo3::exceptions::PyOSError;
 use pyo3::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -285,6 +285,7 @@ pub fn rust_api_solve_seconds(
     py.detach(|| -> Result<(f64, f64), hybrid_trajopt::Error> {
         let start = std::time::Instant::now();
         let file = ProblemFile::from_file(&path)?;
+        let model_dir = Some(crate::problem::model_dir_or_default(model_dir));
         let options = ProblemOptions { model_dir, ..ProblemOptions::default() };
         let problem = LiftProblem::from_file(&file, &options)?;
         let r = solve_problem(problem, SolveOptions::default())?;

@@ -48,7 +48,7 @@ pub struct SolveArgs {
     pub problem: PathBuf,
     /// Directory that `${RH5V2_DIR}` in the problem file stands for (default: the environment
     /// variable RH5V2_DIR, else ../shared/models/rh5v2).
-    #[arg(long)]
+    #[arg(long, env = "RH5V2_DIR")]
     pub model_dir: Option<PathBuf>,
     /// Solve this variant instead of the file's.
     #[arg(long, value_enum)]

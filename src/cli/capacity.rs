@@ -6,7 +6,7 @@ use clap::Args;
 use hybrid_trajopt::io::capacity_report::{capacity_markdown, progress_line};
 use hybrid_trajopt::io::output::{default_dir, write_capacity_outputs, OutputDir};
 use hybrid_trajopt::io::problem_file::ProblemFile;
-use hybrid_trajopt::ocp::ProblemOptions;
+use hybrid_trajopt::io::problem_file::ProblemOptions;
 use hybrid_trajopt::study::{capacity_with_progress, CapacityOptions, CapacityVariant};
 use std::path::PathBuf;
 use std::process::ExitCode;

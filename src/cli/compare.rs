@@ -32,9 +32,8 @@ impl CompareCommand {
         if self.rerun {
             check_available()?;
         }
-        let file = args.file()?;
-        let base = args.options();
-        let dir = self.out.unwrap_or_else(|| default_dir(&file.name, "compare"));
+        let (_, problem) = args.load()?;
+        let dir = self.out.unwrap_or_else(|| default_dir(problem.name(), "compare"));
         let out = OutputDir::prepare(&dir)?;
         let make = |p: &LiftProblem| -> Result<SolveOptions, hybrid_trajopt::Error> {
             args.solve_options(p).map_err(|e| {
@@ -44,7 +43,7 @@ impl CompareCommand {
                 })
             })
         };
-        let plans = compare_variants_with_plans(&file, &base, &make)?;
+        let plans = compare_variants_with_plans(&problem, &make)?;
         if self.rerun {
             // Staged with the other files.
             let rrd = out.staging().join("plan.rrd");

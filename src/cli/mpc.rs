@@ -102,7 +102,7 @@ fn parse_push(spec: &str, problem: &LiftProblem) -> Result<Push> {
     let [frame, force, t0, dt] = parts[..] else {
         bail!("--push expects FRAME:N:T0:DT, got `{spec}`");
     };
-    let frame_index = problem.model.frame_index(frame)?;
+    let frame_index = problem.model().frame_index(frame)?;
     let number = |s: &str, what: &str| -> Result<f64> {
         let x: f64 =
             s.trim().parse().with_context(|| format!("--push {spec}: bad {what} `{s}`"))?;
@@ -129,7 +129,7 @@ impl MpcCommand {
     /// Solves the plan, runs the closed loop and the open loop, writes and prints the results.
     pub fn run(self) -> Result<ExitCode> {
         let (file, problem) = self.args.load()?;
-        if problem.variant != VariantKind::Full {
+        if problem.variant() != VariantKind::Full {
             bail!("sqp-solve mpc runs on the full closed-loop model (variant `full`)");
         }
         let mut settings = MpcSettings::from_table(file.mpc.as_ref(), "[mpc] table")?;
@@ -143,7 +143,7 @@ impl MpcCommand {
         let mismatch = parse_mismatch(&self.mismatch)?;
         let pushes: Vec<Push> =
             self.push.iter().map(|p| parse_push(p, &problem)).collect::<Result<_>>()?;
-        let dir = self.out.clone().unwrap_or_else(|| default_dir(&problem.name, "mpc"));
+        let dir = self.out.clone().unwrap_or_else(|| default_dir(problem.name(), "mpc"));
         let out = OutputDir::prepare(&dir)?;
 
         let options = self.args.solve_options(&problem)?;
@@ -172,9 +172,9 @@ impl MpcCommand {
             ..PlantSettings::default()
         };
         let make_plant = || -> Result<Plant> {
-            let model = payload_scaled_model(&problem.model, mismatch.payload)?;
+            let model = payload_scaled_model(problem.model(), mismatch.payload)?;
             let (u0, _) = static_efforts(&problem)?;
-            let mut p = Plant::new(model, &problem.q0, &problem.v0, &u0, plant_settings.clone())?;
+            let mut p = Plant::new(model, problem.q0(), problem.v0(), &u0, plant_settings.clone())?;
             for push in &pushes {
                 p.add_push(push.clone())?;
             }
@@ -196,7 +196,7 @@ impl MpcCommand {
             pushes: pushes
                 .iter()
                 .map(|p| {
-                    let name = problem.model.frames()[p.frame].name.clone();
+                    let name = problem.model().frames()[p.frame].name.clone();
                     (name, [p.force.x, p.force.y, p.force.z], p.start, p.duration)
                 })
                 .collect(),

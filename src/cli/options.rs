@@ -4,14 +4,20 @@
 use super::args::SolveArgs;
 use anyhow::{bail, Context, Result};
 use clap::ValueEnum;
-use hybrid_trajopt::io::problem_file::{ProblemFile, VariantKind};
+use hybrid_trajopt::io::problem_file::{ProblemFile, ProblemOptions, VariantKind};
 use hybrid_trajopt::ipm::IpmSettings;
 use hybrid_trajopt::model::TreeLimitSet;
 use hybrid_trajopt::ocp::guess::check_warm_start;
-use hybrid_trajopt::ocp::{
-    problem_settings, LiftProblem, NlpSolver, OcpHessian, ProblemOptions, SolveOptions, Trajectory,
-};
+use hybrid_trajopt::ocp::{LiftProblem, NlpSolver, OcpHessian, SolveOptions, Trajectory};
 use hybrid_trajopt::qp::QpBackend;
+use std::path::PathBuf;
+
+/// `../shared/models/rh5v2` (relative to the current directory, made absolute): what
+/// `${RH5V2_DIR}` stands for when neither `--model-dir` nor RH5V2_DIR says.
+pub fn default_model_dir() -> PathBuf {
+    let default = PathBuf::from("../shared/models/rh5v2");
+    std::env::current_dir().map_or_else(|_| default.clone(), |c| c.join(&default))
+}
 
 /// `--variant`.
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -152,9 +158,15 @@ impl SolveArgs {
         ProblemOptions {
             variant: self.variant.map(Into::into),
             tree_limits: self.tree_limits.map(Into::into),
-            model_dir: self.model_dir.clone(),
+            model_dir: Some(self.model_dir()),
             intervals: self.intervals,
         }
+    }
+
+    /// What `${RH5V2_DIR}` stands for: `--model-dir` (or the environment variable RH5V2_DIR,
+    /// read by clap), else [`default_model_dir`].
+    pub fn model_dir(&self) -> PathBuf {
+        self.model_dir.clone().unwrap_or_else(default_model_dir)
     }
 
     /// Reads the problem file, with every payload at `--payload-mass` if given.
@@ -178,7 +190,7 @@ impl SolveArgs {
     /// The solve options: the problem's `[solver]` settings with the command line's overrides,
     /// the warm start, the QP path and the Hessian.
     pub fn solve_options(&self, problem: &LiftProblem) -> Result<SolveOptions> {
-        let mut settings = problem_settings(problem)?;
+        let mut settings = problem.settings().clone();
         if let Some(m) = self.max_iter {
             settings.max_iter = m;
         }

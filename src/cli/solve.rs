@@ -33,11 +33,11 @@ impl SolveCommand {
         }
         let (_, problem) = self.args.load()?;
         let options = self.args.solve_options(&problem)?;
-        let variant = match problem.variant {
+        let variant = match problem.variant() {
             VariantKind::Full => "full".to_string(),
-            VariantKind::Tree => format!("tree-{:?}", problem.tree_limits).to_lowercase(),
+            VariantKind::Tree => format!("tree-{:?}", problem.tree_limits()).to_lowercase(),
         };
-        let dir = self.out.unwrap_or_else(|| default_dir(&problem.name, &variant));
+        let dir = self.out.unwrap_or_else(|| default_dir(problem.name(), &variant));
         // Checked before the solve; written only once every file is (a killed run leaves none).
         let out = OutputDir::prepare(&dir)?;
         let result = solve_problem(problem.clone(), options)?;
@@ -48,7 +48,7 @@ impl SolveCommand {
         }
         write_solve_outputs(out, &problem, &result)?;
         print_summary(&result.summary);
-        if problem.variant == VariantKind::Tree {
+        if problem.variant() == VariantKind::Tree {
             print_mapped(&problem, &result)?;
         }
         eprintln!("  wrote {}/{{trajectory.json, summary.json, *.svg}}", dir.display());

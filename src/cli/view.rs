@@ -1,11 +1,12 @@
 //! `sqp-solve view OUT_DIR`: the Rerun recording of an existing result (`plan.rrd`), written from
 //! its `trajectory.json` if missing, and opened in the Rerun viewer with `--open`.
 
+use super::options::default_model_dir;
 use super::recording::{check_available, write_plan_recording};
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use hybrid_trajopt::io::problem_file::{ProblemFile, VariantKind};
-use hybrid_trajopt::ocp::{actuator_plan, LiftProblem, ProblemOptions, Trajectory};
+use hybrid_trajopt::io::problem_file::{ProblemFile, ProblemOptions, VariantKind};
+use hybrid_trajopt::ocp::{actuator_plan, LiftProblem, Trajectory};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -55,11 +56,12 @@ fn problem_of(
         tree_limits: traj.tree_limits,
         model_dir: model_dir
             .map(Path::to_path_buf)
-            .or_else(|| traj.model.model_dir.as_ref().map(PathBuf::from)),
+            .or_else(|| traj.model.model_dir.as_ref().map(PathBuf::from))
+            .or_else(|| Some(default_model_dir())),
         intervals: Some(traj.t.len().saturating_sub(1)),
     };
     let problem = LiftProblem::from_file(&file, &options)?;
-    if problem.model.joint_names() != traj.joint_names {
+    if problem.model().joint_names() != traj.joint_names {
         bail!(
             "{}: its model's joints differ from trajectory.json's (the problem file or model changed \
              since the solve, or --model-dir points elsewhere)",

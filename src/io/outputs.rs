@@ -42,8 +42,8 @@ pub fn write_solution(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::io::problem_file::ProblemFile;
-    use crate::ocp::{solve_problem, ProblemOptions, SolveOptions};
+    use crate::io::problem_file::{ProblemFile, ProblemOptions};
+    use crate::ocp::{solve_problem, SolveOptions};
 
     #[test]
     fn the_written_trajectory_reads_back_equal() {

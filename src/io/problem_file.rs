@@ -1,11 +1,28 @@
-//! The TOML problem file of `sqp-solve solve` (format documented in the README and the
-//! [`crate::ocp`] module).
+//! The TOML problem file of `sqp-solve solve`: a thin adapter over the lift-problem builder
+//! ([`crate::ocp::LiftProblemBuilder`]). The file's tables are the builder's typed sections
+//! ([`crate::ocp::sections`]) plus `[model]`, which names the files the model is built from.
 //!
-//! The entry point here is [`ProblemFile::from_file`]. Paths in the file are relative to the file;
-//! `${NAME}` expands to the environment variable `NAME`, except `${RH5V2_DIR}`, which defaults to
-//! the `--model-dir` option or `../shared/models/rh5v2` (relative to the current directory).
+//! The entry point here is [`ProblemFile::from_file`] (or `text.parse::<ProblemFile>()`), then
+//! [`LiftProblem::from_file`]: it builds the model of `[model]` ([`resolve_model`]) and hands
+//! the sections to the builder, so a file and a problem built in code go through the same
+//! checks; errors of the sections name the file.
+//!
+//! Paths in the file are relative to the file (to the current directory for a file parsed from a
+//! string). `${RH5V2_DIR}` stands for [`ProblemOptions::model_dir`]; it is the only variable.
 
 use super::IoError;
+pub use crate::model::glob_match;
+use crate::model::{
+    check_joint_position_limits, read_joint_position_limits, LimitsFile, Model, ModelOptions,
+    Payload,
+};
+use crate::ocp::{validate, LiftProblem, LiftProblemBuilder, Origin, ProblemError};
+pub use crate::ocp::{
+    ControlCost, CostSection, FrameCost, HorizonSection, LimitsSection, PostureCost, StartSection,
+    TranscriptionKind, VariantKind, VariantSection, VelocityCost,
+};
+use crate::sqp::SqpSettings;
+use crate::Error;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -14,24 +31,24 @@ use std::path::{Path, PathBuf};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ModelSection {
-    /// URDF spanning tree.
+    /// URDF spanning tree (required in a file; default empty).
     pub urdf: String,
-    /// Loop description (`submechanisms.yml` or our TOML); none for a serial robot.
+    /// Loop description (`submechanisms.yml` or our TOML); none for a serial robot. Default none.
     #[serde(default)]
     pub loops: Option<String>,
     /// Gravity in the base frame (m/s²). Default `[0, 0, -9.81]`.
     #[serde(default = "default_gravity")]
     pub gravity: [f64; 3],
-    /// Joint names or shell-style patterns (`*`, `?`) of joints locked at 0.
+    /// Joint names or shell-style patterns (`*`, `?`) of joints locked at 0. Default none.
     #[serde(default)]
     pub lock: Vec<String>,
-    /// Joints locked at given values (rad or m).
+    /// Joints locked at given values (rad or m). Default none.
     #[serde(default)]
     pub locked: BTreeMap<String, f64>,
-    /// Payloads rigidly attached to frames.
+    /// Payloads rigidly attached to frames. Default none.
     #[serde(default)]
-    pub payloads: Vec<crate::model::Payload>,
-    /// Actuator limits file (see [`crate::model::LimitsFile`]).
+    pub payloads: Vec<Payload>,
+    /// Actuator limits file (see [`crate::model::LimitsFile`]). Default none.
     #[serde(default)]
     pub limits: Option<String>,
     /// Position limits of independent joints: the makers' `joint_limits.yml`; default the URDF's.
@@ -43,216 +60,23 @@ fn default_gravity() -> [f64; 3] {
     [0.0, 0.0, -9.81]
 }
 
-/// Which model the problem is solved on.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum VariantKind {
-    /// The full closed-loop model with actuator limits.
-    #[default]
-    Full,
-    /// The tree abstraction with joint-space limits.
-    Tree,
-}
-
-/// `[variant]`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct VariantSection {
-    /// `full` (default) or `tree`.
-    #[serde(default)]
-    pub kind: VariantKind,
-    /// Tree limit set: `lower`, `middle` or `upper` (default).
-    #[serde(default = "default_tree_limits")]
-    pub tree_limits: crate::model::TreeLimitSet,
-}
-
-fn default_tree_limits() -> crate::model::TreeLimitSet {
-    crate::model::TreeLimitSet::Upper
-}
-
-impl Default for VariantSection {
-    fn default() -> Self {
-        Self { kind: VariantKind::Full, tree_limits: default_tree_limits() }
-    }
-}
-
-/// How the dynamics are discretised.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum TranscriptionKind {
-    /// Semi-implicit Euler multiple shooting: `v⁺ = v + dt a`, `q⁺ = q + dt v⁺`.
-    #[default]
-    Euler,
-}
-
-/// `[horizon]`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct HorizonSection {
-    /// Duration T (s).
-    pub duration: f64,
-    /// Number of intervals N (dt = T / N).
-    pub intervals: usize,
-    /// Discretisation (default `euler`).
-    #[serde(default)]
-    pub transcription: TranscriptionKind,
-}
-
-/// `[start]`: the initial state.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-pub struct StartSection {
-    /// Independent joint values (rad or m); others 0.
-    #[serde(default)]
-    pub independent: BTreeMap<String, f64>,
-    /// Independent joint velocities; default zero.
-    #[serde(default)]
-    pub velocity: BTreeMap<String, f64>,
-}
-
-/// One `[[cost.frame]]` table: track a frame's position.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FrameCost {
-    /// Frame (URDF link) name.
-    pub frame: String,
-    /// Target position in the base frame (m).
-    pub target: [f64; 3],
-    /// Running weight (multiplied by dt).
-    #[serde(default)]
-    pub running: f64,
-    /// Terminal weight.
-    #[serde(default)]
-    pub terminal: f64,
-}
-
-/// `[cost.control]`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ControlCost {
-    /// Running weight (multiplied by dt). Default 0.
-    #[serde(default)]
-    pub weight: f64,
-    /// Residual scale W of linear actuators (per N). Default 1.
-    #[serde(default = "one")]
-    pub linear_scale: f64,
-    /// Residual scale W of motors (per N m). Default 1.
-    #[serde(default = "one")]
-    pub motor_scale: f64,
-    /// Residual scale W of tree-variant torques. Default 1.
-    #[serde(default = "one")]
-    pub tree_scale: f64,
-    /// Per-actuator overrides (names or patterns).
-    #[serde(default)]
-    pub scales: BTreeMap<String, f64>,
-}
-
-fn one() -> f64 {
-    1.0
-}
-
-impl Default for ControlCost {
+impl Default for ModelSection {
     fn default() -> Self {
         Self {
-            weight: 0.0,
-            linear_scale: 1.0,
-            motor_scale: 1.0,
-            tree_scale: 1.0,
-            scales: BTreeMap::new(),
-        }
-    }
-}
-
-/// `[cost.posture]`: independent joints toward their start values.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-pub struct PostureCost {
-    /// Running weight (multiplied by dt).
-    #[serde(default)]
-    pub running: f64,
-    /// Terminal weight.
-    #[serde(default)]
-    pub terminal: f64,
-    /// Per-joint weight factors on the squared residual (names or patterns); default 1.
-    #[serde(default)]
-    pub factors: BTreeMap<String, f64>,
-}
-
-/// `[cost.velocity]`: independent joint velocities toward zero.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-pub struct VelocityCost {
-    /// Running weight (multiplied by dt).
-    #[serde(default)]
-    pub running: f64,
-    /// Terminal weight.
-    #[serde(default)]
-    pub terminal: f64,
-}
-
-/// `[cost]`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-pub struct CostSection {
-    /// Frame tracking terms.
-    #[serde(default)]
-    pub frame: Vec<FrameCost>,
-    /// Control regularisation.
-    #[serde(default)]
-    pub control: ControlCost,
-    /// Posture regularisation.
-    #[serde(default)]
-    pub posture: PostureCost,
-    /// Velocity regularisation.
-    #[serde(default)]
-    pub velocity: VelocityCost,
-}
-
-/// `[limits]`: which hard bounds apply.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct LimitsSection {
-    /// Full: linear actuator length within its stroke. Default true.
-    pub stroke: bool,
-    /// Full: |speed| of linear actuators. Default true.
-    pub actuator_speed: bool,
-    /// Full: |force| of linear actuators. Default true.
-    pub actuator_force: bool,
-    /// Full: |torque| of motors. Default true.
-    pub motor_effort: bool,
-    /// Full: |speed| of motors. Default false.
-    pub motor_speed: bool,
-    /// Full: serial independent joints within their position limits. Default true.
-    pub serial_positions: bool,
-    /// Tree: independent joints within position limits ∩ the limits file's ranges. Default true.
-    pub tree_positions: bool,
-    /// Tree: |torque| bound of joints with neither tree limits nor a motor (N m; a serial motor
-    /// keeps its effort limit). Default 400.
-    pub tree_default_torque: f64,
-    /// Tree: |speed| bound of joints without tree limits (rad/s; a serial motor's own speed limit
-    /// when `motor_speed`). Default 3.14.
-    pub tree_default_speed: f64,
-}
-
-impl Default for LimitsSection {
-    #[allow(clippy::approx_constant)] // 3.14 rad/s is the task's figure, not π
-    fn default() -> Self {
-        Self {
-            stroke: true,
-            actuator_speed: true,
-            actuator_force: true,
-            motor_effort: true,
-            motor_speed: false,
-            serial_positions: true,
-            tree_positions: true,
-            tree_default_torque: 400.0,
-            tree_default_speed: 3.14,
+            urdf: String::new(),
+            loops: None,
+            gravity: default_gravity(),
+            lock: Vec::new(),
+            locked: BTreeMap::new(),
+            payloads: Vec::new(),
+            limits: None,
+            joint_position_limits: None,
         }
     }
 }
 
 /// A whole problem file.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct ProblemFile {
     /// Problem name (used in outputs).
@@ -273,7 +97,8 @@ pub struct ProblemFile {
     /// Hard bounds.
     #[serde(default)]
     pub limits: LimitsSection,
-    /// Solver settings (a partial `[solver]` table of SQP settings).
+    /// Solver settings: a partial `[solver]` table of [`SqpSettings`] fields over the defaults
+    /// (kept as a table so that overrides can be layered over it; read by [`Self::settings`]).
     #[serde(default)]
     pub solver: Option<toml::Table>,
     /// Receding-horizon controller settings (a partial `[mpc]` table of
@@ -288,69 +113,82 @@ pub struct ProblemFile {
     pub path: PathBuf,
 }
 
+/// Options that override or complete a problem file.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ProblemOptions {
+    /// Solve this variant instead of the file's.
+    pub variant: Option<VariantKind>,
+    /// Use this tree limit set instead of the file's.
+    pub tree_limits: Option<crate::model::TreeLimitSet>,
+    /// Directory that `${RH5V2_DIR}` stands for (a file that uses it needs it).
+    pub model_dir: Option<PathBuf>,
+    /// Override the number of intervals (same duration).
+    pub intervals: Option<usize>,
+}
+
+impl std::str::FromStr for ProblemFile {
+    type Err = IoError;
+
+    /// Parses and checks a problem file's text; relative paths in it are relative to the current
+    /// directory.
+    fn from_str(text: &str) -> Result<Self, IoError> {
+        Self::from_text(text, Path::new(""))
+    }
+}
+
 impl ProblemFile {
     /// Reads and checks a problem file.
     pub fn from_file(path: impl AsRef<Path>) -> Result<Self, IoError> {
         let path = path.as_ref();
-        let p = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| IoError::File { path: p.clone(), reason: e.to_string() })?;
-        let mut file: ProblemFile = toml::from_str(&text)
-            .map_err(|e| IoError::Format { path: p.clone(), reason: e.to_string() })?;
+        let text = std::fs::read_to_string(path).map_err(|e| IoError::File {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        Self::parse(&text, path, dir)
+    }
+
+    /// Parses and checks a problem file's text; relative paths in it are relative to `dir`.
+    /// Messages name the file `(problem text)`.
+    pub fn from_text(text: &str, dir: impl AsRef<Path>) -> Result<Self, IoError> {
+        Self::parse(text, Path::new("(problem text)"), dir.as_ref().to_path_buf())
+    }
+
+    fn parse(text: &str, path: &Path, dir: PathBuf) -> Result<Self, IoError> {
+        let format = |reason: String| IoError::Format { path: path.display().to_string(), reason };
+        let mut file: ProblemFile = toml::from_str(text).map_err(|e| format(e.to_string()))?;
         file.path = path.to_path_buf();
-        file.dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        file.check().map_err(|reason| IoError::Format { path: p, reason })?;
+        file.dir = dir;
+        file.check().map_err(|e| format(reason_of(e)))?;
         Ok(file)
     }
 
-    fn check(&self) -> Result<(), String> {
-        let h = &self.horizon;
-        if !(h.duration.is_finite() && h.duration > 0.0) {
-            return Err(format!("[horizon] duration must be > 0 s, found {}", h.duration));
-        }
-        if h.intervals == 0 {
-            return Err("[horizon] intervals must be >= 1".into());
-        }
-        let finite = |what: &str, x: f64| {
-            if x.is_finite() && x >= 0.0 {
-                Ok(())
-            } else {
-                Err(format!("{what} must be a finite number >= 0, found {x}"))
-            }
-        };
-        for f in &self.cost.frame {
-            finite(&format!("[[cost.frame]] `{}` running", f.frame), f.running)?;
-            finite(&format!("[[cost.frame]] `{}` terminal", f.frame), f.terminal)?;
-            if f.target.iter().any(|x| !x.is_finite()) {
-                return Err(format!(
-                    "[[cost.frame]] `{}` target {:?} is not finite",
-                    f.frame, f.target
-                ));
-            }
-        }
-        let c = &self.cost;
-        finite("[cost.control] weight", c.control.weight)?;
-        finite("[cost.posture] running", c.posture.running)?;
-        finite("[cost.posture] terminal", c.posture.terminal)?;
-        finite("[cost.velocity] running", c.velocity.running)?;
-        finite("[cost.velocity] terminal", c.velocity.terminal)?;
-        use crate::ocp::validate;
-        validate::control_scales(
-            c.control.linear_scale,
-            c.control.motor_scale,
-            c.control.tree_scale,
-        )?;
-        validate::tree_defaults(self.limits.tree_default_torque, self.limits.tree_default_speed)?;
-        validate::gravity(&self.model.gravity)?;
-        validate::payloads(&self.model.payloads)?;
-        validate::joint_values("[model] locked", &self.model.locked)?;
-        validate::joint_values("[start] independent", &self.start.independent)?;
-        validate::joint_values("[start] velocity", &self.start.velocity)?;
-        Ok(())
+    /// The checks of the sections that need no model (the builder's, run early), `[model]`'s
+    /// numbers and the `[solver]` table's keys and types.
+    fn check(&self) -> Result<(), ProblemError> {
+        self.horizon.validate()?;
+        self.start.validate()?;
+        self.cost.validate()?;
+        self.limits.validate()?;
+        let m = &self.model;
+        let model = validate::gravity(&m.gravity)
+            .and_then(|()| validate::payloads(&m.payloads))
+            .and_then(|()| validate::joint_values("[model] locked", &m.locked));
+        model.map_err(crate::ocp::sections::invalid)?;
+        self.settings().map(|_| ())
     }
 
-    /// Resolves a path of the file: `${VAR}` expansion, then relative to the file's directory.
-    /// `model_dir` replaces `${RH5V2_DIR}` when given.
+    /// The `[solver]` table deserialized over [`SqpSettings::default`] (unknown keys are errors).
+    pub fn settings(&self) -> Result<SqpSettings, ProblemError> {
+        match &self.solver {
+            None => Ok(SqpSettings::default()),
+            Some(table) => SqpSettings::deserialize(table.clone())
+                .map_err(|e| crate::ocp::sections::invalid(format!("[solver]: {e}"))),
+        }
+    }
+
+    /// Resolves a path of the file: `${RH5V2_DIR}` expansion, then relative to the file's
+    /// directory.
     pub fn resolve_path(&self, raw: &str, model_dir: Option<&Path>) -> Result<PathBuf, IoError> {
         let expanded = expand_vars(raw, model_dir)
             .map_err(|reason| IoError::Format { path: self.path.display().to_string(), reason })?;
@@ -369,10 +207,21 @@ impl ProblemFile {
         }
         Ok(p)
     }
+
+    fn format_error(&self, reason: String) -> Error {
+        IoError::Format { path: self.path.display().to_string(), reason }.into()
+    }
 }
 
-/// Expands `${NAME}` with environment variables; `${RH5V2_DIR}` defaults to `model_dir`, then the
-/// environment, then `../shared/models/rh5v2` (relative to the current directory, made absolute).
+/// The reason of a problem error, for an error message that names the file instead.
+fn reason_of(e: ProblemError) -> String {
+    match e {
+        ProblemError::Invalid { reason } => reason,
+    }
+}
+
+/// Expands `${RH5V2_DIR}` to `model_dir`; any other `${NAME}`, or `${RH5V2_DIR}` without a
+/// model directory, is an error naming it.
 pub fn expand_vars(raw: &str, model_dir: Option<&Path>) -> Result<String, String> {
     let mut out = String::new();
     let mut rest = raw;
@@ -383,38 +232,131 @@ pub fn expand_vars(raw: &str, model_dir: Option<&Path>) -> Result<String, String
             return Err(format!("unterminated `${{` in path `{raw}`"));
         };
         let name = &after[..end];
-        let value = if name == "RH5V2_DIR" {
-            match (model_dir, std::env::var(name)) {
-                (Some(d), _) => d.display().to_string(),
-                (None, Ok(v)) => v,
-                (None, Err(_)) => std::env::current_dir()
-                    .map(|c| c.join("../shared/models/rh5v2").display().to_string())
-                    .unwrap_or_else(|_| "../shared/models/rh5v2".into()),
+        match (name, model_dir) {
+            ("RH5V2_DIR", Some(d)) => out.push_str(&d.display().to_string()),
+            ("RH5V2_DIR", None) => {
+                return Err(format!(
+                    "path `{raw}` uses `${{RH5V2_DIR}}`, but no model directory was given \
+                     (ProblemOptions::model_dir; sqp-solve: --model-dir or RH5V2_DIR)"
+                ))
             }
-        } else {
-            std::env::var(name).map_err(|_| {
-                format!("path `{raw}` uses `${{{name}}}`, but the environment variable {name} is not set")
-            })?
-        };
-        out.push_str(&value);
+            _ => {
+                return Err(format!(
+                    "path `{raw}` uses `${{{name}}}`; the only variable is `${{RH5V2_DIR}}`"
+                ))
+            }
+        }
         rest = &after[end + 1..];
     }
     out.push_str(rest);
     Ok(out)
 }
 
-/// Shell-style pattern match with `*` (any run) and `?` (one character).
-pub fn glob_match(pattern: &str, name: &str) -> bool {
-    fn rec(p: &[u8], n: &[u8]) -> bool {
-        match (p.first(), n.first()) {
-            (None, None) => true,
-            (Some(b'*'), _) => rec(&p[1..], n) || (!n.is_empty() && rec(p, &n[1..])),
-            (Some(b'?'), Some(_)) => rec(&p[1..], &n[1..]),
-            (Some(a), Some(b)) if a == b => rec(&p[1..], &n[1..]),
-            _ => false,
+/// The model of a problem file's `[model]` table and the files that go with it.
+pub struct ResolvedModel {
+    /// The full closed-loop model, locks and payloads applied.
+    pub model: Model,
+    /// The actuator limits file and its path, if any.
+    pub limits: Option<(LimitsFile, String)>,
+    /// Position limits of independent joints (rad), if a file gives them.
+    pub joint_position_limits: Option<BTreeMap<String, [f64; 2]>>,
+}
+
+/// Builds the model of `[model]`: paths resolved, lock patterns expanded over the URDF's
+/// movable joints, loops, payloads and gravity; reads the limits files.
+pub fn resolve_model(file: &ProblemFile, model_dir: Option<&Path>) -> Result<ResolvedModel, Error> {
+    let m = &file.model;
+    let urdf = file.resolve_path(&m.urdf, model_dir)?;
+    let loops = m.loops.as_ref().map(|l| file.resolve_path(l, model_dir)).transpose()?;
+    let tree = crate::model::urdf::load_tree(&urdf)?;
+    let mut locked = m.locked.clone();
+    for pattern in &m.lock {
+        let hits: Vec<&str> = tree
+            .joints
+            .iter()
+            .filter(|j| j.kind != crate::model::tree::TreeJointKind::Fixed)
+            .map(|j| j.name.as_str())
+            .filter(|n| glob_match(pattern, n))
+            .collect();
+        if hits.is_empty() {
+            return Err(
+                file.format_error(format!("[model] lock: `{pattern}` matches no movable joint"))
+            );
+        }
+        for h in hits {
+            locked.entry(h.to_string()).or_insert(0.0);
         }
     }
-    rec(pattern.as_bytes(), name.as_bytes())
+    let description = loops.as_ref().map(crate::model::LoopDescription::from_file).transpose()?;
+    let options =
+        ModelOptions { locked, payloads: m.payloads.clone(), gravity: m.gravity, keep_loops: true };
+    let model = Model::build(tree, description, options)?;
+    let limits = match &m.limits {
+        Some(l) => {
+            let p = file.resolve_path(l, model_dir)?;
+            Some((LimitsFile::from_file(&p)?, p.display().to_string()))
+        }
+        None => None,
+    };
+    let joint_position_limits = match &m.joint_position_limits {
+        Some(l) => {
+            let path = file.resolve_path(l, model_dir)?;
+            let limits = read_joint_position_limits(&path)?;
+            check_joint_position_limits(&limits, &model, &path.display().to_string())?;
+            Some(limits)
+        }
+        None => None,
+    };
+    Ok(ResolvedModel { model, limits, joint_position_limits })
+}
+
+impl LiftProblem {
+    /// Resolves a problem file: builds its model ([`resolve_model`]), hands its sections (with
+    /// `options`' overrides) to [`LiftProblem::builder`] and builds. Errors of the sections name
+    /// the file.
+    pub fn from_file(file: &ProblemFile, options: &ProblemOptions) -> Result<Self, Error> {
+        Self::builder_from_file(file, options)?.build().map_err(|e| match e {
+            Error::Problem(p) => file.format_error(reason_of(p)),
+            other => other,
+        })
+    }
+
+    /// The builder of a problem file (see [`LiftProblem::from_file`]), to change it in code
+    /// before building.
+    pub fn builder_from_file(
+        file: &ProblemFile,
+        options: &ProblemOptions,
+    ) -> Result<LiftProblemBuilder, Error> {
+        let resolved = resolve_model(file, options.model_dir.as_deref())?;
+        let abs = |p: &Path| {
+            std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf()).display().to_string()
+        };
+        let origin = Origin {
+            // A file parsed from a string has no path on disk.
+            problem_file: std::fs::canonicalize(&file.path).ok().map(|p| p.display().to_string()),
+            model_dir: options.model_dir.as_deref().map(abs),
+        };
+        let mut b = LiftProblem::builder(resolved.model).name(&file.name).origin(origin);
+        if let Some((limits, source)) = resolved.limits {
+            b = b.actuator_limits(limits, &source);
+        }
+        if let Some(p) = resolved.joint_position_limits {
+            b = b.joint_position_limits(p);
+        }
+        b.variant = VariantSection {
+            kind: options.variant.unwrap_or(file.variant.kind),
+            tree_limits: options.tree_limits.unwrap_or(file.variant.tree_limits),
+        };
+        b.horizon = file.horizon.clone();
+        if let Some(n) = options.intervals {
+            b.horizon.intervals = n;
+        }
+        b.start = file.start.clone();
+        b.cost = file.cost.clone();
+        b.limits = file.limits.clone();
+        b.settings = file.settings().map_err(|e| file.format_error(reason_of(e)))?;
+        Ok(b)
+    }
 }
 
 #[cfg(test)]
@@ -422,23 +364,15 @@ mod tests {
     use super::*;
 
     #[test]
-    fn glob_patterns() {
-        assert!(glob_match("Head*", "HeadActC"));
-        assert!(glob_match("Body*", "BodyPitch"));
-        assert!(!glob_match("Body*", "ALBody"));
-        assert!(glob_match("A?Elbow", "ALElbow"));
-        assert!(glob_match("exact", "exact"));
-        assert!(!glob_match("exact", "exactly"));
-    }
-
-    #[test]
-    fn variables_expand_and_unknown_ones_are_errors() {
+    fn only_the_model_directory_expands() {
         let d = Path::new("/models/rh5");
         assert_eq!(
             expand_vars("${RH5V2_DIR}/RH5v2.urdf", Some(d)).unwrap(),
             "/models/rh5/RH5v2.urdf"
         );
-        let e = expand_vars("${NO_SUCH_VARIABLE_XYZ}/a.urdf", None).unwrap_err();
+        let e = expand_vars("${RH5V2_DIR}/RH5v2.urdf", None).unwrap_err();
+        assert!(e.contains("RH5V2_DIR") && e.contains("model directory"), "{e}");
+        let e = expand_vars("${NO_SUCH_VARIABLE_XYZ}/a.urdf", Some(d)).unwrap_err();
         assert!(e.contains("NO_SUCH_VARIABLE_XYZ"), "{e}");
     }
 }

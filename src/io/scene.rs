@@ -144,7 +144,7 @@ pub fn loop_points(model: &Model, data: &Data) -> Vec<(Vector3<f64>, Vector3<f64
 
 /// Payload centres (world, m) and masses (kg) of `problem`, on its full model.
 pub fn payload_points(problem: &LiftProblem, data: &Data) -> Vec<(Vector3<f64>, f64)> {
-    let model = &problem.full_model;
+    let model = problem.full_model();
     problem
         .source
         .payloads
@@ -159,7 +159,7 @@ pub fn payload_points(problem: &LiftProblem, data: &Data) -> Vec<(Vector3<f64>, 
 /// |effort| / limit of full-model actuator `a` over interval `k` (the last interval for k = N);
 /// `None` when the actuator has no limit.
 pub fn force_ratio(problem: &LiftProblem, plan: &ActuatorPlan, a: usize, k: usize) -> Option<f64> {
-    let j = *problem.full_model.active_joints().get(a)?;
+    let j = *problem.full_model().active_joints().get(a)?;
     let limit = problem.actuator_limits.as_ref()?.actuator(j)?.effort;
     let u = plan.efforts.get(k.min(plan.efforts.len().checked_sub(1)?))?;
     Some(u[a].abs() / limit)

@@ -335,6 +335,14 @@ impl Model {
         Ok(tree)
     }
 
+    /// A copy of this model carrying exactly `payloads` (its own are dropped): the body inertias
+    /// are rebuilt from the same files.
+    pub fn with_payloads_replaced(&self, payloads: &[Payload]) -> Result<Model, ModelError> {
+        let mut options = self.options.clone();
+        options.payloads = payloads.to_vec();
+        Model::build(self.tree.clone(), self.description.clone(), options)
+    }
+
     /// A copy of this model with payloads added.
     pub fn with_payloads(&self, payloads: &[Payload]) -> Result<Model, ModelError> {
         let mut options = self.options.clone();

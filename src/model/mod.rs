@@ -14,6 +14,7 @@ mod core;
 mod data;
 pub mod limits;
 pub mod loops;
+mod names;
 mod payload;
 pub mod sample;
 pub mod tree;
@@ -27,6 +28,7 @@ pub use limits::{
     LimitsFile, TreeJointLimit, TreeLimitSet,
 };
 pub use loops::{LoopConstraint, LoopDescription, Submechanism};
+pub use names::glob_match;
 pub use payload::Payload;
 pub use tree::{JointLimits, KinematicTree};
 

@@ -7,10 +7,10 @@
 //! actuators could execute it.
 
 use super::problem::LiftProblem;
+use super::sections::VariantKind;
 use super::solution::Trajectory;
 use super::solve::{solve_problem, OcpResult, SolveOptions};
 use crate::algorithms::map_independent_trajectory;
-use crate::io::problem_file::{ProblemFile, VariantKind};
 use crate::model::TreeLimitSet;
 use crate::Error;
 use nalgebra::DVector;
@@ -59,14 +59,14 @@ pub struct Comparison {
     pub rows: Vec<ComparisonRow>,
 }
 
-/// Solves the four variants of `file` and compares them in actuator space. `base` gives the
-/// model directory and interval overrides; `settings` the solve options for every variant.
+/// Solves the four variants of `problem` (the full model and the tree abstraction with each
+/// limit set, whatever `problem`'s own variant) and compares them in actuator space;
+/// `make_options` gives the solve options of each variant.
 pub fn compare_variants(
-    file: &ProblemFile,
-    base: &super::ProblemOptions,
+    problem: &LiftProblem,
     make_options: &dyn Fn(&LiftProblem) -> Result<SolveOptions, Error>,
 ) -> Result<Comparison, Error> {
-    Ok(compare_variants_with_plans(file, base, make_options)?.comparison)
+    Ok(compare_variants_with_plans(problem, make_options)?.comparison)
 }
 
 /// A comparison with every variant's plan in the full model's actuator space, for the figures and
@@ -83,41 +83,31 @@ pub struct ComparisonPlans {
 
 /// [`compare_variants`], keeping each variant's plan in actuator space.
 pub fn compare_variants_with_plans(
-    file: &ProblemFile,
-    base: &super::ProblemOptions,
+    problem: &LiftProblem,
     make_options: &dyn Fn(&LiftProblem) -> Result<SolveOptions, Error>,
 ) -> Result<ComparisonPlans, Error> {
     let mut rows = Vec::new();
     let mut plans = Vec::new();
-    let mut full_problem = None;
+    let full_problem = problem.with_variant(VariantKind::Full, TreeLimitSet::Upper)?;
     let variants = [
         (VariantKind::Full, TreeLimitSet::Upper),
         (VariantKind::Tree, TreeLimitSet::Lower),
         (VariantKind::Tree, TreeLimitSet::Middle),
         (VariantKind::Tree, TreeLimitSet::Upper),
     ];
-    let mut name = String::new();
     for (kind, set) in variants {
-        let options =
-            super::ProblemOptions { variant: Some(kind), tree_limits: Some(set), ..base.clone() };
-        let problem = LiftProblem::from_file(file, &options)?;
-        name = problem.name.clone();
+        let problem = match kind {
+            VariantKind::Full => full_problem.clone(),
+            VariantKind::Tree => problem.with_variant(kind, set)?,
+        };
         let solve_options = make_options(&problem)?;
         let result = solve_problem(problem.clone(), solve_options)?;
         let plan = actuator_plan(&problem, &result.trajectory)?;
         rows.push(row_of_plan(&problem, &result, &plan, kind, set)?);
         plans.push(plan);
-        if kind == VariantKind::Full {
-            full_problem = Some(problem);
-        }
     }
-    let full_problem = full_problem.ok_or_else(|| {
-        Error::Io(crate::io::IoError::Format {
-            path: name.clone(),
-            reason: "the comparison has no full variant".into(),
-        })
-    })?;
-    Ok(ComparisonPlans { comparison: Comparison { problem: name, rows }, plans, full_problem })
+    let comparison = Comparison { problem: problem.name.clone(), rows };
+    Ok(ComparisonPlans { comparison, plans, full_problem })
 }
 
 /// The comparison row of one solved variant (`problem.variant`, `problem.tree_limits`): a tree
@@ -158,7 +148,7 @@ pub fn variant_label(kind: VariantKind, set: TreeLimitSet) -> String {
 
 /// The plan `traj` of `problem` in the full model's actuator space (see [`ActuatorPlan`]).
 pub fn actuator_plan(problem: &LiftProblem, traj: &Trajectory) -> Result<ActuatorPlan, Error> {
-    let full = &problem.full_model;
+    let full = problem.full_model();
     let variant = variant_label(problem.variant, problem.tree_limits);
     let rows = |x: &[Vec<f64>]| -> Vec<DVector<f64>> {
         x.iter().map(|r| DVector::from_column_slice(r)).collect()
@@ -234,7 +224,7 @@ fn row_of_plan(
     kind: VariantKind,
     set: TreeLimitSet,
 ) -> Result<ComparisonRow, Error> {
-    let full = &problem.full_model;
+    let full = problem.full_model();
     let limits = problem.actuator_limits.as_ref();
     let (positions, speeds, efforts) = (&plan.positions, &plan.speeds, &plan.efforts);
     let loop_residual = match kind {

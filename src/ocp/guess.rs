@@ -10,8 +10,8 @@
 
 use super::layout::Layout;
 use super::problem::LiftProblem;
+use super::sections::VariantKind;
 use crate::algorithms::{compute_actuation_map, compute_loop_jacobian, rnea};
-use crate::io::problem_file::VariantKind;
 use crate::Error;
 use nalgebra::DVector;
 

@@ -1,8 +1,13 @@
 //! The lift optimal control problem with explicit loop closures, and its transcription.
 //!
-//! The entry point here is [`LiftProblem::from_file`] (resolve a TOML problem file against its
-//! model), then [`EulerTranscription::new`] (the sparse NLP) and [`crate::sqp`] to solve it;
-//! [`solve_problem`] does all three.
+//! The entry point here is [`LiftProblem::builder`]: a model plus typed sections ([`sections`]:
+//! horizon, start, frame targets, costs, limits, variant; payloads on the builder), checked and
+//! resolved by [`LiftProblemBuilder::build`]. [`solve_problem`] then transcribes it
+//! ([`EulerTranscription`], the sparse NLP) and solves it with [`crate::sqp`]. A TOML problem file
+//! is read into the same sections by [`crate::io::problem_file`] (`LiftProblem::from_file`).
+//! Study variants of a built problem: [`LiftProblem::with_payload`],
+//! [`LiftProblem::with_target`], [`LiftProblem::with_intervals`], [`LiftProblem::with_variant`];
+//! [`compare_variants`] solves the full model against the tree abstraction.
 //!
 //! # Transcription (semi-implicit Euler multiple shooting)
 //! With N intervals of length dt and knots k = 0..N, the variables are `q_k, v_k` (k = 1..N;
@@ -20,6 +25,8 @@
 //! joint-space limits. The objective is `Σ_k dt ℓ(x_k, u_k) + ℓ_N(x_N)`, every term
 //! `weight · ½ ‖r‖²` (frame tracking, control, posture, velocity regularization).
 
+mod bounds;
+pub mod builder;
 pub mod checks;
 pub mod compare;
 pub(crate) mod elimination;
@@ -31,6 +38,7 @@ mod lagrangian;
 pub mod layout;
 pub mod problem;
 pub mod reduction;
+pub mod sections;
 pub mod size;
 pub mod solution;
 pub mod solve;
@@ -39,13 +47,18 @@ pub mod transcription;
 pub mod units;
 pub mod validate;
 
+pub use builder::{LiftProblemBuilder, Origin};
 pub use compare::{
     actuator_plan, compare_variants, compare_variants_with_plans, variant_label, ActuatorPlan,
     Comparison, ComparisonPlans, ComparisonRow,
 };
 pub use kkt::{KktTiming, StructuredKkt};
 pub use layout::Layout;
-pub use problem::{Bounds, FrameTarget, LiftProblem, ModelSource, ProblemOptions};
+pub use problem::{Bounds, FrameTarget, LiftProblem, ModelSource, ProblemError};
+pub use sections::{
+    ControlCost, CostSection, FrameCost, HorizonSection, LimitsSection, PostureCost, StartSection,
+    TranscriptionKind, VariantKind, VariantSection, VelocityCost,
+};
 pub use size::{SizeEstimate, TooLarge};
 pub use solution::{ActuatorUsage, ImposedLimits, Summary, Trajectory, DEFAULT_TARGET_TOLERANCE};
 pub use solve::{problem_settings, solve_problem, NlpSolver, OcpHessian, OcpResult, SolveOptions};

@@ -5,8 +5,8 @@
 
 use super::layout::Layout;
 use super::problem::{LiftProblem, ModelSource};
+use super::sections::VariantKind;
 use crate::algorithms::{forward_kinematics, frame_placement, loop_residual, rnea};
-use crate::io::problem_file::VariantKind;
 use crate::model::TreeLimitSet;
 use crate::Error;
 use nalgebra::DVector;
@@ -320,7 +320,7 @@ impl Summary {
                 .actuator_limits
                 .as_ref()
                 .and_then(|l| {
-                    l.actuator(problem.full_model.joint_index(&model.joints()[j].name).ok()?)
+                    l.actuator(problem.full_model().joint_index(&model.joints()[j].name).ok()?)
                 })
                 .filter(|l| l.linear && problem.variant == VariantKind::Full)
                 .map_or(0.0, |l| l.offset);

@@ -12,7 +12,7 @@ use crate::Error;
 
 /// Options of [`solve_problem`].
 pub struct SolveOptions {
-    /// SQP settings; default: the problem file's `[solver]` table over [`SqpSettings::default`].
+    /// SQP settings; default: the problem's ([`LiftProblem::settings`]).
     pub settings: Option<SqpSettings>,
     /// Start from this trajectory (matched by joint name, resampled in time) instead of the
     /// default guess.
@@ -102,21 +102,10 @@ impl OcpResult {
     }
 }
 
-/// The SQP settings of a problem: its `[solver]` table over the defaults.
+/// The SQP settings of a problem (a problem file's `[solver]` table over the defaults): a copy
+/// of [`LiftProblem::settings`].
 pub fn problem_settings(problem: &LiftProblem) -> Result<SqpSettings, Error> {
-    match &problem.solver {
-        None => Ok(SqpSettings::default()),
-        Some(table) => {
-            let text = toml::to_string(table).map_err(|e| crate::io::IoError::Format {
-                path: "[solver]".into(),
-                reason: e.to_string(),
-            })?;
-            toml::from_str(&text).map_err(|e| {
-                crate::io::IoError::Format { path: "[solver] table".into(), reason: e.to_string() }
-                    .into()
-            })
-        }
-    }
+    Ok(problem.settings().clone())
 }
 
 /// Transcribes and solves `problem`. A solve that does not converge is not an error: the result
@@ -142,10 +131,7 @@ pub fn solve_problem(problem: LiftProblem, options: SolveOptions) -> Result<OcpR
 
 /// The SQP path of [`solve_problem`].
 fn solve_sqp(mut nlp: EulerTranscription, options: SolveOptions) -> Result<OcpResult, Error> {
-    let mut settings = match options.settings {
-        Some(s) => s,
-        None => problem_settings(nlp.problem())?,
-    };
+    let mut settings = options.settings.unwrap_or_else(|| nlp.problem().settings().clone());
     if options.log {
         settings.print_level = settings.print_level.max(1);
     }

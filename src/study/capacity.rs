@@ -35,11 +35,9 @@ use super::capacity_records::{
 };
 use super::capacity_search::{Attempt, Bracket, Next, Phase, Search, SearchSettings};
 use super::StudyError;
-use crate::io::problem_file::ProblemFile;
+use crate::io::problem_file::{ProblemFile, ProblemOptions};
 use crate::ocp::compare::{evaluate, ComparisonRow};
-use crate::ocp::{
-    problem_settings, solve_problem, LiftProblem, ProblemOptions, SolveOptions, Summary, Trajectory,
-};
+use crate::ocp::{problem_settings, solve_problem, LiftProblem, SolveOptions, Summary, Trajectory};
 use crate::sqp::SqpSettings;
 use crate::Error;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};

@@ -3,9 +3,9 @@
 //! The entry point here is [`CapacityOptions`] (with [`CapacityOptions::validate`]).
 
 use super::StudyError;
+use crate::io::problem_file::ProblemOptions;
 use crate::io::problem_file::VariantKind;
 use crate::model::TreeLimitSet;
-use crate::ocp::ProblemOptions;
 use crate::sqp::SqpSettings;
 use serde::Serialize;
 

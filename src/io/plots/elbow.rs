@@ -41,10 +41,10 @@ fn plan_style(variant: &str) -> Style {
 
 /// One column per elbow actuator (named by the actuator's group: `left`, `right`): every plan's
 /// force per interval (N) against the ± force limit, and below it |force| / limit zoomed on the
-/// peak (where a 1.5 % violation is visible). `plans` are on `problem.full_model`; the full plan
+/// peak (where a 1.5 % violation is visible). `plans` are on `problem.full_model()`; the full plan
 /// is drawn on top.
 pub fn elbow_forces_figure(problem: &LiftProblem, plans: &[ActuatorPlan]) -> Figure {
-    let model = &problem.full_model;
+    let model = problem.full_model();
     let groups = actuator_groups(model);
     let active = model.active_joints();
     let columns = elbow_actuators(model)

@@ -255,7 +255,7 @@ pub fn write_poses(
 }
 
 /// Writes `elbow_forces.svg` for a comparison: `plans[0]` the full plan, the others tree plans
-/// mapped into actuator space, all on `problem.full_model`.
+/// mapped into actuator space, all on `problem.full_model()`.
 pub fn write_compare_plots(
     dir: &Path,
     problem: &LiftProblem,

@@ -90,7 +90,7 @@ fn convex_hull(mut p: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
 }
 
 fn pose(problem: &LiftProblem, plan: &ActuatorPlan, segs: &[Segment], knot: usize) -> Option<Pose> {
-    let model = &problem.full_model;
+    let model = problem.full_model();
     let mut data = model.create_data();
     forward_kinematics(model, &mut data, plan.q.get(knot)?.as_slice()).ok()?;
     let segments = segs
@@ -111,7 +111,7 @@ fn pose(problem: &LiftProblem, plan: &ActuatorPlan, segs: &[Segment], knot: usiz
 
 /// Paths of the tracked frames over every knot, and their targets.
 fn tracked(problem: &LiftProblem, plan: &ActuatorPlan) -> Vec<(Vec<Vector3<f64>>, Vector3<f64>)> {
-    let model = &problem.full_model;
+    let model = problem.full_model();
     let mut data = model.create_data();
     let frames: Vec<Option<usize>> =
         problem.frames.iter().map(|f| model.frame_index(&f.name).ok()).collect();
@@ -164,9 +164,9 @@ fn payload_radius(mass: f64) -> f64 {
     0.035 * (mass / 7.5).cbrt()
 }
 
-/// The SVG of the start, middle and end poses of `plan` on `problem.full_model`.
+/// The SVG of the start, middle and end poses of `plan` on `problem.full_model()`.
 pub fn poses_svg(title: &str, problem: &LiftProblem, plan: &ActuatorPlan) -> String {
-    let segs = segments(&problem.full_model);
+    let segs = segments(problem.full_model());
     let n = plan.q.len().saturating_sub(1);
     let poses: Vec<Pose> =
         [0, n / 2, n].iter().filter_map(|&k| pose(problem, plan, &segs, k)).collect();
