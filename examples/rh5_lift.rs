@@ -14,6 +14,7 @@ use hybrid_trajopt::{
 };
 use std::path::PathBuf;
 
+#[allow(clippy::approx_constant)] // -1.5708 rad as in problems/rh5_lift_15kg.toml, not π/2
 fn main() -> Result<(), Error> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let rh5 = std::env::var_os("RH5V2_DIR")
