@@ -641,7 +641,10 @@ mod tests {
         assert_eq!(built.posture_factor(), file.posture_factor());
         assert_eq!(built.posture_reference(), file.posture_reference());
         assert_eq!(built.dt(), file.dt());
-        assert_eq!(built.source(), file.source());
+        // The file's problem also records where it came from.
+        let origin = Origin { problem_file: file.source().problem_file.clone(), model_dir: None };
+        assert_eq!(&ModelSource { problem_file: None, ..file.source().clone() }, built.source());
+        assert!(origin.problem_file.is_some_and(|p| p.ends_with("hybrid_arm_lift.toml")));
         assert_eq!(built.model().inertias(), file.model().inertias());
     }
 
@@ -684,7 +687,7 @@ mod tests {
         let e = arm_builder().horizon(HorizonSection::new(-1.0, 50)).build().unwrap_err();
         assert!(e.to_string().contains("[horizon] duration must be > 0 s"), "{e}");
         let e = arm_builder().start_position("torso_roll", 0.9).build().unwrap_err();
-        assert!(e.to_string().contains("start configuration violates"), "{e}");
+        assert!(e.to_string().contains("`torso_roll` = 0.9 rad is outside its position"), "{e}");
         let bad = SqpSettings { max_iter: 0, tol_primal: -1.0, ..SqpSettings::default() };
         assert!(arm_builder().settings(bad).build().is_err());
     }
