@@ -14,8 +14,8 @@
 //! KKT error has not halved for 12 iterations stops (status by the best iterate): a QP without a
 //! strictly feasible point otherwise runs into the iteration limit with growing multipliers.
 //!
-//! Diagnostics: with the environment variable `HT_IPM_DEBUG` set, each solve prints its stage
-//! sizes, per-iteration residuals and refinement sweeps to stderr.
+//! Diagnostics: with [`IpmSettings::debug`] set, each solve prints its stage sizes,
+//! per-iteration residuals and refinement sweeps to stderr.
 
 use super::ocp_qp::OcpStage;
 use super::ocp_qp::{OcpQp, OcpSolution};
@@ -38,11 +38,14 @@ pub struct IpmSettings {
     /// KKT error at which the best iterate counts as solved when round-off stops progress.
     /// Default `1e-9`.
     pub tol_acceptable: f64,
+    /// Print the stage sizes, per-iteration residuals and refinement sweeps of each solve to
+    /// stderr. Default `false`.
+    pub debug: bool,
 }
 
 impl Default for IpmSettings {
     fn default() -> Self {
-        Self { max_iter: 100, tol: 1e-12, tau: 0.995, tol_acceptable: 1e-9 }
+        Self { max_iter: 100, tol: 1e-12, tau: 0.995, tol_acceptable: 1e-9, debug: false }
     }
 }
 
@@ -195,8 +198,8 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
     let ineq = inequalities(qp);
     let rows: Vec<StageRows> = ineq.iter().map(|g| g.rows.clone()).collect();
     let mut ric = Riccati::new(qp, &rows);
-    // `HT_IPM_DEBUG` set: per-iteration residuals and refinement sweeps on stderr.
-    let debug = std::env::var_os("HT_IPM_DEBUG").is_some();
+    // Diagnostics on stderr (settings.debug): stage sizes, residuals, refinement sweeps.
+    let debug = settings.debug;
     if debug {
         let st = &qp.stages[n / 2];
         let r = &ineq[n / 2].rows;
