@@ -540,3 +540,18 @@ fn case17_outputs_carry_status_and_units() {
         assert!(sm["units"][k].is_string(), "summary.json: no unit for {k}");
     }
 }
+
+/// Found by the mutation fuzz test (`tests/fuzz_inputs.rs`): a limits-file stroke that excludes the
+/// start was reported under the problem file's name only. The message now names the limits file
+/// and the actuator as well.
+#[test]
+fn regression_start_outside_a_stroke_names_the_limits_file() {
+    let s = Scratch::new("stroke_source");
+    s.edit("problems/hybrid_arm_limits.toml", "stroke = [0.178, 0.307]", "stroke = [0.178, 0.180]");
+    let r = s.run(&["solve", ARM, "--quiet", "--out", "out/t"]);
+    r.expect(
+        1,
+        &["hybrid_arm_limits.toml", "elbow_act", "actuator strokes", "start configuration"],
+    );
+    assert!(!s.path("out/t").exists());
+}

@@ -296,7 +296,8 @@ impl LiftProblemBuilder {
             actuator_limits.as_ref(),
             self.joint_position_limits.as_ref(),
         )?;
-        check_start(&model, &q0, &v0, &bounds)?;
+        let limits_source = self.limits_file.as_ref().map(|(_, source)| source.as_str());
+        check_start(&model, &q0, &v0, &bounds, limits_source)?;
         let source = ModelSource::of(&model, full, kind, &self.origin);
         let intervals = self.horizon.intervals;
         Ok(LiftProblem {
@@ -418,16 +419,22 @@ pub(crate) fn resolve_costs(
 }
 
 /// The start is fixed (the NLP cannot move it), so it must respect the bounds it is held to.
+/// `limits_source` names the actuator limits (strokes, speeds) in the message, if they were given.
 pub(crate) fn check_start(
     model: &Model,
     q0: &DVector<f64>,
     v0: &DVector<f64>,
     bounds: &super::Bounds,
+    limits_source: Option<&str>,
 ) -> Result<(), ProblemError> {
+    let from = match limits_source {
+        Some(source) => format!(" of `{source}`"),
+        None => String::new(),
+    };
     let violations = outside(model, q0, &bounds.q_lower, &bounds.q_upper);
     if !violations.is_empty() {
         return Err(invalid(format!(
-            "the start configuration violates position limits (actuator strokes or joint \
+            "the start configuration violates position limits (actuator strokes{from} or joint \
              limits): {}",
             violations.join("; ")
         )));
@@ -435,8 +442,8 @@ pub(crate) fn check_start(
     let violations = outside(model, v0, &bounds.v_lower, &bounds.v_upper);
     if !violations.is_empty() {
         return Err(invalid(format!(
-            "the start velocity violates speed limits (actuator or joint speeds, mapped from \
-             [start] velocity): {}",
+            "the start velocity violates speed limits (actuator speeds{from} or joint speeds, \
+             mapped from [start] velocity): {}",
             violations.join("; ")
         )));
     }
