@@ -103,6 +103,43 @@ impl Problem {
         .resolve()
     }
 
+    /// Resolves a problem given as TOML text (the format of a problem file). Relative paths in
+    /// it (URDF, loops, limits) are relative to `base_dir`; `model_dir` as in [`from_file`].
+    #[staticmethod]
+    #[pyo3(signature = (text, base_dir, model_dir=None))]
+    fn from_toml(text: &str, base_dir: PathBuf, model_dir: Option<PathBuf>) -> PyResult<Self> {
+        let file = ProblemFile::from_text(text, &base_dir).map_err(to_py)?;
+        ProblemInput {
+            dir: file.dir.clone(),
+            path: file.path.clone(),
+            file,
+            variant: None,
+            tree_limits: None,
+            model_dir,
+            intervals: None,
+        }
+        .resolve()
+    }
+
+    /// Resolves a problem given as a dict with the sections of a problem file (`{"model":
+    /// {...}, "horizon": {...}, "cost": {...}, ...}`, values as TOML would give them); the
+    /// dict goes through the same reader and checks as [`from_toml`].
+    #[staticmethod]
+    #[pyo3(signature = (sections, base_dir, model_dir=None))]
+    fn from_dict(
+        py: Python<'_>,
+        sections: &Bound<'_, PyAny>,
+        base_dir: PathBuf,
+        model_dir: Option<PathBuf>,
+    ) -> PyResult<Self> {
+        let json: String = py.import("json")?.call_method1("dumps", (sections,))?.extract()?;
+        let value: toml::Table = serde_json::from_str(&json)
+            .map_err(|e| value_error(format!("problem dict: not a table of sections: {e}")))?;
+        let text = toml::to_string(&value)
+            .map_err(|e| value_error(format!("problem dict: cannot be written as TOML: {e}")))?;
+        Self::from_toml(&text, base_dir, model_dir)
+    }
+
     /// The same problem with a payload of `mass` kg on `frame`: the mass of the payload already
     /// attached there (its offset kept unless `offset` is given), or a new point mass at
     /// `offset` (m, in the frame; default its origin). `mass = 0` removes the frame's payload.

@@ -143,3 +143,32 @@ def test_readme_snippet_runs(capsys, monkeypatch):
     exec(compile(code, "README.md", "exec"), {})
     printed = capsys.readouterr().out.split()
     assert printed[0] == "solved" and abs(float(printed[1]) - 0.5749377) < 1e-6, printed
+
+
+def test_from_toml_and_from_dict_equal_from_file():
+    import tomllib
+
+    text = ARM.read_text()
+    reference = ht.solve(ht.Problem.from_file(ARM))
+    from_text = ht.solve(ht.Problem.from_toml(text, ARM.parent))
+    from_dict = ht.solve(ht.Problem.from_dict(tomllib.loads(text), ARM.parent))
+    for r in (from_text, from_dict):
+        assert r.status == reference.status == "solved"
+        assert r.iterations == reference.iterations
+        assert abs(r.objective - reference.objective) <= 1e-12 * abs(reference.objective)
+        assert max_rel_diff(r.q, reference.q) <= 1e-12
+        assert max_rel_diff(r.u, reference.u) <= 1e-12
+
+
+def test_from_toml_and_from_dict_reject_bad_input():
+    import pytest
+    import tomllib
+
+    sections = tomllib.loads(ARM.read_text())
+    sections["horizon"]["intervals"] = -3
+    with pytest.raises(ValueError):
+        ht.Problem.from_dict(sections, ARM.parent)
+    with pytest.raises(ValueError):
+        ht.Problem.from_dict({"model": None}, ARM.parent)
+    with pytest.raises(ValueError):
+        ht.Problem.from_toml("[horizon\nintervals = 3", ARM.parent)

@@ -106,6 +106,12 @@ class Problem:
     def from_file(path: _Path, model_dir: Optional[_Path] = None) -> "Problem":
         """Reads a problem file (TOML). `model_dir` replaces ``${RH5V2_DIR}`` (default: the
         environment variable RH5V2_DIR, else ../shared/models/rh5v2)."""
+    @staticmethod
+    def from_toml(text: str, base_dir: _Path, model_dir: Optional[_Path] = None) -> "Problem":
+        """A problem given as TOML text; its relative paths are relative to `base_dir`."""
+    @staticmethod
+    def from_dict(sections: Mapping[str, Any], base_dir: _Path, model_dir: Optional[_Path] = None) -> "Problem":
+        """A problem given as a dict of a problem file's sections (read and checked as TOML)."""
     def with_payload(self, frame: str, mass: float, offset: Optional[Sequence[float]] = None) -> "Problem":
         """Payload of `mass` kg on `frame` (replacing the mass of the one there; 0 removes it)."""
     def with_target(self, frame: str, xyz: Sequence[float]) -> "Problem":
