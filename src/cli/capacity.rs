@@ -1,6 +1,7 @@
 //! `sqp-solve capacity PROBLEM.toml`: the largest payload each variant can lift
 //! ([`hybrid_trajopt::study::capacity()`]).
 
+use super::options::default_model_dir;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use hybrid_trajopt::io::capacity_report::{capacity_markdown, progress_line};
@@ -16,8 +17,9 @@ use std::process::ExitCode;
 pub struct CapacityCommand {
     /// Problem file (TOML) with at least one payload.
     problem: PathBuf,
-    /// Directory that `${RH5V2_DIR}` in the problem file stands for.
-    #[arg(long)]
+    /// Directory that `${RH5V2_DIR}` in the problem file stands for (default: the environment
+    /// variable RH5V2_DIR, else `../shared/models/rh5v2`).
+    #[arg(long, env = "RH5V2_DIR")]
     model_dir: Option<PathBuf>,
     /// Number of intervals instead of the file's (same duration).
     #[arg(long)]
@@ -61,7 +63,7 @@ impl CapacityCommand {
     fn options(&self) -> Result<CapacityOptions> {
         let mut o = CapacityOptions {
             problem: ProblemOptions {
-                model_dir: self.model_dir.clone(),
+                model_dir: Some(self.model_dir.clone().unwrap_or_else(default_model_dir)),
                 intervals: self.intervals,
                 ..ProblemOptions::default()
             },
