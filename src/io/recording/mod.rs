@@ -93,7 +93,7 @@ pub fn write_recording(
 ) -> Result<(), IoError> {
     let err = rerun_error(path);
     let rec = rerun::RecordingStreamBuilder::new("sqp-solve")
-        .recording_name(problem.name.as_str())
+        .recording_name(problem.name())
         .save(path)
         .map_err(|e| err(e.to_string()))?;
     let geometry = visuals::Visuals::from_problem(problem);

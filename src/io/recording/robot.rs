@@ -57,7 +57,7 @@ fn rgb(c: [u8; 3]) -> Color {
 
 /// World placements of every frame at every knot.
 fn placements(ctx: &PlanContext) -> Result<Vec<Vec<Se3>>> {
-    let model = &ctx.problem.full_model;
+    let model = ctx.problem.full_model();
     let mut data = model.create_data();
     let mut out = Vec::with_capacity(ctx.plan.q.len());
     for q in &ctx.plan.q {
@@ -83,7 +83,7 @@ pub(crate) fn write_robot(rec: &RecordingStream, ctx: &PlanContext) -> Result<()
 
 /// `robot/links/LINK`: placement per knot (f32 for the viewer, origin also as f64) and axes.
 fn write_links(rec: &RecordingStream, ctx: &PlanContext, frames: &[Vec<Se3>]) -> Result<()> {
-    let model = &ctx.problem.full_model;
+    let model = ctx.problem.full_model();
     for (f, frame) in model.frames().iter().enumerate() {
         let path = ctx.path(&["robot", "links", &frame.name]);
         rec.log_static(path.clone(), &TransformAxes3D::new(0.03))?;
@@ -111,7 +111,7 @@ fn write_links(rec: &RecordingStream, ctx: &PlanContext, frames: &[Vec<Se3>]) ->
 /// `robot/skeleton` and `robot/actuators/{linear,motors}`.
 fn write_capsules(rec: &RecordingStream, ctx: &PlanContext) -> Result<()> {
     let (problem, plan) = (ctx.problem, ctx.plan);
-    let model = &problem.full_model;
+    let model = problem.full_model();
     let segs = segments(model);
     let (links, linear): (Vec<_>, Vec<_>) = segs.iter().partition(|s| s.actuator.is_none());
     let motors: Vec<usize> = (0..model.active_joints().len())
@@ -180,13 +180,13 @@ fn write_capsules(rec: &RecordingStream, ctx: &PlanContext) -> Result<()> {
 /// `robot/loops/LOOP`, `robot/payloads/I`, `robot/targets/FRAME`, `robot/tracking/FRAME`.
 fn write_loops_payloads_targets(rec: &RecordingStream, ctx: &PlanContext) -> Result<()> {
     let (problem, plan) = (ctx.problem, ctx.plan);
-    let model = &problem.full_model;
+    let model = problem.full_model();
     let mut data = model.create_data();
     let n_loops = model.loops().len();
     let frames: Vec<Option<usize>> =
-        problem.frames.iter().map(|f| model.frame_index(&f.name).ok()).collect();
+        problem.frames().iter().map(|f| model.frame_index(&f.name).ok()).collect();
     let mut loops = vec![Vec::new(); n_loops];
-    let mut payloads = vec![Vec::new(); problem.source.payloads.len()];
+    let mut payloads = vec![Vec::new(); problem.source().payloads.len()];
     let mut tracked = vec![Vec::new(); frames.len()];
     for q in &plan.q {
         forward_kinematics(model, &mut data, q.as_slice())?;
@@ -218,7 +218,7 @@ fn write_loops_payloads_targets(rec: &RecordingStream, ctx: &PlanContext) -> Res
             Points3D::update_fields().with_positions(points).columns(std::iter::repeat_n(2, n))?;
         rec.send_columns(path, [ctx.knots()], columns)?;
     }
-    for (i, (p, points)) in problem.source.payloads.iter().zip(payloads).enumerate() {
+    for (i, (p, points)) in problem.source().payloads.iter().zip(payloads).enumerate() {
         if points.len() != n {
             continue;
         }
@@ -237,7 +237,7 @@ fn write_loops_payloads_targets(rec: &RecordingStream, ctx: &PlanContext) -> Res
             Points3D::update_fields().with_positions(points).columns_of_unit_batches()?,
         )?;
     }
-    for (f, path_points) in problem.frames.iter().zip(tracked) {
+    for (f, path_points) in problem.frames().iter().zip(tracked) {
         rec.log_static(
             ctx.path(&["robot", "targets", &f.name]),
             &Points3D::new([f32x3(&f.target)])

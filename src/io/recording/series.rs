@@ -69,13 +69,13 @@ fn finite(v: &[f64]) -> Vec<f64> {
 /// Writes `series/...` of one plan.
 pub(crate) fn write_series(rec: &RecordingStream, ctx: &PlanContext) -> Result<()> {
     let (problem, plan) = (ctx.problem, ctx.plan);
-    let model = &problem.full_model;
+    let model = problem.full_model();
     let active = model.active_joints();
     for g in actuator_groups(model) {
         for &a in &g.actuators {
             let j = active[a];
             let joint = &model.joints()[j];
-            let limit = problem.actuator_limits.as_ref().and_then(|l| l.actuator(j));
+            let limit = problem.actuator_limits().and_then(|l| l.actuator(j));
             let linear = joint.kind == JointKind::Prismatic;
             let (eu, su, pu) = if linear { ("N", "m/s", "m") } else { ("N m", "rad/s", "rad") };
             let base = ["series", g.name.as_str(), joint.name.as_str()];
@@ -135,7 +135,7 @@ pub(crate) fn write_series(rec: &RecordingStream, ctx: &PlanContext) -> Result<(
         },
     )?;
     let mut data = model.create_data();
-    for f in &problem.frames {
+    for f in problem.frames() {
         let Ok(frame) = model.frame_index(&f.name) else { continue };
         let mut error = Vec::with_capacity(plan.q.len());
         for q in &plan.q {

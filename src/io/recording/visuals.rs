@@ -52,7 +52,7 @@ impl Visuals {
     /// Reads the visuals of `problem`'s URDF; a URDF that cannot be read again gives none (the
     /// model was built from it, so this does not happen in practice).
     pub(crate) fn from_problem(problem: &LiftProblem) -> Self {
-        let urdf = Path::new(&problem.source.urdf);
+        let urdf = Path::new(&problem.source().urdf);
         let dir = urdf.parent().unwrap_or(Path::new("."));
         let Ok(robot) = urdf_rs::read_file(urdf) else { return Visuals { links: vec![] } };
         let links = robot
