@@ -41,6 +41,19 @@ pub(crate) struct ProblemInput {
 }
 
 impl ProblemInput {
+    /// The input of a freshly read problem file: no study changes yet.
+    fn of_file(file: ProblemFile, model_dir: Option<PathBuf>) -> Self {
+        ProblemInput {
+            dir: file.dir.clone(),
+            path: file.path.clone(),
+            file,
+            variant: None,
+            tree_limits: None,
+            model_dir,
+            intervals: None,
+        }
+    }
+
     fn options(&self) -> ProblemOptions {
         ProblemOptions {
             variant: self.variant,
@@ -91,16 +104,7 @@ impl Problem {
     #[pyo3(signature = (path, model_dir=None))]
     fn from_file(path: PathBuf, model_dir: Option<PathBuf>) -> PyResult<Self> {
         let file = ProblemFile::from_file(&path).map_err(to_py)?;
-        ProblemInput {
-            dir: file.dir.clone(),
-            path: file.path.clone(),
-            file,
-            variant: None,
-            tree_limits: None,
-            model_dir,
-            intervals: None,
-        }
-        .resolve()
+        ProblemInput::of_file(file, model_dir).resolve()
     }
 
     /// Resolves a problem given as TOML text (the format of a problem file). Relative paths in
@@ -109,16 +113,7 @@ impl Problem {
     #[pyo3(signature = (text, base_dir, model_dir=None))]
     fn from_toml(text: &str, base_dir: PathBuf, model_dir: Option<PathBuf>) -> PyResult<Self> {
         let file = ProblemFile::from_text(text, &base_dir).map_err(to_py)?;
-        ProblemInput {
-            dir: file.dir.clone(),
-            path: file.path.clone(),
-            file,
-            variant: None,
-            tree_limits: None,
-            model_dir,
-            intervals: None,
-        }
-        .resolve()
+        ProblemInput::of_file(file, model_dir).resolve()
     }
 
     /// Resolves a problem given as a dict with the sections of a problem file (`{"model":
