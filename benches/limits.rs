@@ -131,7 +131,7 @@ fn ours(case: &Case, solver: NlpSolver, max_time: f64) -> Value {
         "iterations": r.summary.iterations,
         "wall_s": wall,
         "objective": r.summary.objective,
-        "longest_linear_solve_s": r.summary.solver.get("longest_linear_solve_s"),
+        "longest_linear_solve_s": r.summary.solver.longest_linear_solve_s,
     })
 }
 

@@ -23,7 +23,7 @@
 //! ```
 //! use hybrid_trajopt::{
 //!     solve_problem, ControlCost, FrameCost, HorizonSection, LiftProblem, Model, ModelOptions,
-//!     PostureCost, SolveOptions,
+//!     PostureCost, SolveOptions, SolveStatus,
 //! };
 //! # fn main() -> Result<(), hybrid_trajopt::Error> {
 //! let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/models");
@@ -41,7 +41,7 @@
 //! let problem = builder.build()?;
 //!
 //! let result = solve_problem(problem, SolveOptions::default())?;
-//! assert_eq!(result.summary.status, "solved");
+//! assert_eq!(result.summary.status, SolveStatus::Solved);
 //! assert!(result.summary.tracking_error["hand"] < 1e-3); // m from the target at the end
 //! assert!(result.summary.loop_residual_max < 1e-9); // m: every loop closed at every knot
 //! # Ok(()) }
@@ -90,8 +90,8 @@ pub use model::{ActuatorLimits, LimitsFile, Model, ModelOptions, Payload, TreeLi
 pub use ocp::{
     compare_variants, solve_problem, Comparison, ControlCost, CostSection, FrameCost,
     HorizonSection, LiftProblem, LiftProblemBuilder, LimitsSection, OcpHessian, OcpResult,
-    PostureCost, ProblemError, SolveOptions, StartSection, Summary, Trajectory, VariantKind,
-    VariantSection, VelocityCost,
+    PostureCost, ProblemError, SolveOptions, SolveStatus, SolverStats, StartSection, Summary,
+    Trajectory, VariantKind, VariantSection, VelocityCost,
 };
 pub use qp::QpBackend;
 pub use sqp::{SqpSettings, SqpStatus};

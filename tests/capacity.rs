@@ -11,6 +11,7 @@ use hybrid_trajopt::io::problem_file::ProblemFile;
 use hybrid_trajopt::study::{
     capacity, CapacityOptions, CapacityVariant, Class, MassRange, Reason, Resolution, Verdict,
 };
+use hybrid_trajopt::SolveStatus;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -81,7 +82,7 @@ fn arm_tree_upper_capacity_is_confirmed_by_direct_solves() {
         let from = r.warm_start_from_kg.expect("warm start");
         let nearest = v.solves[..i]
             .iter()
-            .filter(|p| p.status == "solved")
+            .filter(|p| p.status == SolveStatus::Solved)
             .map(|p| (p.mass_kg - r.mass_kg).abs())
             .fold(f64::INFINITY, f64::min);
         assert!(((from - r.mass_kg).abs() - nearest).abs() < 1e-12, "solve {}", r.solve);
@@ -149,9 +150,9 @@ fn unconverged_solves_are_unknown_not_infeasible() {
     let v = &report.variants[0];
     assert!(!v.solves.is_empty());
     for r in &v.solves {
-        assert_ne!(r.status, "solved");
+        assert_ne!(r.status, SolveStatus::Solved);
         assert!(
-            matches!(&r.verdict, Verdict::Unknown { cause } if *cause == r.status),
+            matches!(&r.verdict, Verdict::Unknown { cause } if *cause == r.status.name()),
             "{:?}",
             r.verdict
         );

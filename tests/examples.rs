@@ -5,7 +5,9 @@
 #[path = "../examples/hybrid_arm_lift.rs"]
 mod hybrid_arm_lift;
 
-use hybrid_trajopt::{solve_problem, LiftProblem, ProblemFile, ProblemOptions, SolveOptions};
+use hybrid_trajopt::{
+    solve_problem, LiftProblem, ProblemFile, ProblemOptions, SolveOptions, SolveStatus,
+};
 
 #[test]
 fn the_hybrid_arm_built_in_code_reaches_the_toml_objective() {
@@ -15,8 +17,8 @@ fn the_hybrid_arm_built_in_code_reaches_the_toml_objective() {
     let in_code = hybrid_arm_lift::hybrid_arm_lift().unwrap();
     let a = solve_problem(from_file, SolveOptions::default()).unwrap();
     let b = solve_problem(in_code, SolveOptions::default()).unwrap();
-    assert_eq!(a.summary.status, "solved");
-    assert_eq!(b.summary.status, "solved");
+    assert_eq!(a.summary.status, SolveStatus::Solved);
+    assert_eq!(b.summary.status, SolveStatus::Solved);
     let (fa, fb) = (a.summary.objective, b.summary.objective);
     assert!((fa - fb).abs() <= 1e-9 * fa.abs(), "file {fa} vs code {fb}");
     assert_eq!(a.summary.iterations, b.summary.iterations);

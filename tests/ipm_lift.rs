@@ -5,7 +5,7 @@
 
 use hybrid_trajopt::io::problem_file::ProblemFile;
 use hybrid_trajopt::ocp::{solve_problem, LiftProblem, NlpSolver, SolveOptions};
-use hybrid_trajopt::ProblemOptions;
+use hybrid_trajopt::{ProblemOptions, SolveStatus};
 use std::process::Command;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
@@ -42,7 +42,7 @@ fn hybrid_arm_lift_reaches_the_sqp_optimum() {
             .unwrap();
     let sqp = solve_problem(arm(None), SolveOptions::default()).unwrap();
     assert!(ipm.success() && sqp.success(), "{} / {}", ipm.summary.status, sqp.summary.status);
-    assert_eq!(ipm.summary.status, "solved");
+    assert_eq!(ipm.summary.status, SolveStatus::Solved);
     let (a, b) = (ipm.summary.objective, sqp.summary.objective);
     assert!((a - b).abs() <= 1e-6 * b.abs(), "IPM {a} vs SQP {b}");
 }
@@ -56,7 +56,7 @@ fn hybrid_arm_at_a_100_newton_elbow_limit_reaches_ipopts_optimum() {
         SolveOptions { solver: NlpSolver::Ipm, ..Default::default() },
     )
     .unwrap();
-    assert_eq!(r.summary.status, "solved");
+    assert_eq!(r.summary.status, SolveStatus::Solved);
     let ipopt = 3.9216310;
     let f = r.summary.objective;
     assert!((f - ipopt).abs() <= 1e-6 * ipopt + 5e-8, "IPM {f} vs IPOPT {ipopt}");

@@ -12,7 +12,7 @@ use hybrid_trajopt::nlp::{check_derivatives, Nlp};
 use hybrid_trajopt::ocp::{
     solve_problem, EulerTranscription, LiftProblem, OcpResult, SolveOptions,
 };
-use hybrid_trajopt::{ProblemFile, ProblemOptions, VariantKind};
+use hybrid_trajopt::{ProblemFile, ProblemOptions, SolveStatus, VariantKind};
 use nalgebra::DVector;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
@@ -87,7 +87,7 @@ fn rh5_derivatives_match_finite_differences() {
 /// Checks a solved full-model plan from the trajectory alone.
 fn check_full_plan(problem: &LiftProblem, r: &OcpResult, tracking_tol: f64) {
     let name = &problem.name();
-    assert_eq!(r.summary.status, "solved", "{name}: {}", r.summary.status);
+    assert_eq!(r.summary.status, SolveStatus::Solved, "{name}: {}", r.summary.status);
     let model = &problem.model();
     let traj = &r.trajectory;
     let mut data = model.create_data();
@@ -162,7 +162,7 @@ fn hybrid_arm_lift_full_solves_within_the_actuator_limits() {
     // The structured QP backend and plain Clarabel reach the same optimum.
     let sparse = SolveOptions { structured_qp: false, ..Default::default() };
     let r2 = solve_problem(problem.clone(), sparse).unwrap();
-    assert_eq!(r2.summary.status, "solved");
+    assert_eq!(r2.summary.status, SolveStatus::Solved);
     let (f1, f2) = (r.summary.objective, r2.summary.objective);
     assert!((f1 - f2).abs() <= 1e-6 * f2.abs(), "objectives {f1} (structured) vs {f2} (Clarabel)");
 }
@@ -208,7 +208,7 @@ fn rh5_lift_full_is_executable_and_tree_upper_overestimates() {
     };
     let tree = load("rh5_lift_15kg.toml", o);
     let rt = solve_problem(tree.clone(), SolveOptions::default()).unwrap();
-    assert_eq!(rt.summary.status, "solved");
+    assert_eq!(rt.summary.status, SolveStatus::Solved);
     let row = hybrid_trajopt::ocp::compare::evaluate(&tree, &rt).unwrap();
     println!("tree-upper mapped: {row:?}");
     assert!(

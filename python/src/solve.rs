@@ -38,13 +38,6 @@ struct ResultState {
     success: bool,
 }
 
-/// Whether a solve's status (`Summary::status`, the solver status's name) is a converged one:
-/// `solved` or `acceptable_solved` (`SqpStatus::is_success`). Read from the summary rather than
-/// the solver's own result, which differs between solvers.
-fn is_success(status: &str) -> bool {
-    matches!(status, "solved" | "acceptable_solved")
-}
-
 /// The warm start of `solve`: a previous `Result`, or the path of a `trajectory.json`.
 fn warm_start_trajectory(w: &Bound<'_, PyAny>) -> PyResult<Trajectory> {
     if let Ok(r) = w.cast::<SolveResult>() {
@@ -109,7 +102,7 @@ pub fn solve(
     };
     let lift = (*lift).clone();
     let r = py.detach(move || solve_problem(lift, options)).map_err(to_py)?;
-    let success = is_success(&r.summary.status);
+    let success = r.summary.status.is_success();
     let state = ResultState {
         input: p.input.clone(),
         trajectory: r.trajectory,
@@ -132,13 +125,14 @@ impl SolveResult {
 #[pymethods]
 impl SolveResult {
     /// How the solve ended: `"solved"`, `"acceptable_solved"`, `"max_iterations"`,
-    /// `"max_time"`, `"locally_infeasible"`, ...
+    /// `"max_time"`, `"locally_infeasible"`, ... (`SolveStatus::name`).
     #[getter]
     fn status(&self) -> String {
-        self.state.summary.status.clone()
+        self.state.summary.status.to_string()
     }
 
-    /// True when the status is `solved` or `acceptable_solved`.
+    /// True when the status is `solved`, `acceptable_solved` or `acceptable`
+    /// (`SolveStatus::is_success`).
     #[getter]
     fn success(&self) -> bool {
         self.state.success

@@ -57,7 +57,7 @@ impl CompareCommand {
             let rrd = dir.join("plan.rrd");
             eprintln!("wrote {} (open it with: rerun {})", rrd.display(), rrd.display());
         }
-        let solved = c.rows.iter().all(|r| r.status == "solved" || r.status == "acceptable_solved");
+        let solved = c.rows.iter().all(|r| r.status.is_success());
         Ok(if solved { ExitCode::SUCCESS } else { ExitCode::from(2) })
     }
 }

@@ -4,7 +4,7 @@
 
 use anyhow::Result;
 use hybrid_trajopt::ocp::compare::evaluate;
-use hybrid_trajopt::ocp::{LiftProblem, OcpResult, Summary};
+use hybrid_trajopt::ocp::{LiftProblem, OcpResult, SolveStatus, Summary};
 use hybrid_trajopt::sqp::SqpSettings;
 
 /// A tree plan mapped into actuator space, in one line: whether the real actuators could
@@ -52,12 +52,12 @@ pub fn print_summary(s: &Summary) {
     for w in &s.warnings {
         eprintln!("  WARNING: {w}");
     }
-    match s.status.as_str() {
-        "solved" => {}
-        "acceptable_solved" => eprintln!(
-            "  ACCEPTABLE (acceptable_solved): converged to the acceptable tolerances \
-             (SqpSettings::acceptable_*), not to the strict ones; the trajectory is usable, exit \
-             code 0"
+    match s.status {
+        SolveStatus::Solved => {}
+        SolveStatus::AcceptableSolved | SolveStatus::Acceptable => eprintln!(
+            "  ACCEPTABLE ({}): converged to the acceptable tolerances (the settings' \
+             acceptable_*), not to the strict ones; the trajectory is usable, exit code 0",
+            s.status
         ),
         _ => print_not_solved(s),
     }
@@ -83,17 +83,16 @@ fn print_active_limits(s: &Summary) {
 /// and why the solve stopped: the iteration limit (none at all with `--max-iter 0`) or another
 /// cause.
 fn print_not_solved(s: &Summary) {
-    let measure = |k: &str| s.solver.get(k).and_then(|v| v.as_f64());
     let acceptable = SqpSettings::default().acceptable_tol_primal;
-    let (pr, du) = (measure("inf_pr"), measure("inf_du"));
-    let feasible = pr.is_some_and(|pr| pr <= acceptable);
-    let state = match (pr, du) {
-        (Some(pr), Some(du)) if feasible => format!(
+    let (pr, du) = (s.solver.inf_pr, s.solver.inf_du);
+    let feasible = pr <= acceptable;
+    let state = if feasible {
+        format!(
             "it is feasible (violation {pr:.1e}) but not optimal to tolerance (dual \
              infeasibility {du:.1e})"
-        ),
-        (Some(pr), _) => format!("it violates the constraints by {pr:.1e}"),
-        _ => "its violations are above".into(),
+        )
+    } else {
+        format!("it violates the constraints by {pr:.1e}")
     };
     let conflict = "violations and the limits at their bounds above say which constraints \
                     conflict";
@@ -101,13 +100,13 @@ fn print_not_solved(s: &Summary) {
                         converges slowly or not at all (README: \"Where the Gauss-Newton SQP is \
                         weak\"); more iterations (--max-iter) or a warm start (--warm-start) may \
                         help";
-    if s.status == "max_iterations" && s.iterations == 0 {
+    if s.status == SolveStatus::MaxIterations && s.iterations == 0 {
         eprintln!(
             "  NOT SOLVED (max_iterations): the iteration limit is 0 (--max-iter 0 or [solver] \
              max_iter = 0), so no iteration ran; the trajectory written is the initial guess \
              (the start held still, or the warm start); {state}"
         );
-    } else if s.status == "max_iterations" {
+    } else if s.status == SolveStatus::MaxIterations {
         let why = match (feasible, s.iterations >= 100) {
             (true, true) => gauss_newton.to_string(),
             (true, false) => "More iterations (--max-iter) may help".to_string(),

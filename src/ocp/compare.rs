@@ -10,6 +10,7 @@ use super::problem::LiftProblem;
 use super::sections::VariantKind;
 use super::solution::Trajectory;
 use super::solve::{solve_problem, OcpResult, SolveOptions};
+use super::status::SolveStatus;
 use crate::algorithms::map_independent_trajectory;
 use crate::model::TreeLimitSet;
 use crate::Error;
@@ -21,8 +22,8 @@ use serde::Serialize;
 pub struct ComparisonRow {
     /// `full`, `tree-lower`, `tree-middle` or `tree-upper`.
     pub variant: String,
-    /// Solver status.
-    pub status: String,
+    /// How the solve ended.
+    pub status: SolveStatus,
     /// Objective.
     pub objective: f64,
     /// Largest final tracking error over the tracked frames (m).
@@ -263,7 +264,7 @@ fn row_of_plan(
     let variant = variant_label(kind, set);
     Ok(ComparisonRow {
         variant,
-        status: r.summary.status.clone(),
+        status: r.summary.status,
         objective: r.summary.objective,
         target_error,
         max_force_ratio: force,

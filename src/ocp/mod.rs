@@ -42,6 +42,7 @@ pub mod sections;
 pub mod size;
 pub mod solution;
 pub mod solve;
+pub mod status;
 pub mod tracking;
 pub mod transcription;
 pub mod units;
@@ -62,5 +63,6 @@ pub use sections::{
 pub use size::{SizeEstimate, TooLarge};
 pub use solution::{ActuatorUsage, ImposedLimits, Summary, Trajectory, DEFAULT_TARGET_TOLERANCE};
 pub use solve::{problem_settings, solve_problem, NlpSolver, OcpHessian, OcpResult, SolveOptions};
+pub use status::{IpmTimingSplit, SolveStatus, SolverDetail, SolverStats};
 pub use tracking::{KnotReference, TrackingReference};
 pub use transcription::EulerTranscription;

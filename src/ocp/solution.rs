@@ -6,6 +6,7 @@
 use super::layout::Layout;
 use super::problem::{LiftProblem, ModelSource};
 use super::sections::VariantKind;
+use super::status::{SolveStatus, SolverStats};
 use crate::algorithms::{forward_kinematics, frame_placement, loop_residual, rnea};
 use crate::model::TreeLimitSet;
 use crate::Error;
@@ -30,9 +31,9 @@ pub struct Trajectory {
     /// Problem name.
     pub problem: String,
     /// How the solve that produced it ended (`solved`, `acceptable_solved`, `max_iterations`,
-    /// ...); empty when read from a file that does not say.
+    /// ...); `None` (`null`) when not solved yet, or read from a file that does not say.
     #[serde(default)]
-    pub status: String,
+    pub status: Option<SolveStatus>,
     /// `full` or `tree`.
     pub variant: String,
     /// The joint-space limit set of the tree variant (absent for `full`).
@@ -111,8 +112,14 @@ fn row(x: &[f64]) -> Vec<f64> {
 }
 
 impl Trajectory {
-    /// The trajectory of NLP solution `x` with objective `objective`.
-    pub fn from_solution(problem: &LiftProblem, x: &[f64], objective: f64) -> Result<Self, Error> {
+    /// The trajectory of NLP solution `x` with objective `objective`, from a solve that ended
+    /// with `status`.
+    pub fn from_solution(
+        problem: &LiftProblem,
+        x: &[f64],
+        objective: f64,
+        status: SolveStatus,
+    ) -> Result<Self, Error> {
         let model = &problem.model;
         let l = Layout::new(model, problem.intervals);
         let n = l.n;
@@ -154,7 +161,7 @@ impl Trajectory {
         }
         Ok(Trajectory {
             problem: problem.name.clone(),
-            status: String::new(),
+            status: Some(status),
             variant: match problem.variant {
                 VariantKind::Full => "full".into(),
                 VariantKind::Tree => "tree".into(),
@@ -213,9 +220,9 @@ pub struct Summary {
     /// The joint-space limit set of the tree variant (absent for `full`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tree_limits: Option<TreeLimitSet>,
-    /// Solver status (`solved`, `acceptable`, `max_iterations`, ...).
-    pub status: String,
-    /// SQP iterations.
+    /// How the solve ended (`solved`, `acceptable_solved`, `max_iterations`, ...).
+    pub status: SolveStatus,
+    /// Solver iterations.
     pub iterations: usize,
     /// Wall time of the solve (s).
     pub wall_time_s: f64,
@@ -230,7 +237,7 @@ pub struct Summary {
     /// max_k max |φ(q_k)| (m).
     pub loop_residual_max: f64,
     /// Solver statistics (timing split, QP iterations...).
-    pub solver: serde_json::Value,
+    pub solver: SolverStats,
     /// Largest final distance of a tracked frame from its target that is not warned about (m).
     /// Default [`DEFAULT_TARGET_TOLERANCE`].
     #[serde(default = "default_target_tolerance")]
@@ -257,10 +264,10 @@ impl Summary {
     pub fn new(
         problem: &LiftProblem,
         traj: &Trajectory,
-        status: &str,
+        status: SolveStatus,
         iterations: usize,
         wall_time_s: f64,
-        solver: serde_json::Value,
+        solver: SolverStats,
     ) -> Result<Self, Error> {
         let model = &problem.model;
         let mut data = model.create_data();
@@ -347,7 +354,7 @@ impl Summary {
             problem: problem.name.clone(),
             variant: traj.variant.clone(),
             tree_limits: traj.tree_limits,
-            status: status.into(),
+            status,
             iterations,
             wall_time_s,
             objective: traj.objective,

@@ -5,6 +5,7 @@
 use super::guess;
 use super::problem::LiftProblem;
 use super::solution::{Summary, Trajectory};
+use super::status::{IpmTimingSplit, SolveStatus, SolverDetail, SolverStats};
 use super::transcription::EulerTranscription;
 use crate::ipm::{Ipm, IpmResult, IpmSettings};
 use crate::sqp::{Solver, SqpResult, SqpSettings};
@@ -37,7 +38,8 @@ pub struct SolveOptions {
     /// Interior-point settings (solver `ipm`); default [`IpmSettings::default`].
     pub ipm_settings: Option<IpmSettings>,
     /// Wall-time limit in seconds for either solver (overrides the settings' `max_time`);
-    /// the status is then `time_limit` (IPM) or `max_time` (SQP) with the best iterate.
+    /// the status is then [`SolveStatus::TimeLimit`] (IPM) or [`SolveStatus::MaxTime`] (SQP)
+    /// with the best iterate.
     pub max_time: Option<f64>,
 }
 
@@ -97,8 +99,7 @@ pub struct OcpResult {
 impl OcpResult {
     /// Did the solver converge (solved or acceptable)?
     pub fn success(&self) -> bool {
-        self.sqp.as_ref().is_some_and(|r| r.status.is_success())
-            || self.ipm.as_ref().is_some_and(|r| r.status.is_success())
+        self.summary.status.is_success()
     }
 }
 
@@ -154,38 +155,30 @@ fn solve_sqp(mut nlp: EulerTranscription, options: SolveOptions) -> Result<OcpRe
     let sqp = solver.solve(&mut nlp)?;
     let wall = start.elapsed().as_secs_f64();
     let problem = nlp.problem();
-    let mut trajectory = Trajectory::from_solution(problem, &sqp.x, sqp.objective)?;
-    trajectory.status = sqp.status.name().to_string();
-    let mut stats = serde_json::json!({
-        "solver": "sqp",
-        "timing_s": {
-            "total": sqp.timing.total,
-            "evaluation": sqp.timing.evaluation,
-            "hessian": sqp.timing.hessian,
-            "qp_assembly": sqp.timing.qp_assembly,
-            "qp_setup": sqp.timing.qp_setup,
-            "qp_solve": sqp.timing.qp_solve,
-            "longest_qp_solve": sqp.timing.longest_qp_solve,
-            "qp_reduction": sqp.timing.qp_reduction,
-        },
-        "longest_linear_solve_s": sqp.timing.longest_qp_solve,
-        "qp_solves": sqp.counts.qp_solves,
-        "qp_iterations": sqp.stats.iter().map(|s| s.qp_iterations as usize).sum::<usize>(),
-        "inf_pr": sqp.inf_pr,
-        "inf_du": sqp.inf_du,
-        "variables": nlp.layout().num_variables(),
-        "constraints": nlp.layout().num_constraints(),
-    });
-    if sqp.status == crate::sqp::SqpStatus::QpFailed && options.structured_qp {
-        stats["message"] = serde_json::json!(
+    let status = SolveStatus::from(sqp.status);
+    let trajectory = Trajectory::from_solution(problem, &sqp.x, sqp.objective, status)?;
+    let message =
+        (sqp.status == crate::sqp::SqpStatus::QpFailed && options.structured_qp).then(|| {
             "a QP subproblem could not be solved; an infeasible one (inconsistent linearization) \
-             would need the elastic QP, which has no structured form and is solved only with \
-             --qp sparse (slow); the interior-point solver (--solver ipm) does not need it"
-        );
-    }
-    let summary =
-        Summary::new(problem, &trajectory, sqp.status.name(), sqp.iterations, wall, stats)?
-            .with_target_tolerance(options.target_tolerance);
+         would need the elastic QP, which has no structured form and is solved only with \
+         --qp sparse (slow); the interior-point solver (--solver ipm) does not need it"
+                .to_string()
+        });
+    let stats = SolverStats {
+        inf_pr: sqp.inf_pr,
+        inf_du: sqp.inf_du,
+        variables: nlp.layout().num_variables(),
+        constraints: nlp.layout().num_constraints(),
+        longest_linear_solve_s: sqp.timing.longest_qp_solve,
+        message,
+        detail: SolverDetail::Sqp {
+            timing_s: sqp.timing,
+            qp_solves: sqp.counts.qp_solves,
+            qp_iterations: sqp.stats.iter().map(|s| s.qp_iterations as usize).sum(),
+        },
+    };
+    let summary = Summary::new(problem, &trajectory, status, sqp.iterations, wall, stats)?
+        .with_target_tolerance(options.target_tolerance);
     Ok(OcpResult { trajectory, summary, sqp: Some(sqp), ipm: None })
 }
 
@@ -206,39 +199,35 @@ fn solve_ipm(mut nlp: EulerTranscription, options: SolveOptions) -> Result<OcpRe
     let r = ipm.solve(&mut nlp, &mut kkt)?;
     let wall = start.elapsed().as_secs_f64();
     let problem = nlp.problem();
-    let mut trajectory = Trajectory::from_solution(problem, &r.x, r.objective)?;
-    trajectory.status = r.status.name().to_string();
+    let status = SolveStatus::from(r.status);
+    let trajectory = Trajectory::from_solution(problem, &r.x, r.objective, status)?;
     let kt = kkt.timing();
     let per_iter = |t: f64| if r.iterations > 0 { t / r.iterations as f64 } else { 0.0 };
     let share = |t: f64| if r.timing.total > 0.0 { t / r.timing.total } else { 0.0 };
-    let stats = serde_json::json!({
-        "solver": "ipm",
-        "message": r.message,
-        "timing_s": {
-            "total": r.timing.total,
-            "evaluation": r.timing.evaluation,
-            "kkt_update": r.timing.kkt_update,
-            "factorization": r.timing.factorization,
-            "solve": r.timing.solve,
-            "longest_linear_solve": r.timing.longest_linear_solve,
-            "exact_hessian": kt.hessian,
-            "elimination": kt.elimination,
-            "reduction": kt.reduction,
-            "riccati_factorization": kt.factorization,
-            "kkt_solve": kt.solve,
-            "exact_hessian_per_iteration": per_iter(kt.hessian),
-            "exact_hessian_share": share(kt.hessian),
+    let stats = SolverStats {
+        inf_pr: r.inf_pr,
+        inf_du: r.inf_du,
+        variables: nlp.layout().num_variables(),
+        constraints: nlp.layout().num_constraints(),
+        longest_linear_solve_s: r.timing.longest_linear_solve,
+        message: Some(r.message.clone()),
+        detail: SolverDetail::Ipm {
+            timing_s: IpmTimingSplit {
+                solver: r.timing,
+                exact_hessian: kt.hessian,
+                elimination: kt.elimination,
+                reduction: kt.reduction,
+                riccati_factorization: kt.factorization,
+                kkt_solve: kt.solve,
+                exact_hessian_per_iteration: per_iter(kt.hessian),
+                exact_hessian_share: share(kt.hessian),
+            },
+            factorizations: r.counts.factorizations,
+            kkt_solves: r.counts.solves,
+            restoration_iterations: r.counts.restoration_iterations,
         },
-        "longest_linear_solve_s": r.timing.longest_linear_solve,
-        "factorizations": r.counts.factorizations,
-        "kkt_solves": r.counts.solves,
-        "restoration_iterations": r.counts.restoration_iterations,
-        "inf_pr": r.inf_pr,
-        "inf_du": r.inf_du,
-        "variables": nlp.layout().num_variables(),
-        "constraints": nlp.layout().num_constraints(),
-    });
-    let summary = Summary::new(problem, &trajectory, r.status.name(), r.iterations, wall, stats)?
+    };
+    let summary = Summary::new(problem, &trajectory, status, r.iterations, wall, stats)?
         .with_target_tolerance(options.target_tolerance);
     Ok(OcpResult { trajectory, summary, sqp: None, ipm: Some(r) })
 }

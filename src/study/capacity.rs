@@ -37,7 +37,9 @@ use super::capacity_search::{Attempt, Bracket, Next, Phase, Search, SearchSettin
 use super::StudyError;
 use crate::io::problem_file::{ProblemFile, ProblemOptions};
 use crate::ocp::compare::{evaluate, ComparisonRow};
-use crate::ocp::{problem_settings, solve_problem, LiftProblem, SolveOptions, Summary, Trajectory};
+use crate::ocp::{
+    problem_settings, solve_problem, LiftProblem, SolveOptions, SolveStatus, Summary, Trajectory,
+};
 use crate::sqp::SqpSettings;
 use crate::Error;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -192,7 +194,7 @@ impl Gathered {
     /// Adds a solve; keeps the plans at the ends of `bracket` only.
     fn add(&mut self, plan: CapacityPlan, bracket: &Bracket) {
         let mass = plan.record.mass_kg;
-        if plan.summary.status == "solved" {
+        if plan.summary.status == SolveStatus::Solved {
             self.converged.push(Converged { mass, trajectory: plan.trajectory.clone() });
         }
         self.records.push(plan.record.clone());
@@ -276,8 +278,10 @@ impl VariantStudy {
             };
             let warm = nearest_converged(mass, &gathered.converged);
             let mut plan = self.solve_at(mass, phase, warm, gathered.records.len() + 1)?;
-            let attempt =
-                Attempt { start: warm.map(|w| w.mass), solved: plan.summary.status == "solved" };
+            let attempt = Attempt {
+                start: warm.map(|w| w.mass),
+                solved: plan.summary.status == SolveStatus::Solved,
+            };
             search.record(mass, phase, plan.record.verdict.class(), attempt);
             let bracket = search.bracket();
             plan.record.bracket_liftable_kg = bracket.liftable;
@@ -340,7 +344,7 @@ impl VariantStudy {
             phase,
             mass_kg: mass,
             warm_start_from_kg: warm.map(|w| w.mass),
-            status: s.status.clone(),
+            status: s.status,
             iterations: s.iterations,
             time_s: s.wall_time_s,
             objective: s.objective,
@@ -365,9 +369,9 @@ impl VariantStudy {
 /// The verdict on a solve (see the module documentation); `row` is its evaluation in actuator
 /// space, and executability counts for tree plans (`tree`) only.
 pub fn judge(summary: &Summary, row: &ComparisonRow, target_tolerance: f64, tree: bool) -> Verdict {
-    match summary.status.as_str() {
-        "solved" => {}
-        "locally_infeasible" => {
+    match summary.status {
+        SolveStatus::Solved => {}
+        SolveStatus::LocallyInfeasible => {
             return Verdict::NotLiftable { reasons: vec![Reason::LocallyInfeasible] };
         }
         other => return Verdict::Unknown { cause: other.to_string() },

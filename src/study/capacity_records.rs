@@ -4,7 +4,7 @@
 
 use super::capacity_options::{CapacityVariant, MassRange};
 use super::capacity_search::{Class, Phase, Resolution};
-use crate::ocp::{LiftProblem, Summary, Trajectory};
+use crate::ocp::{LiftProblem, SolveStatus, Summary, Trajectory};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -114,8 +114,8 @@ pub struct SolveRecord {
     pub mass_kg: f64,
     /// The mass whose plan was the initial guess (`None`: the default guess).
     pub warm_start_from_kg: Option<f64>,
-    /// Solver status.
-    pub status: String,
+    /// How the solve ended.
+    pub status: SolveStatus,
     /// SQP iterations.
     pub iterations: usize,
     /// Wall time of the solve (s).
