@@ -21,7 +21,7 @@
 
 use faer::{Accum, Mat, Par};
 use hybrid_trajopt::io::problem_file::ProblemFile;
-use hybrid_trajopt::mpc::{run_closed_loop, Mpc, MpcSettings};
+use hybrid_trajopt::mpc::{run_closed_loop, Mpc, MpcSettings, RtiTiming};
 use hybrid_trajopt::ocp::guess::static_efforts;
 use hybrid_trajopt::ocp::{solve_problem, LiftProblem, SolveOptions, Trajectory};
 use hybrid_trajopt::qp::{reset_riccati_counters, riccati_counters};
@@ -86,6 +86,27 @@ fn case(problem: &LiftProblem, plan: &Trajectory, horizon: usize) -> serde_json:
     let gflops = c.flops_per_second() / 1e9;
     let riccati_time = c.factorization_time + c.solve_time;
     let final_mm: Vec<f64> = s.final_target_error.iter().map(|(_, e)| e * 1e3).collect();
+    // Mean time per tick by part, the first tick (several real-time iterations) apart.
+    let later = &run.ticks[run.ticks.len().min(1)..];
+    let sum = later.iter().fold(RtiTiming::default(), |a, t| a.add(&t.timing));
+    let per = |x: f64| x / later.len().max(1) as f64;
+    let mean_tick = per(later.iter().map(|t| t.solve_time).sum::<f64>());
+    let parts = json!({
+        "evaluation": per(sum.evaluation), "assembly": per(sum.assembly),
+        "reduction": per(sum.reduction), "ipm": per(sum.ipm), "recovery": per(sum.recovery),
+        "rest": mean_tick - per(sum.evaluation + sum.assembly + sum.reduction + sum.ipm + sum.recovery),
+    });
+    println!(
+        "N = {horizon:3}: mean tick {:.2} ms = evaluation {:.2} + assembly {:.2} + reduction {:.2} \
+         + interior point {:.2} + recovery {:.2} + rest {:.2} ms",
+        mean_tick * 1e3,
+        per(sum.evaluation) * 1e3,
+        per(sum.assembly) * 1e3,
+        per(sum.reduction) * 1e3,
+        per(sum.ipm) * 1e3,
+        per(sum.recovery) * 1e3,
+        parts["rest"].as_f64().unwrap_or(0.0) * 1e3
+    );
     println!(
         "N = {horizon:3}: tick median {:6.2} ms, p99 {:6.2} ms, max {:6.2} ms (first {:.0} ms); \
          IPM it/tick median {:.0}, max {:.0}; Riccati {:.1} Mflop/factorization + {:.2} solves \
@@ -138,6 +159,8 @@ fn case(problem: &LiftProblem, plan: &Trajectory, horizon: usize) -> serde_json:
             "max_limit_excess": s.max_limit_excess,
         },
         "controller_time_s": controller,
+        "mean_tick_parts_s": parts,
+        "threads": settings.threads,
         "run_wall_s": wall,
     })
 }
@@ -160,6 +183,7 @@ fn main() {
             s.split(',').map(|n| n.trim().parse().expect("MPC_BENCH_HORIZONS: N,N,...")).collect()
         })
         .unwrap_or_else(|| vec![20, 30, 50]);
+    let load_before = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     let gemm_before = gemm_gflops(128, 50);
     println!("reference: dense 128 x 128 matrix product, one core: {gemm_before:.2} GFLOP/s");
     let t = Instant::now();
@@ -198,7 +222,7 @@ fn main() {
         "plant": {"payload_factor": 1.2, "push": ["GLBase_Link", [0.0, 0.0, -30.0], 0.5, 0.1],
                   "dt": PlantSettings::default().dt},
         "machine": {"cpu": cpu.trim(), "threads": std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
-                    "loadavg": load.trim()},
+                    "loadavg": load.trim(), "loadavg_before": load_before.trim()},
         "reference_gemm_gflops": {"before": gemm_before, "after": gemm_after},
         "plan": {"iterations": plan.summary.iterations, "wall_s": plan_wall},
         "cases": cases.iter().map(|c| {

@@ -2,6 +2,7 @@
 
 use super::controller::Mpc;
 use super::reference::Reference;
+use super::rti::RtiTiming;
 use crate::algorithms::{forward_kinematics, frame_placement};
 use crate::model::Model;
 use crate::ocp::LiftProblem;
@@ -27,6 +28,8 @@ pub struct TickLog {
     pub applied: Vec<f64>,
     /// Controller wall time (s); 0 open loop.
     pub solve_time: f64,
+    /// Its parts in the real-time iterations (zero open loop).
+    pub timing: RtiTiming,
     /// Interior-point iterations of the tick (0 open loop).
     pub qp_iterations: u32,
     /// Real-time iterations of the tick (0 open loop).
@@ -115,6 +118,7 @@ fn log(
         command: command.iter().copied().collect(),
         applied: record.applied.iter().copied().collect(),
         solve_time: 0.0,
+        timing: RtiTiming::default(),
         qp_iterations: 0,
         iterations: 0,
         qp_status: "-".into(),
@@ -166,6 +170,7 @@ pub fn run_closed_loop(
         let record = plant.advance(&step.command, h)?;
         let mut entry = log(start, &step.command, &record, errors);
         entry.solve_time = step.stats.solve_time;
+        entry.timing = step.stats.timing;
         entry.qp_iterations = step.stats.qp_iterations;
         entry.iterations = step.stats.iterations;
         entry.qp_status = format!("{:?}", step.stats.qp_status);

@@ -2,7 +2,7 @@
 
 use super::observer::DisturbanceObserver;
 use super::reference::Reference;
-use super::rti::{RtiQp, RtiStats};
+use super::rti::{RtiQp, RtiStats, RtiTiming};
 use super::settings::MpcSettings;
 use crate::algorithms::{project_onto_loops, ProjectionSettings};
 use crate::model::Data;
@@ -13,6 +13,7 @@ use crate::sim::{Plant, PlantSettings};
 use crate::Error;
 use nalgebra::DVector;
 use std::collections::VecDeque;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// The controller's prediction over its horizon after a tick (knots at `t`, `t + h`, ...).
@@ -33,6 +34,9 @@ pub struct Prediction {
 pub struct TickStats {
     /// Wall time of the tick (s): projection, observer, shift, evaluation, QP.
     pub solve_time: f64,
+    /// The real-time iterations' share of `solve_time` by part (summed over the tick's
+    /// iterations); the rest is the projection, the observer, the shift and the references.
+    pub timing: RtiTiming,
     /// Interior-point iterations (all real-time iterations of the tick).
     pub qp_iterations: u32,
     /// Real-time iterations (1 except on the first tick).
@@ -96,6 +100,8 @@ pub struct Mpc {
     /// The controller's model as a simulator, to predict through the commands in flight (with
     /// a delay only).
     predictor: Option<Plant>,
+    /// The pool the real-time iterations run in ([`MpcSettings::threads`]).
+    pool: Arc<rayon::ThreadPool>,
 }
 
 impl Mpc {
@@ -122,7 +128,7 @@ impl Mpc {
         let x = from_trajectory(&horizon, &layout, plan)?;
         let (u_lower, u_upper) = (horizon.bounds.u_lower.clone(), horizon.bounds.u_upper.clone());
         let mut nlp = EulerTranscription::new(horizon, Some(x.clone()))?;
-        let rti = RtiQp::new(&mut nlp, settings.qp_iterations)?;
+        let rti = RtiQp::new(&mut nlp, settings.qp_iterations, settings.qp_tolerance)?;
         let model = &problem.model;
         let (in_flight, predictor) = if settings.delay > 0 {
             let (hold, _) = static_efforts(problem)?;
@@ -137,7 +143,14 @@ impl Mpc {
         } else {
             (VecDeque::new(), None)
         };
+        let pool =
+            rayon::ThreadPoolBuilder::new().num_threads(settings.threads).build().map_err(|e| {
+                crate::model::ModelError::InvalidOption {
+                    reason: format!("[mpc] threads = {}: no thread pool ({e})", settings.threads),
+                }
+            })?;
         Ok(Self {
+            pool: Arc::new(pool),
             in_flight,
             predictor,
             model: model.clone(),
@@ -172,8 +185,18 @@ impl Mpc {
         self.observer.estimate()
     }
 
-    /// One control tick at time `tick · h` from the measured state `(q, v)` (nv each).
+    /// One control tick at time `tick · h` from the measured state `(q, v)` (nv each), run in
+    /// the controller's thread pool ([`MpcSettings::threads`]).
     pub fn tick(&mut self, q: &DVector<f64>, v: &DVector<f64>) -> Result<MpcStep, Error> {
+        let start = Instant::now();
+        let pool = Arc::clone(&self.pool);
+        let mut step = pool.install(|| self.tick_in_pool(q, v))?;
+        step.stats.solve_time = start.elapsed().as_secs_f64();
+        Ok(step)
+    }
+
+    /// [`Mpc::tick`] within the pool.
+    fn tick_in_pool(&mut self, q: &DVector<f64>, v: &DVector<f64>) -> Result<MpcStep, Error> {
         let start = Instant::now();
         let model = &self.model;
         let h = self.settings.tick();
@@ -215,9 +238,11 @@ impl Mpc {
         let mut total_qp = 0;
         let mut last: Option<RtiStats> = None;
         let mut rejected = false;
+        let mut timing = RtiTiming::default();
         for _ in 0..iterations {
             let s = self.rti.solve(&mut self.nlp, &self.x, &mut self.step)?;
             total_qp += s.qp_iterations;
+            timing = timing.add(&s.timing);
             if self.step_is_acceptable(s.status) {
                 for (x, d) in self.x.iter_mut().zip(&self.step) {
                     *x += d;
@@ -232,6 +257,7 @@ impl Mpc {
             qp_iterations: 0,
             step: 0.0,
             violation: f64::NAN,
+            timing: RtiTiming::default(),
         });
         let l = &self.layout;
         let mut command = DVector::from_column_slice(&self.x[l.u(0)..l.u(0) + l.na]);
@@ -257,6 +283,7 @@ impl Mpc {
             prediction,
             stats: TickStats {
                 solve_time: start.elapsed().as_secs_f64(),
+                timing,
                 qp_iterations: total_qp,
                 iterations,
                 qp_status: stats.status,

@@ -59,5 +59,5 @@ pub use closed_loop::{run_closed_loop, run_open_loop, Percentiles, Run, RunSumma
 pub use controller::{Mpc, MpcStep, Prediction, TickStats};
 pub use observer::DisturbanceObserver;
 pub use reference::Reference;
-pub use rti::{RtiQp, RtiStats};
+pub use rti::{RtiQp, RtiStats, RtiTiming};
 pub use settings::MpcSettings;

@@ -14,6 +14,7 @@ use crate::qp::ocp_ipm::IpmSettings;
 use crate::qp::{CscMatrix, QpInfo, QpSolver, QpStatus, SparseQp};
 use crate::sqp::GaussNewtonPlan;
 use crate::Error;
+use std::time::Instant;
 
 /// The QP of a real-time iteration and its structured backend.
 pub struct RtiQp {
@@ -42,6 +43,37 @@ pub struct RtiStats {
     pub step: f64,
     /// Largest constraint violation of the NLP at the linearization point.
     pub violation: f64,
+    /// Where the time went.
+    pub timing: RtiTiming,
+}
+
+/// Wall time of the parts of one real-time iteration (s).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct RtiTiming {
+    /// The NLP's constraints, gradient, Jacobian and least-squares residuals at the iterate
+    /// (the dynamics and loop derivatives).
+    pub evaluation: f64,
+    /// The Gauss-Newton Hessian, the QP's values and their load into the backend.
+    pub assembly: f64,
+    /// The elimination to the stage QP ([`QpInfo::reduce_time`]).
+    pub reduction: f64,
+    /// The interior-point solve of the stage QP.
+    pub ipm: f64,
+    /// The recovery of the full step and multipliers.
+    pub recovery: f64,
+}
+
+impl RtiTiming {
+    /// The sum of `self` and `other`, part by part.
+    pub fn add(&self, other: &Self) -> Self {
+        Self {
+            evaluation: self.evaluation + other.evaluation,
+            assembly: self.assembly + other.assembly,
+            reduction: self.reduction + other.reduction,
+            ipm: self.ipm + other.ipm,
+            recovery: self.recovery + other.recovery,
+        }
+    }
 }
 
 fn qp_error(e: crate::qp::QpError) -> Error {
@@ -54,8 +86,12 @@ fn eval_error(e: crate::nlp::EvalError) -> Error {
 
 impl RtiQp {
     /// Fixes the QP patterns of `nlp` and builds the backend with an interior-point budget of
-    /// `qp_iterations` per solve.
-    pub fn new(nlp: &mut EulerTranscription, qp_iterations: usize) -> Result<Self, Error> {
+    /// `qp_iterations` per solve and the relative KKT tolerance `qp_tolerance`.
+    pub fn new(
+        nlp: &mut EulerTranscription,
+        qp_iterations: usize,
+        qp_tolerance: f64,
+    ) -> Result<Self, Error> {
         let (n, m) = (nlp.num_variables(), nlp.num_constraints());
         let jp = nlp.jacobian_pattern();
         let (a, jac_map) = CscMatrix::from_triplets(m, n, &jp.rows, &jp.cols).map_err(qp_error)?;
@@ -73,7 +109,13 @@ impl RtiQp {
         qp.l.fill(0.0);
         qp.u.fill(0.0);
         let mut backend = OcpQpSolver::new(nlp.layout(), &qp)?;
-        backend.set_ipm_settings(IpmSettings { max_iter: qp_iterations, ..IpmSettings::default() });
+        let defaults = IpmSettings::default();
+        backend.set_ipm_settings(IpmSettings {
+            max_iter: qp_iterations,
+            tol: qp_tolerance,
+            tol_acceptable: defaults.tol_acceptable.max(qp_tolerance),
+            ..defaults
+        });
         Ok(Self {
             qp,
             jac_map,
@@ -97,10 +139,12 @@ impl RtiQp {
         x: &[f64],
         step: &mut [f64],
     ) -> Result<RtiStats, Error> {
+        let start = Instant::now();
         nlp.constraints(x, &mut self.cons).map_err(eval_error)?;
         nlp.gradient(x, &mut self.qp.q).map_err(eval_error)?;
         nlp.jacobian_values(x, &mut self.jac).map_err(eval_error)?;
         nlp.least_squares_values(x, &mut self.weights, &mut self.ls_jac).map_err(eval_error)?;
+        let evaluated = Instant::now();
         self.gn.values(1.0, &self.weights, &self.ls_jac, &mut self.hess);
         self.qp.P.nzval.fill(0.0);
         for (&slot, &v) in self.hess_map.iter().zip(&self.hess) {
@@ -119,14 +163,23 @@ impl RtiQp {
             self.qp.ub[j] = self.xu[j] - xj;
         }
         self.backend.update_values(&self.qp)?;
+        let assembled = Instant::now();
         let status = self.backend.solve();
         let info: QpInfo = self.backend.info();
+        let timing = RtiTiming {
+            evaluation: (evaluated - start).as_secs_f64(),
+            assembly: (assembled - evaluated).as_secs_f64(),
+            reduction: info.reduce_time,
+            ipm: info.reduced_solve_time,
+            recovery: info.recover_time,
+        };
         step.copy_from_slice(self.backend.solution().x);
         Ok(RtiStats {
             status,
             qp_iterations: info.iterations,
             step: step.iter().fold(0.0f64, |a, b| a.max(b.abs())),
             violation: self.cons.iter().fold(0.0f64, |a, b| a.max(b.abs())),
+            timing,
         })
     }
 }

@@ -16,6 +16,12 @@ pub struct MpcSettings {
     /// Interior-point iterations of the QP per tick: the real-time iteration's fixed budget.
     /// Default 20.
     pub qp_iterations: usize,
+    /// Relative KKT tolerance of the interior point within a tick ([`IpmSettings::tol`] of the
+    /// QP): a real-time iteration's QP need not be solved further than the next tick's
+    /// linearization error. Default 1e-8 (the offline solves use 1e-12).
+    ///
+    /// [`IpmSettings::tol`]: crate::qp::ocp_ipm::IpmSettings::tol
+    pub qp_tolerance: f64,
     /// Real-time iterations on the first horizon before the first command (the robot is at rest
     /// at its start). Default 10.
     pub initial_iterations: usize,
@@ -48,6 +54,10 @@ pub struct MpcSettings {
     /// and plans from there; the commands in flight at the start are the static holding efforts
     /// of the start state. Default 0.
     pub delay: usize,
+    /// Threads of the controller's own pool, in which each tick's real-time iterations run
+    /// (their per-stage loops are rayon parallel loops). Default 1: on 2 loaded cores a
+    /// sequential tick took less time than one spread over the global pool (see README, MPC).
+    pub threads: usize,
 }
 
 impl Default for MpcSettings {
@@ -56,6 +66,7 @@ impl Default for MpcSettings {
             horizon: 20,
             rate: 100.0,
             qp_iterations: 20,
+            qp_tolerance: 1e-8,
             initial_iterations: 10,
             hold: 0.5,
             frame: 1e4,
@@ -67,6 +78,7 @@ impl Default for MpcSettings {
             control: 1e-3,
             observer_gain: 0.3,
             delay: 0,
+            threads: 1,
         }
     }
 }
@@ -98,6 +110,9 @@ impl MpcSettings {
         if self.qp_iterations == 0 {
             return bad("qp_iterations", "must be >= 1");
         }
+        if !(self.qp_tolerance.is_finite() && self.qp_tolerance > 0.0) {
+            return bad("qp_tolerance", "must be a positive number");
+        }
         if !(self.hold.is_finite() && self.hold >= 0.0) {
             return bad("hold", "must be finite and >= 0");
         }
@@ -117,6 +132,9 @@ impl MpcSettings {
         }
         if self.control <= 0.0 {
             return bad("control", "must be > 0 (the QP needs curvature in every effort)");
+        }
+        if self.threads == 0 {
+            return bad("threads", "must be >= 1");
         }
         if self.delay > self.horizon {
             return bad("delay", "must not exceed the horizon");

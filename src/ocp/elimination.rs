@@ -22,6 +22,8 @@
 //! interior-point method and elastic QPs keep the stage structure this way).
 
 use super::layout::Layout;
+use faer::linalg::solvers::{PartialPivLu, Solve};
+use faer::{MatMut, MatRef};
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 
@@ -300,9 +302,9 @@ pub(crate) struct KnotElimination {
     g0: DVector<f64>,
     /// `δa_k`'s coefficient of `y_{k+1}` (nv × nz).
     ay1: DMatrix<f64>,
-    /// LU factors of `N_k` and `N_kᵀ` (k < N).
-    lu: Option<nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>>,
-    lu_t: Option<nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>>,
+    /// LU factors of `N_k` (k < N; faer's blocked partial-pivoting LU, which also solves with
+    /// `N_kᵀ`).
+    lu: Option<PartialPivLu<f64>>,
     /// `[y_{k+1}; δλ_k] = fx X_k + fw w_k + f0`: fx (nv × nx), fw (nv × nw).
     pub fx: DMatrix<f64>,
     pub fw: DMatrix<f64>,
@@ -463,8 +465,8 @@ impl Elimination {
             + &gc;
         let ee = &b.dq * &ps[k] + &b.dv * &gv0 + &b.da * &a_const - &b.bd;
         let lu = e.lu.as_ref().ok_or(EliminationError { knot: k, what: "no dynamics factor" })?;
-        let f0 =
-            -lu.solve(&ee).ok_or(EliminationError { knot: k, what: "dynamics rows singular" })?;
+        let f0 = -lu_solve(lu, ee, false)
+            .ok_or(EliminationError { knot: k, what: "dynamics rows singular" })?;
         let gs = group_size(l, k);
         let mut gamma0 = DVector::zeros(gs);
         gamma0.rows_mut(0, nv).copy_from(&ps[k]);
@@ -532,7 +534,6 @@ fn knot_elimination(
         g0: DVector::zeros(0),
         ay1: DMatrix::zeros(0, 0),
         lu: None,
-        lu_t: None,
         fx: DMatrix::zeros(0, 0),
         fw: DMatrix::zeros(0, 0),
         gamma: DMatrix::zeros(0, 0),
@@ -561,18 +562,22 @@ fn knot_elimination(
     let mut nmat = DMatrix::zeros(nv, nv);
     nmat.view_mut((0, 0), (nv, nz)).copy_from(&ey1);
     nmat.view_mut((0, nz), (nv, nc)).copy_from(&b.dl);
-    let lu = nmat.clone().lu();
     let singular = EliminationError { knot: k, what: "dynamics rows singular in (y_{k+1}, λ_k)" };
-    let mut rhs_x = DMatrix::zeros(nv, nx);
-    rhs_x.view_mut((0, 0), (nv, nz)).copy_from(&ey);
-    rhs_x.view_mut((0, nz), (nv, nz)).copy_from(&eym);
-    let fx = -lu.solve(&rhs_x).ok_or(singular.clone())?;
-    let mut dw = DMatrix::zeros(nv, nw);
-    dw.view_mut((0, 0), (nv, na)).copy_from(&b.du);
-    if relaxed {
-        dw.view_mut((0, na), (nv, nv)).fill_with_identity();
+    let lu = mat_ref(&nmat).partial_piv_lu();
+    if !lu_regular(&lu) {
+        return Err(singular);
     }
-    let fw = -lu.solve(&dw).ok_or(singular)?;
+    // [fx fw] = −N⁻¹ [E_y E_{y−} | Du (I)], both right-hand sides in one solve.
+    let mut rhs = DMatrix::zeros(nv, nx + nw);
+    rhs.view_mut((0, 0), (nv, nz)).copy_from(&ey);
+    rhs.view_mut((0, nz), (nv, nz)).copy_from(&eym);
+    rhs.view_mut((0, nx), (nv, na)).copy_from(&b.du);
+    if relaxed {
+        rhs.view_mut((0, nx + na), (nv, nv)).fill_with_identity();
+    }
+    let rhs = -lu_solve(&lu, rhs, false).ok_or(singular)?;
+    let fx = rhs.columns(0, nx).into_owned();
+    let fw = rhs.columns(nx, nw).into_owned();
     // Γ of [δq_k; δv_k; δa_k; δu_k; δλ_k] in ξ = [X_k; w_k].
     let nxi = nx + nw;
     let gs = group_size(l, k);
@@ -596,26 +601,51 @@ fn knot_elimination(
         gamma.view_mut((3 * nv + na, 0), (nc, nx)).copy_from(&fx.rows(nz, nc));
         gamma.view_mut((3 * nv + na, nx), (nc, nw)).copy_from(&fw.rows(nz, nc));
     }
-    Ok(KnotElimination {
-        a1,
-        a0,
-        g1,
-        g0,
-        ay1,
-        lu: Some(lu),
-        lu_t: Some(nmat.transpose().lu()),
-        fx,
-        fw,
-        gamma,
-        ..base
-    })
+    Ok(KnotElimination { a1, a0, g1, g0, ay1, lu: Some(lu), fx, fw, gamma, ..base })
 }
 
 impl KnotElimination {
     /// Solves `N_kᵀ y = rhs`.
     pub fn n_transpose_solve(&self, rhs: &DVector<f64>) -> Option<DVector<f64>> {
-        self.lu_t.as_ref()?.solve(rhs)
+        lu_solve(self.lu.as_ref()?, rhs.clone(), true)
     }
+}
+
+/// A faer view of a column-major nalgebra matrix.
+fn mat_ref<R: nalgebra::Dim, C: nalgebra::Dim>(m: &nalgebra::OMatrix<f64, R, C>) -> MatRef<'_, f64>
+where
+    nalgebra::DefaultAllocator: nalgebra::allocator::Allocator<R, C>,
+{
+    MatRef::from_column_major_slice(m.as_slice(), m.nrows(), m.ncols())
+}
+
+/// Whether every pivot of `lu` is nonzero and finite (nalgebra's `LU::solve` refused a zero
+/// pivot the same way).
+fn lu_regular(lu: &PartialPivLu<f64>) -> bool {
+    let u = lu.U();
+    (0..u.nrows().min(u.ncols())).all(|i| {
+        let d = u[(i, i)];
+        d != 0.0 && d.is_finite()
+    })
+}
+
+/// `N⁻¹ rhs` (or `N⁻ᵀ rhs` with `transpose`) in place; `None` if the result is not finite.
+fn lu_solve<R: nalgebra::Dim, C: nalgebra::Dim>(
+    lu: &PartialPivLu<f64>,
+    mut rhs: nalgebra::OMatrix<f64, R, C>,
+    transpose: bool,
+) -> Option<nalgebra::OMatrix<f64, R, C>>
+where
+    nalgebra::DefaultAllocator: nalgebra::allocator::Allocator<R, C>,
+{
+    let (r, c) = rhs.shape();
+    let m = MatMut::from_column_major_slice_mut(rhs.as_mut_slice(), r, c);
+    if transpose {
+        lu.solve_transpose_in_place(m);
+    } else {
+        lu.solve_in_place(m);
+    }
+    rhs.iter().all(|v| v.is_finite()).then_some(rhs)
 }
 
 /// The multipliers `y` (one per transcription row) of the equality rows from the reduced

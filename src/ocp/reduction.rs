@@ -172,18 +172,38 @@ impl OcpQpSolver {
     }
 }
 
-/// `P M` for `P` given by its entries `(row, column, value)` (rows of `P` = rows of `M`).
-fn sparse_mul(p: &[(usize, usize, f64)], m: &DMatrix<f64>) -> DMatrix<f64> {
-    let (rows, cols) = m.shape();
-    let mut out = DMatrix::zeros(rows, cols);
-    for j in 0..cols {
-        let mj = &m.as_slice()[j * rows..(j + 1) * rows];
-        let oj = &mut out.as_mut_slice()[j * rows..(j + 1) * rows];
-        for &(r, c, v) in p {
-            oj[r] += v * mj[c];
+/// `Γᵀ P Γ` for the symmetric `P` given by its entries (both triangles): only the rows of `Γ`
+/// that `P` touches enter (a knot's cost involves the tracked positions, the independent
+/// velocities and the efforts, not every variable of the knot group), gathered into compact
+/// matrices for one blocked product.
+fn sandwich(p: &[(usize, usize, f64)], gam: &DMatrix<f64>) -> DMatrix<f64> {
+    let (rows, cols) = gam.shape();
+    let mut index = vec![usize::MAX; rows];
+    let mut used = Vec::new();
+    for &(r, c, _) in p {
+        for i in [r, c] {
+            if index[i] == usize::MAX {
+                index[i] = 0;
+                used.push(i);
+            }
         }
     }
-    out
+    used.sort_unstable();
+    for (i, &r) in used.iter().enumerate() {
+        index[r] = i;
+    }
+    let nr = used.len();
+    let g = DMatrix::from_fn(nr, cols, |i, j| gam[(used[i], j)]);
+    let mut pg = DMatrix::zeros(nr, cols);
+    for j in 0..cols {
+        let gj = &g.as_slice()[j * nr..(j + 1) * nr];
+        let oj = &mut pg.as_mut_slice()[j * nr..(j + 1) * nr];
+        for &(r, c, v) in p {
+            oj[index[r]] += v * gj[index[c]];
+        }
+    }
+    // Γᵀ (P Γ) as a blocked product (nalgebra's `tr_mul` works by dot products).
+    g.transpose() * &pg
 }
 
 impl OcpQpSolver {
@@ -237,9 +257,7 @@ impl OcpQpSolver {
             let p = &self.p_entries[k];
             let g = &self.grad[k];
             let (gam, gam0) = (&m.gamma, &m.gamma0);
-            let pg = sparse_mul(p, gam);
-            // Γᵀ (P Γ) as a blocked product (nalgebra's `tr_mul` works by dot products).
-            let h = gam.transpose() * &pg;
+            let h = sandwich(p, gam);
             let mut pg0 = g.clone();
             for &(r, c, v) in p {
                 pg0[r] += v * gam0[c];

@@ -107,6 +107,9 @@ pub(crate) struct StageRows {
     pub dense: Vec<usize>,
     /// Coefficients of the other rows (`dense.len()` × (nu + nx)).
     pub g_dense: DMatrix<f64>,
+    /// First column in which a dense row has a nonzero (the rows of state bounds leave the
+    /// controls' columns empty): `WᵀW` is formed on the trailing columns only.
+    pub dense_col0: usize,
     /// Number of rows.
     pub rows: usize,
 }
@@ -139,8 +142,10 @@ impl StageRows {
             }
         }
         let g_dense = DMatrix::from_fn(dense.len(), cols, |i, j| coef(dense[i], j));
+        let dense_col0 = (0..cols).find(|&j| g_dense.column(j).iter().any(|&v| v != 0.0));
+        let dense_col0 = dense_col0.unwrap_or(cols);
         let dense = dense.into_iter().map(|i| offset + i).collect();
-        Self { sparse, dense, g_dense, rows: offset + n_general }
+        Self { sparse, dense, g_dense, dense_col0, rows: offset + n_general }
     }
 
     /// `G [u; x]` (`u` empty on the last stage).
@@ -154,7 +159,7 @@ impl StageRows {
             let gd = &self.g_dense;
             let nd = self.dense.len();
             let mut t = DVector::zeros(nd);
-            if nu > 0 {
+            if nu > self.dense_col0 {
                 t.gemv(1.0, &gd.columns(0, nu), u, 0.0);
             }
             t.gemv(1.0, &gd.columns(nu, x.len()), x, 1.0);
@@ -184,7 +189,7 @@ impl StageRows {
             let gd = &self.g_dense;
             let r = gd.nrows();
             let a = gd.as_slice();
-            for j in 0..nu {
+            for j in self.dense_col0.min(nu)..nu {
                 ou[j] += dot(&a[j * r..(j + 1) * r], zd.as_slice());
             }
             for j in 0..nx {
@@ -310,7 +315,8 @@ pub(crate) struct Riccati {
     l_rows: DMatrix<f64>,
     /// `L_{k+1}ᵀ [B A]` per stage k < N.
     t: Vec<DMatrix<f64>>,
-    /// `Σ^{1/2} G` of the dense rows per stage.
+    /// `Σ^{1/2} G` of the dense rows per stage, from their first nonzero column
+    /// ([`StageRows::dense_col0`]) on.
     w: Vec<DMatrix<f64>>,
     /// Copy of a stage matrix for a retry with a diagonal shift.
     backup: Vec<f64>,
@@ -494,7 +500,7 @@ impl Riccati {
             }
             s.m.push(DMatrix::zeros(d, d));
             s.h.push(h);
-            s.w.push(DMatrix::zeros(rows[k].dense.len(), d));
+            s.w.push(DMatrix::zeros(rows[k].dense.len(), d - rows[k].dense_col0.min(d)));
             s.nu.push(nu);
             s.nx.push(nx);
         }
@@ -540,7 +546,8 @@ impl Riccati {
                     let rk = &rows[k];
                     let sparse: usize = rk.sparse.iter().map(|(_, r)| 3 * r.len() * r.len()).sum();
                     let nw = rk.dense.len() as f64;
-                    f += sparse as f64 + nw * d + nw * d * (d + 1.0);
+                    let dw = d - (rk.dense_col0 as f64).min(d);
+                    f += sparse as f64 + nw * dw + nw * dw * (dw + 1.0);
                 }
                 if k < n {
                     let nxn = self.nx[k + 1] as f64;
@@ -600,14 +607,20 @@ impl Riccati {
                     }
                 }
                 if !rk.dense.is_empty() {
-                    for (i, &r) in rk.dense.iter().enumerate() {
-                        let sq = sig[r].sqrt();
-                        for j in 0..d {
-                            w[(i, j)] = sq * rk.g_dense[(i, j)];
+                    // Only the columns from `dense_col0` on: the others are zero in every row.
+                    let c0 = rk.dense_col0.min(d);
+                    let nd = rk.dense.len();
+                    let g = rk.g_dense.as_slice();
+                    let sq: Vec<f64> = rk.dense.iter().map(|&r| sig[r].sqrt()).collect();
+                    let ws = w.as_mut_slice();
+                    for j in c0..d {
+                        let (gj, wj) = (&g[j * nd..(j + 1) * nd], &mut ws[(j - c0) * nd..]);
+                        for ((wi, gi), si) in wj.iter_mut().zip(gj).zip(&sq) {
+                            *wi = si * gi;
                         }
                     }
                     let wv = view(w);
-                    syrk_lower(view_mut(mk), wv);
+                    syrk_lower(view_mut(mk).submatrix_mut(c0, c0, d - c0, d - c0), wv);
                 }
             }
         });
