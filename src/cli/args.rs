@@ -89,9 +89,15 @@ pub struct SolveArgs {
     #[arg(long, value_enum)]
     pub solver: Option<SolverArg>,
     /// Wall-time limit of the solve in seconds; the best iterate and all outputs are written
-    /// (status `time_limit` for the IPM, `max_time` for the SQP).
+    /// (status `time_limit`, exit code 2).
     #[arg(long)]
     pub max_time: Option<f64>,
+
+    /// Start from the default guess even when the actuators cannot hold the start still with
+    /// the payloads (by default such a lift is first solved at lighter payloads, and that plan
+    /// is its start: payload continuation)
+    #[arg(long)]
+    pub no_continuation: bool,
     /// Interior-point log detail: 1 the iteration log (default), 2 also line-search trials and
     /// inertia corrections.
     #[arg(long)]

@@ -230,6 +230,7 @@ impl SolveArgs {
             solver: self.solver.map_or(NlpSolver::default(), Into::into),
             ipm_settings: Some(self.ipm_settings()?),
             max_time: self.max_time,
+            payload_continuation: !self.no_continuation,
         })
     }
 

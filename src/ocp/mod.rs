@@ -29,6 +29,7 @@ mod bounds;
 pub mod builder;
 pub mod checks;
 pub mod compare;
+pub mod continuation;
 pub(crate) mod elimination;
 pub mod exact_hessian;
 pub mod guess;

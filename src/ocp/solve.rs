@@ -41,6 +41,10 @@ pub struct SolveOptions {
     /// the status is then [`SolveStatus::TimeLimit`] (IPM) or [`SolveStatus::MaxTime`] (SQP)
     /// with the best iterate.
     pub max_time: Option<f64>,
+    /// From the default guess, when the start cannot be held still within the effort limits,
+    /// solve at lighter payloads first and warm-start from that plan ([`super::continuation`]).
+    /// Default true.
+    pub payload_continuation: bool,
 }
 
 /// The NLP solver of [`solve_problem`].
@@ -80,6 +84,7 @@ impl Default for SolveOptions {
             solver: NlpSolver::default(),
             ipm_settings: None,
             max_time: None,
+            payload_continuation: true,
         }
     }
 }
@@ -113,6 +118,88 @@ pub fn problem_settings(problem: &LiftProblem) -> Result<SqpSettings, Error> {
 /// carries the best iterate and the status says how the solve ended.
 pub fn solve_problem(problem: LiftProblem, options: SolveOptions) -> Result<OcpResult, Error> {
     super::checks::check_start(&problem)?;
+    if options.warm_start.is_none() && options.payload_continuation {
+        if let Some(plan) = super::continuation::plan(&problem)? {
+            return solve_with_continuation(problem, options, plan);
+        }
+    }
+    solve_direct(problem, options)
+}
+
+/// [`solve_problem`] in two stages: `plan.light` from the default guess, then `problem` from
+/// its plan. If the light stage fails, the problem is solved from the default guess. The
+/// summary counts the iterations and the wall time of both stages and records the first in
+/// `solver.continuation`.
+fn solve_with_continuation(
+    problem: LiftProblem,
+    options: SolveOptions,
+    plan: super::continuation::ContinuationPlan,
+) -> Result<OcpResult, Error> {
+    let start = std::time::Instant::now();
+    let note = plan.describe(&problem);
+    if options.log {
+        eprintln!("{note}");
+    }
+    let light_options = SolveOptions {
+        settings: options.settings.clone(),
+        warm_start: None,
+        log: options.log,
+        structured_qp: options.structured_qp,
+        hessian: options.hessian,
+        max_memory: options.max_memory,
+        target_tolerance: options.target_tolerance,
+        solver: options.solver,
+        ipm_settings: options.ipm_settings.clone(),
+        max_time: options.max_time,
+        payload_continuation: false,
+    };
+    let light = solve_direct(plan.light, light_options)?;
+    let spent = start.elapsed().as_secs_f64();
+    // The settings need a positive limit: an exhausted one stops the second stage at once.
+    let remaining = options.max_time.map(|t| (t - spent).max(1e-9));
+    let warm = light.success().then(|| light.trajectory.clone());
+    if options.log {
+        eprintln!(
+            "payload continuation: the light stage ended {} after {} iterations ({:.2} s); {}",
+            light.summary.status,
+            light.summary.iterations,
+            spent,
+            if warm.is_some() {
+                "warm-starting the real payloads"
+            } else {
+                "solving the real payloads from the default guess"
+            }
+        );
+    }
+    let mut result = solve_direct(
+        problem,
+        SolveOptions {
+            warm_start: warm,
+            max_time: remaining,
+            payload_continuation: false,
+            ..options
+        },
+    )?;
+    let s = &mut result.summary;
+    s.iterations += light.summary.iterations;
+    s.wall_time_s = start.elapsed().as_secs_f64();
+    let light_longest = light.summary.solver.longest_linear_solve_s;
+    s.solver.longest_linear_solve_s = s.solver.longest_linear_solve_s.max(light_longest);
+    s.solver.continuation = Some(super::continuation::ContinuationRecord {
+        note,
+        scale: plan.scale,
+        actuator: plan.actuator,
+        hold_ratio: plan.ratio,
+        light_status: light.summary.status,
+        light_iterations: light.summary.iterations,
+        light_wall_time_s: spent,
+        light_longest_linear_solve_s: light_longest,
+    });
+    Ok(result)
+}
+
+/// [`solve_problem`] from the options' start, without continuation.
+fn solve_direct(problem: LiftProblem, options: SolveOptions) -> Result<OcpResult, Error> {
     let size = super::SizeEstimate::of(&problem, options.structured_qp)?;
     if size.is_large() && options.log {
         eprintln!("{size}");
@@ -171,6 +258,7 @@ fn solve_sqp(mut nlp: EulerTranscription, options: SolveOptions) -> Result<OcpRe
         constraints: nlp.layout().num_constraints(),
         longest_linear_solve_s: sqp.timing.longest_qp_solve,
         message,
+        continuation: None,
         detail: SolverDetail::Sqp {
             timing_s: sqp.timing,
             qp_solves: sqp.counts.qp_solves,
@@ -211,6 +299,7 @@ fn solve_ipm(mut nlp: EulerTranscription, options: SolveOptions) -> Result<OcpRe
         constraints: nlp.layout().num_constraints(),
         longest_linear_solve_s: r.timing.longest_linear_solve,
         message: Some(r.message.clone()),
+        continuation: None,
         detail: SolverDetail::Ipm {
             timing_s: IpmTimingSplit {
                 solver: r.timing,

@@ -121,6 +121,11 @@ pub struct SolverStats {
     /// the SQP on a structured QP failure).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub message: Option<String>,
+    /// The payload continuation's first stage, when the solve ran one
+    /// ([`super::continuation`]); the counts above and the summary's iterations and wall time
+    /// include it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub continuation: Option<super::continuation::ContinuationRecord>,
     /// The solver and its own statistics (`solver`: `sqp` or `ipm`).
     #[serde(flatten)]
     pub detail: SolverDetail,
@@ -234,6 +239,7 @@ mod tests {
             constraints: 8,
             longest_linear_solve_s: 0.01,
             message: None,
+            continuation: None,
             detail: SolverDetail::Sqp {
                 timing_s: Timing::default(),
                 qp_solves: 3,
