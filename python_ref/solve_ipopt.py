@@ -45,7 +45,7 @@ from ocp.warmstart import warm_start  # noqa: E402
 IPOPT_STATUS = {
     "Solve_Succeeded": "solved", "Solved_To_Acceptable_Level": "acceptable",
     "Maximum_Iterations_Exceeded": "max_iterations", "Infeasible_Problem_Detected": "infeasible",
-    "Maximum_CpuTime_Exceeded": "max_time", "Maximum_WallTime_Exceeded": "max_time",
+    "Maximum_CpuTime_Exceeded": "time_limit", "Maximum_WallTime_Exceeded": "time_limit",
     "Restoration_Failed": "restoration_failed", "Search_Direction_Becomes_Too_Small": "small_step",
     "Diverging_Iterates": "diverging", "Invalid_Number_Detected": "nan_detected",
     "Error_In_Step_Computation": "step_failed", "User_Requested_Stop": "stopped",

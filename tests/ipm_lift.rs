@@ -65,9 +65,17 @@ fn hybrid_arm_at_a_100_newton_elbow_limit_reaches_ipopts_optimum() {
     assert!(ipm.timing.longest_linear_solve > 0.0);
 }
 
+/// Both solvers: `--max-time 3` on a case that needs longer (IPM: the 15 kg lift; SQP: 30 kg
+/// per hand, with its payload continuation) ends `time_limit` (exit code 2) within 3.5 s.
 #[test]
 fn max_time_ends_with_time_limit_and_writes_the_outputs() {
-    let dir = std::env::temp_dir().join(format!("ipm_time_limit_{}", std::process::id()));
+    for (solver, mass) in [("ipm", "7.5"), ("sqp", "30")] {
+        time_limit_case(solver, mass);
+    }
+}
+
+fn time_limit_case(solver: &str, mass: &str) {
+    let dir = std::env::temp_dir().join(format!("time_limit_{solver}_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let out = Command::new(env!("CARGO_BIN_EXE_sqp-solve"))
         .args([
@@ -76,7 +84,9 @@ fn max_time_ends_with_time_limit_and_writes_the_outputs() {
             "--model-dir",
             &format!("{ROOT}/../shared/models/rh5v2"),
             "--solver",
-            "ipm",
+            solver,
+            "--payload-mass",
+            mass,
             "--max-time",
             "3",
             "--quiet",
@@ -92,6 +102,9 @@ fn max_time_ends_with_time_limit_and_writes_the_outputs() {
     let wall = summary["wall_time_s"].as_f64().unwrap();
     assert!(wall <= 3.5, "the solve took {wall} s with --max-time 3");
     assert!(dir.join("trajectory.json").exists());
-    let msg = summary["solver"]["message"].as_str().unwrap();
-    assert!(msg.contains("wall-time limit"), "{msg}");
+    if solver == "ipm" {
+        let msg = summary["solver"]["message"].as_str().unwrap();
+        assert!(msg.contains("wall-time limit"), "{msg}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

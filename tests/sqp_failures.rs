@@ -206,7 +206,7 @@ fn limits_and_user_stop_end_with_their_status() {
 
     let s = SqpSettings { max_time: 1e-9, ..SqpSettings::default() };
     let r = solve(&mut nlp, s).unwrap();
-    assert_eq!(r.status, SqpStatus::MaxTime);
+    assert_eq!(r.status, SqpStatus::TimeLimit);
 
     let mut solver = Solver::new(&nlp, SqpSettings::default()).unwrap();
     let mut seen = Vec::new();

@@ -125,7 +125,7 @@ impl SolveResult {
 #[pymethods]
 impl SolveResult {
     /// How the solve ended: `"solved"`, `"acceptable_solved"`, `"max_iterations"`,
-    /// `"max_time"`, `"locally_infeasible"`, ... (`SolveStatus::name`).
+    /// `"time_limit"`, `"locally_infeasible"`, ... (`SolveStatus::name`).
     #[getter]
     fn status(&self) -> String {
         self.state.summary.status.to_string()

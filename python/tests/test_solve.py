@@ -70,7 +70,7 @@ def test_options_reach_the_solver():
     warm = ht.solve(p, warm_start=full)
     assert warm.iterations < full.iterations
     r = ht.solve(p, max_time=1e-9)
-    assert r.status == "max_time"
+    assert r.status == "time_limit"
 
 
 def test_interior_point_reaches_the_sqp_optimum():

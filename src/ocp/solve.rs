@@ -38,7 +38,7 @@ pub struct SolveOptions {
     /// Interior-point settings (solver `ipm`); default [`IpmSettings::default`].
     pub ipm_settings: Option<IpmSettings>,
     /// Wall-time limit in seconds for either solver (overrides the settings' `max_time`);
-    /// the status is then [`SolveStatus::TimeLimit`] (IPM) or [`SolveStatus::MaxTime`] (SQP)
+    /// the status is then [`SolveStatus::TimeLimit`] (either solver)
     /// with the best iterate.
     pub max_time: Option<f64>,
     /// From the default guess, when the start cannot be held still within the effort limits,

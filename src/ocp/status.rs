@@ -21,9 +21,8 @@ pub enum SolveStatus {
     Acceptable,
     /// The iteration limit was reached (either solver).
     MaxIterations,
-    /// SQP: the wall-time limit was reached ([`SqpStatus::MaxTime`]).
-    MaxTime,
-    /// IPM: the wall-time limit was reached ([`IpmStatus::TimeLimit`]).
+    /// The wall-time limit was reached (either solver: [`SqpStatus::TimeLimit`],
+    /// [`IpmStatus::TimeLimit`]).
     TimeLimit,
     /// No feasible point nearby: the constraint violation is stationary but positive (either
     /// solver).
@@ -54,7 +53,6 @@ impl SolveStatus {
             Self::AcceptableSolved => "acceptable_solved",
             Self::Acceptable => "acceptable",
             Self::MaxIterations => "max_iterations",
-            Self::MaxTime => "max_time",
             Self::TimeLimit => "time_limit",
             Self::LocallyInfeasible => "locally_infeasible",
             Self::RestorationFailed => "restoration_failed",
@@ -78,7 +76,7 @@ impl From<SqpStatus> for SolveStatus {
             SqpStatus::Solved => Self::Solved,
             SqpStatus::AcceptableSolved => Self::AcceptableSolved,
             SqpStatus::MaxIterations => Self::MaxIterations,
-            SqpStatus::MaxTime => Self::MaxTime,
+            SqpStatus::TimeLimit => Self::TimeLimit,
             SqpStatus::LocallyInfeasible => Self::LocallyInfeasible,
             SqpStatus::NumericalError => Self::NumericalError,
             SqpStatus::LineSearchFailed => Self::LineSearchFailed,
@@ -194,7 +192,7 @@ mod tests {
             S::Solved,
             S::AcceptableSolved,
             S::MaxIterations,
-            S::MaxTime,
+            S::TimeLimit,
             S::LocallyInfeasible,
             S::NumericalError,
             S::LineSearchFailed,
@@ -221,6 +219,9 @@ mod tests {
             assert_eq!(json, format!("\"{name}\""));
             assert_eq!(serde_json::from_str::<SolveStatus>(&json).unwrap(), status);
         }
+        // A wall-time stop has one name whichever solver ran (issue 12).
+        assert_eq!(SolveStatus::from(S::TimeLimit), SolveStatus::from(I::TimeLimit));
+        assert_eq!(SolveStatus::from(S::TimeLimit).name(), "time_limit");
     }
 
     /// `SolverStats` writes the keys the `json!` value before it wrote (`solver` tag,

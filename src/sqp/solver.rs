@@ -377,7 +377,7 @@ impl Solver {
                 break SqpStatus::MaxIterations;
             }
             if self.elapsed() >= s.max_time {
-                break SqpStatus::MaxTime;
+                break SqpStatus::TimeLimit;
             }
             if let Some(cb) = self.callback.as_mut() {
                 if cb(&row).is_break() {

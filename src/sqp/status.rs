@@ -16,8 +16,8 @@ pub enum SqpStatus {
     AcceptableSolved,
     /// `max_iter` iterations without convergence.
     MaxIterations,
-    /// `max_time` elapsed.
-    MaxTime,
+    /// The wall-time limit (`max_time`) elapsed (named `time_limit`, as the interior point's).
+    TimeLimit,
     /// The iterates converged to a point where the l1 constraint violation is stationary but
     /// positive: no feasible point nearby.
     LocallyInfeasible,
@@ -44,7 +44,7 @@ impl SqpStatus {
             Self::Solved => "solved",
             Self::AcceptableSolved => "acceptable_solved",
             Self::MaxIterations => "max_iterations",
-            Self::MaxTime => "max_time",
+            Self::TimeLimit => "time_limit",
             Self::LocallyInfeasible => "locally_infeasible",
             Self::NumericalError => "numerical_error",
             Self::LineSearchFailed => "line_search_failed",

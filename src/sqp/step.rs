@@ -227,7 +227,7 @@ impl Solver {
                     return Step::Ready { elastic: false, theta_lin: 0.0, theta_inf: 0.0 };
                 }
                 QpStatus::PrimalInfeasible => break,
-                QpStatus::MaxTime => return Step::Fail(SqpStatus::MaxTime),
+                QpStatus::MaxTime => return Step::Fail(SqpStatus::TimeLimit),
                 // An iteration-limited QP solution is still a usable (inexact) step: the line
                 // search judges it. This matters for ADMM on degenerate QPs.
                 QpStatus::MaxIterations if self.qp_solution_finite() => {
@@ -302,7 +302,7 @@ impl Solver {
         let (theta1, _) = violation(&self.w.c, &self.w.cl, &self.w.cu);
         let fail = |st: QpStatus| {
             if st == QpStatus::MaxTime {
-                SqpStatus::MaxTime
+                SqpStatus::TimeLimit
             } else {
                 SqpStatus::QpFailed
             }

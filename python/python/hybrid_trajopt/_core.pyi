@@ -156,7 +156,7 @@ class Result:
 
     @property
     def status(self) -> str:
-        """``"solved"``, ``"acceptable_solved"``, ``"max_iterations"``, ``"max_time"``, ..."""
+        """``"solved"``, ``"acceptable_solved"``, ``"max_iterations"``, ``"time_limit"``, ..."""
     @property
     def success(self) -> bool: ...
     @property
@@ -218,8 +218,7 @@ def solve(
         solver: ``"sqp"`` (Gauss-Newton SQP) or ``"ipm"`` (interior point with the exact
             Hessian; `settings` apply to the SQP only).
         max_iter: iteration limit instead of the problem file's.
-        max_time: wall-time limit (s); the status is then ``"max_time"`` (SQP) or
-            ``"time_limit"`` (IPM).
+        max_time: wall-time limit (s); the status is then ``"time_limit"`` (either solver).
         warm_start: a previous Result or a trajectory.json path (matched by joint name,
             resampled in time).
         log: print the iteration log to stderr.
