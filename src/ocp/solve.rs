@@ -156,7 +156,11 @@ fn solve_with_continuation(
     let light = solve_direct(plan.light, light_options)?;
     let spent = start.elapsed().as_secs_f64();
     // The settings need a positive limit: an exhausted one stops the second stage at once.
-    let remaining = options.max_time.map(|t| (t - spent).max(1e-9));
+    // A light stage stopped by the limit leaves none: the real problem is then only evaluated.
+    let remaining = match options.max_time {
+        Some(_) if light.summary.status == SolveStatus::TimeLimit => Some(1e-9),
+        t => t.map(|t| (t - spent).max(1e-9)),
+    };
     let warm = light.success().then(|| light.trajectory.clone());
     if options.log {
         eprintln!(

@@ -262,7 +262,8 @@ pub struct SqpSettings {
     pub acceptable_iter: usize,
     /// Iteration limit. Default 500.
     pub max_iter: usize,
-    /// Wall-time limit in seconds. Default `+inf`.
+    /// Wall-time limit in seconds: the solve ends `time_limit` before an iteration that would
+    /// not end within it (predicted from the last iteration's duration). Default `+inf`.
     pub max_time: f64,
     /// 0: quiet; 1: iteration log and summary; 2: also penalty, regularization and QP status.
     /// Default 0.

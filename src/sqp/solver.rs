@@ -376,7 +376,13 @@ impl Solver {
             if iter >= s.max_iter {
                 break SqpStatus::MaxIterations;
             }
-            if self.elapsed() >= s.max_time {
+            // Stop before an iteration that would not end within the limit, predicted from the
+            // last one's duration (a QP of the structured backend cannot be interrupted).
+            let last_iteration = match (stats.iter().rev().nth(1), stats.last()) {
+                (Some(a), Some(b)) => b.time - a.time,
+                _ => 0.0,
+            };
+            if self.elapsed() + last_iteration >= s.max_time {
                 break SqpStatus::TimeLimit;
             }
             if let Some(cb) = self.callback.as_mut() {
