@@ -250,8 +250,15 @@ def main(argv: list[str] | None = None) -> int:
     scaling = (args.scale_u, args.scale_lambda, args.scale_a)
     keys = ("solver", "hessian", "status", "solver_status", "iterations", "wall_time_s", "objective_ipopt")
 
+    # IPOPT's max_wall_time bounds each phase; it is the budget of all phases together here
+    # (gn-exact and the limited-memory fallback run up to three), so a bench cap bounds the run.
+    budget = extra.get("max_wall_time")
+
     def phase(hessian, start, multipliers=None, max_iter=args.max_iter, tol=args.tol):
-        r = solve_nlp(tr, start, hessian, max_iter, tol, args.derivatives, args.jit, extra, args.print_level,
+        options = dict(extra)
+        if budget is not None:
+            options["max_wall_time"] = max(1.0, float(budget) - sum(a["wall_time_s"] for a in attempts))
+        r = solve_nlp(tr, start, hessian, max_iter, tol, args.derivatives, args.jit, options, args.print_level,
                       scaling, multipliers)
         attempts.append({k: r[k] for k in keys})
         return r
@@ -263,10 +270,11 @@ def main(argv: list[str] | None = None) -> int:
         res = phase("gauss-newton", guess, max_iter=args.gn_max_iter, tol=args.gn_tol)
         print(f"Gauss-Newton phase: {res['status']} after {res['iterations']} iterations, objective "
               f"{res['objective_ipopt']:.10g}; exact-Hessian phase from there")
-        res = phase("exact", tr.unpack(res["w"]), {"lam_g": res["lam_g"], "lam_x": res["lam_x"]})
+        if res["status"] != "time_limit":
+            res = phase("exact", tr.unpack(res["w"]), {"lam_g": res["lam_g"], "lam_x": res["lam_x"]})
     else:
         res = phase(args.hessian, guess)
-    if res["status"] not in ("solved", "acceptable") and args.hessian in ("exact", "gn-exact") \
+    if res["status"] not in ("solved", "acceptable", "time_limit") and args.hessian in ("exact", "gn-exact") \
             and not args.no_fallback and not args.guess_only:
         print(f"exact-Hessian solve ended with '{res['status']}': retrying with a limited-memory Hessian "
               f"from its last iterate")
