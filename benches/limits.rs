@@ -8,7 +8,7 @@
 //!   README's "Where the Gauss-Newton SQP is weak" table; copies of `problems/hybrid_arm_lift.toml`
 //!   with `force = 450.0` of the elbow changed in a copy of its limits file);
 //! - RH5 tree, lower limit set (`problems/rh5_lift_15kg.toml --variant tree --tree-limits lower`);
-//! - RH5 full, N = 120, payload per hand 7.5 kg (the 15 kg lift), 12.5, 20 and 30 kg (copies of
+//! - RH5 full, N = 120, payload per hand 7.5 kg (the 15 kg lift), 12.5, 20, 25 and 30 kg (copies of
 //!   the problem file with both masses changed).
 //!
 //! Per case and solver: status, iterations, wall time of the solve, objective and the longest
@@ -79,7 +79,7 @@ fn write_cases(dir: &Path) -> Vec<Case> {
         tree_limits: Some(TreeLimitSet::Lower),
         ipopt_hessian: "exact",
     });
-    for m in ["7.5", "12.5", "20", "30"] {
+    for m in ["7.5", "12.5", "20", "25", "30"] {
         let name = format!("rh5_full_{m}kg_per_hand");
         let text = rh5
             .replace("mass = 7.5", &format!("mass = {m}"))
