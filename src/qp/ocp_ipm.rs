@@ -14,6 +14,11 @@
 //! KKT error has not halved for 12 iterations stops (status by the best iterate): a QP without a
 //! strictly feasible point otherwise runs into the iteration limit with growing multipliers.
 //!
+//! The steps of one iteration, in order: `OcpIpm::residuals` (KKT residuals of the current
+//! `Iterate`), `Progress::stop` (termination), `OcpIpm::newton_direction` (predictor and
+//! corrector, each a condensed Riccati solve with refinement), `OcpIpm::step_length`
+//! (fraction to the boundary).
+//!
 //! Diagnostics: with [`IpmSettings::debug`] set, each solve prints its stage sizes,
 //! per-iteration residuals and refinement sweeps to stderr.
 
@@ -71,11 +76,27 @@ pub struct IpmInfo {
     pub residual: f64,
 }
 
+/// The bound an inequality row of [`Ineq`] stands for.
+#[derive(Clone, Copy, Debug)]
+enum RowOrigin {
+    /// The bound of control `i`.
+    Control(usize),
+    /// The bounds of general row `g` (`lg ≤ C x + D u ≤ ug`).
+    General(usize),
+}
+
+/// An inequality row's bound and side: `sign` +1 for an upper bound, −1 for a lower bound.
+#[derive(Clone, Copy, Debug)]
+struct RowSource {
+    origin: RowOrigin,
+    sign: f64,
+}
+
 /// Inequality rows of one stage: `Gx x + Gu u ≤ h`, with where each row came from.
 struct Ineq {
     h: DVector<f64>,
-    /// (is control bound, index, sign): sign +1 for an upper bound, −1 for a lower bound.
-    origin: Vec<(bool, usize, f64)>,
+    /// The bound of each row.
+    origin: Vec<RowSource>,
     /// The rows `[Gu Gx]` split by structure for the factorization.
     rows: StageRows,
 }
@@ -129,6 +150,138 @@ struct StageResidual {
     eq: f64,
 }
 
+/// A primal-dual point of the QP, or a direction in that space: states `x_0..x_N`, controls
+/// `u_0..u_{N−1}`, costates `π_0..π_{N−1}` (π_k of `x_{k+1}`), slacks `s_k` and multipliers
+/// `z_k` of the inequality rows (k = 0..N).
+#[derive(Clone)]
+struct Iterate {
+    x: Vec<DVector<f64>>,
+    u: Vec<DVector<f64>>,
+    pi: Vec<DVector<f64>>,
+    s: Vec<DVector<f64>>,
+    z: Vec<DVector<f64>>,
+}
+
+impl Iterate {
+    /// `self += alpha d`, except `x_0` (fixed).
+    fn step(&mut self, d: &Iterate, alpha: f64) {
+        let n = self.u.len();
+        for k in 0..=n {
+            if k >= 1 {
+                self.x[k] += &d.x[k] * alpha;
+            }
+            if k < n {
+                self.u[k] += &d.u[k] * alpha;
+                self.pi[k] += &d.pi[k] * alpha;
+            }
+            self.s[k] += &d.s[k] * alpha;
+            self.z[k] += &d.z[k] * alpha;
+        }
+    }
+
+    /// `self += d` (a refinement correction).
+    fn add(&mut self, d: &Iterate) {
+        let n = self.u.len();
+        for k in 0..=n {
+            self.x[k] += &d.x[k];
+            if k < n {
+                self.u[k] += &d.u[k];
+                self.pi[k] += &d.pi[k];
+            }
+            self.s[k] += &d.s[k];
+            self.z[k] += &d.z[k];
+        }
+    }
+}
+
+/// The KKT residuals of an [`Iterate`]: per stage, stationarity in x (`rx`, N + 1) and u (`ru`,
+/// N), dynamics (`rd`, N), inequality rows `G w + s − h` (`rs`, N + 1); their largest entries,
+/// and the complementarity `μ = sᵀz / m`.
+struct Residuals {
+    rx: Vec<DVector<f64>>,
+    ru: Vec<DVector<f64>>,
+    rd: Vec<DVector<f64>>,
+    rs: Vec<DVector<f64>>,
+    stat: f64,
+    eq: f64,
+    mu: f64,
+}
+
+/// The right-hand side of a condensed Newton solve ([`OcpIpm::condensed_direction`]): the
+/// stationarity, dynamics and inequality residuals it solves for.
+#[derive(Clone, Copy)]
+struct NewtonRhs<'r> {
+    rx: &'r [DVector<f64>],
+    ru: &'r [DVector<f64>],
+    rd: &'r [DVector<f64>],
+    rs: &'r [DVector<f64>],
+}
+
+impl Residuals {
+    fn rhs(&self) -> NewtonRhs<'_> {
+        NewtonRhs { rx: &self.rx, ru: &self.ru, rd: &self.rd, rs: &self.rs }
+    }
+}
+
+/// The best iterate so far (smallest KKT error) and when the error last halved.
+struct Best {
+    kkt: f64,
+    iterate: Iterate,
+}
+
+/// Termination bookkeeping over the iterations: the best iterate and the iteration at which the
+/// best KKT error last halved.
+#[derive(Default)]
+struct Progress {
+    best: Option<Best>,
+    best_it: usize,
+}
+
+impl Progress {
+    /// Records iterate `it` with KKT error `kkt` (iteration 0, the start, is not a candidate).
+    fn record(&mut self, it: usize, kkt: f64, iterate: &Iterate) {
+        if it == 0 || self.best.as_ref().is_some_and(|b| kkt >= b.kkt) {
+            return;
+        }
+        if self.best.as_ref().is_none_or(|b| kkt < 0.5 * b.kkt) {
+            self.best_it = it;
+        }
+        self.best = Some(Best { kkt, iterate: iterate.clone() });
+    }
+
+    /// Why the solve stops at iterate `it` (residual, μ and KKT error `kkt`), if it does:
+    /// `Some(Solved)` at the tolerance; `Some(MaxIterations)` at the iteration limit, when
+    /// stalled (no halving of the best KKT error for [`STALL_ITERATIONS`]) or when round-off
+    /// ends the progress past an acceptable best (the best is returned then, and solved if
+    /// acceptable).
+    fn stop(
+        &self,
+        it: usize,
+        (residual, mu, kkt): (f64, f64, f64),
+        scale_g: f64,
+        settings: &IpmSettings,
+    ) -> Option<IpmStatus> {
+        if it > 0 && residual <= settings.tol && mu <= settings.tol * scale_g {
+            return Some(IpmStatus::Solved);
+        }
+        // Round-off ends the useful progress: stop when the KKT error has grown well past the
+        // best one seen (and return the best).
+        let best = self.best.as_ref().map_or(f64::INFINITY, |b| b.kkt);
+        if it > 0
+            && best <= settings.tol_acceptable
+            && (kkt > 1e3 * best || mu < 1e-3 * settings.tol * scale_g)
+        {
+            return Some(IpmStatus::MaxIterations);
+        }
+        // Stalled: no halving of the best KKT error for `STALL_ITERATIONS` iterations (a QP
+        // without a strictly feasible point, or one the directions cannot resolve).
+        if it == settings.max_iter || it >= self.best_it + STALL_ITERATIONS {
+            return Some(IpmStatus::MaxIterations);
+        }
+        None
+    }
+}
+
 fn inequalities(qp: &OcpQp) -> Vec<Ineq> {
     qp.stages
         .iter()
@@ -144,24 +297,24 @@ fn inequalities(qp: &OcpQp) -> Vec<Ineq> {
                 if st.ubu[i].is_finite() {
                     sparse_u.push((i, 1.0));
                     h.push(st.ubu[i]);
-                    origin.push((true, i, 1.0));
+                    origin.push(RowSource { origin: RowOrigin::Control(i), sign: 1.0 });
                 }
                 if st.lbu[i].is_finite() {
                     sparse_u.push((i, -1.0));
                     h.push(-st.lbu[i]);
-                    origin.push((true, i, -1.0));
+                    origin.push(RowSource { origin: RowOrigin::Control(i), sign: -1.0 });
                 }
             }
             for g in 0..st.ng() {
                 if st.ug[g].is_finite() {
                     general.push((g, 1.0));
                     h.push(st.ug[g]);
-                    origin.push((false, g, 1.0));
+                    origin.push(RowSource { origin: RowOrigin::General(g), sign: 1.0 });
                 }
                 if st.lg[g].is_finite() {
                     general.push((g, -1.0));
                     h.push(-st.lg[g]);
-                    origin.push((false, g, -1.0));
+                    origin.push(RowSource { origin: RowOrigin::General(g), sign: -1.0 });
                 }
             }
             let nb = sparse_u.len();
@@ -191,18 +344,45 @@ fn max_step(v: &DVector<f64>, dv: &DVector<f64>, tau: f64) -> f64 {
     a
 }
 
-/// Solves `qp`. Returns the solution (the last iterate if not converged), the status and
-/// statistics.
-pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStatus, IpmInfo) {
-    let n = qp.horizon();
-    let ineq = inequalities(qp);
-    let rows: Vec<StageRows> = ineq.iter().map(|g| g.rows.clone()).collect();
-    let mut ric = Riccati::new(qp, &rows);
-    // Diagnostics on stderr (settings.debug): stage sizes, residuals, refinement sweeps.
-    let debug = settings.debug;
-    if debug {
-        let st = &qp.stages[n / 2];
-        let r = &ineq[n / 2].rows;
+/// One QP's interior-point work space: its inequality rows, the Riccati factorization, and the
+/// scales of its KKT error.
+struct OcpIpm<'a> {
+    qp: &'a OcpQp,
+    settings: &'a IpmSettings,
+    /// Horizon N.
+    n: usize,
+    ineq: Vec<Ineq>,
+    /// The inequality rows of `ineq`, as the factorization takes them.
+    rows: Vec<StageRows>,
+    ric: Riccati,
+    /// Inequality rows over all stages.
+    mtot: usize,
+    /// Scale of the stationarity residuals: the largest linear cost (at least 1).
+    scale_g: f64,
+    /// Scale of the dynamics residuals: the largest dynamics offset (at least 1).
+    scale_b: f64,
+    /// The empty control of the last stage.
+    no_u: DVector<f64>,
+}
+
+impl<'a> OcpIpm<'a> {
+    fn new(qp: &'a OcpQp, settings: &'a IpmSettings) -> Self {
+        let n = qp.horizon();
+        let ineq = inequalities(qp);
+        let rows: Vec<StageRows> = ineq.iter().map(|g| g.rows.clone()).collect();
+        let ric = Riccati::new(qp, &rows);
+        let mtot = ineq.iter().map(|g| g.h.len()).sum();
+        let scale_g =
+            qp.stages.iter().map(|st| st.q_vec.amax().max(st.r_vec.amax())).fold(1.0f64, f64::max);
+        let scale_b = qp.stages.iter().map(|st| st.b_vec.amax()).fold(1.0f64, f64::max);
+        Self { qp, settings, n, ineq, rows, ric, mtot, scale_g, scale_b, no_u: DVector::zeros(0) }
+    }
+
+    /// Stage sizes of the middle stage on stderr.
+    fn print_sizes(&self) {
+        let n = self.n;
+        let st = &self.qp.stages[n / 2];
+        let r = &self.ineq[n / 2].rows;
         eprintln!(
             "ipm: N {n}, stage {}: nx {}, nu {}, {} inequality rows ({} sparse, {} dense)",
             n / 2,
@@ -213,24 +393,27 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
             r.dense.len()
         );
     }
-    let no_u = DVector::zeros(0);
-    let mtot: usize = ineq.iter().map(|g| g.h.len()).sum();
-    // Iterates.
-    let mut x: Vec<DVector<f64>> = qp.stages.iter().map(|s| DVector::zeros(s.nx())).collect();
-    x[0] = qp.x0.clone();
-    let mut u: Vec<DVector<f64>> = qp.stages[..n].iter().map(|s| DVector::zeros(s.nu())).collect();
-    let mut pi: Vec<DVector<f64>> = (1..=n).map(|k| DVector::zeros(qp.stages[k].nx())).collect();
-    let mut s: Vec<DVector<f64>> =
-        ineq.iter().map(|g| DVector::from_element(g.h.len(), 1.0)).collect();
-    let mut z: Vec<DVector<f64>> =
-        ineq.iter().map(|g| DVector::from_element(g.h.len(), 1.0)).collect();
-    let scale_g =
-        qp.stages.iter().map(|st| st.q_vec.amax().max(st.r_vec.amax())).fold(1.0f64, f64::max);
-    let scale_b = qp.stages.iter().map(|st| st.b_vec.amax()).fold(1.0f64, f64::max);
-    // Start: the equality-constrained LQ solution, slacks pushed inside (at least IPM_S0),
-    // multipliers IPM_Z0.
-    {
-        if ric.factorize(&rows, None, 1e-10) {
+
+    /// The control of stage `k` of `u` (empty on the last stage).
+    fn control<'u>(&'u self, u: &'u [DVector<f64>], k: usize) -> &'u DVector<f64> {
+        u.get(k).unwrap_or(&self.no_u)
+    }
+
+    /// The start: the equality-constrained LQ solution, slacks pushed inside (at least
+    /// `IPM_S0`), multipliers `IPM_Z0`.
+    fn start(&mut self) -> Iterate {
+        let (qp, n) = (self.qp, self.n);
+        let mut x: Vec<DVector<f64>> = qp.stages.iter().map(|s| DVector::zeros(s.nx())).collect();
+        x[0] = qp.x0.clone();
+        let mut u: Vec<DVector<f64>> =
+            qp.stages[..n].iter().map(|s| DVector::zeros(s.nu())).collect();
+        let mut pi: Vec<DVector<f64>> =
+            (1..=n).map(|k| DVector::zeros(qp.stages[k].nx())).collect();
+        let mut s: Vec<DVector<f64>> =
+            self.ineq.iter().map(|g| DVector::from_element(g.h.len(), 1.0)).collect();
+        let mut z: Vec<DVector<f64>> =
+            self.ineq.iter().map(|g| DVector::from_element(g.h.len(), 1.0)).collect();
+        if self.ric.factorize(&self.rows, None, 1e-10) {
             let gx: Vec<DVector<f64>> = qp.stages.iter().map(|st| st.q_vec.clone()).collect();
             let gu: Vec<DVector<f64>> = qp.stages[..n].iter().map(|st| st.r_vec.clone()).collect();
             let c: Vec<DVector<f64>> = qp.stages[..n]
@@ -238,7 +421,7 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
                 .enumerate()
                 .map(|(k, st)| if k == 0 { &st.a * &qp.x0 + &st.b_vec } else { st.b_vec.clone() })
                 .collect();
-            let (dx, du, dpi) = ric.solve(&gx, &gu, &c);
+            let (dx, du, dpi) = self.ric.solve(&gx, &gu, &c);
             x[1..=n].clone_from_slice(&dx[1..=n]);
             u[..n].clone_from_slice(&du[..n]);
             pi[..n].clone_from_slice(&dpi[..n]);
@@ -246,35 +429,31 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
             // shift by the effect of x_0 (already in c[0]).
         }
         for k in 0..=n {
-            let g = &ineq[k];
-            let gw = g.rows.mul(if k < n { &u[k] } else { &no_u }, &x[k]);
+            let g = &self.ineq[k];
+            let gw = g.rows.mul(self.control(&u, k), &x[k]);
             for r in 0..g.h.len() {
                 s[k][r] = (g.h[r] - gw[r]).max(IPM_S0);
                 z[k][r] = IPM_Z0;
             }
         }
+        Iterate { x, u, pi, s, z }
     }
-    let mut info = IpmInfo::default();
-    let mut status = IpmStatus::MaxIterations;
-    let mut first = true;
-    let mut iterations = 0;
-    let mut best_it = 0usize;
-    let mut best = (f64::INFINITY, x.clone(), u.clone(), pi.clone(), s.clone(), z.clone());
-    for it in 0..=settings.max_iter {
-        iterations = it;
-        // Residuals (independent per stage: in parallel).
+
+    /// The KKT residuals of `p` (independent per stage: in parallel) and its complementarity.
+    fn residuals(&self, p: &Iterate) -> Residuals {
+        let (qp, n) = (self.qp, self.n);
         let per_stage: Vec<StageResidual> = (0..=n)
             .into_par_iter()
             .map(|k| {
                 let st = &qp.stages[k];
-                let g = &ineq[k];
-                let dyn_k = (k < n).then(|| ric.dynamics(k));
+                let g = &self.ineq[k];
+                let dyn_k = (k < n).then(|| self.ric.dynamics(k));
                 let (r_x, r_u) = stationarity(
                     st,
                     &g.rows,
                     dyn_k,
-                    (&x[k], u.get(k).unwrap_or(&no_u), &z[k]),
-                    (pi.get(k), k.checked_sub(1).map(|j| &pi[j])),
+                    (&p.x[k], self.control(&p.u, k), &p.z[k]),
+                    (p.pi.get(k), k.checked_sub(1).map(|j| &p.pi[j])),
                     (&st.q_vec, &st.r_vec),
                 );
                 let mut stat = if k >= 1 { r_x.amax() } else { 0.0 };
@@ -283,265 +462,286 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
                     // [B A] [u; x] + b − x_{k+1}.
                     let xi = DVector::from_iterator(
                         st.nu() + st.nx(),
-                        u[k].iter().chain(x[k].iter()).copied(),
+                        p.u[k].iter().chain(p.x[k].iter()).copied(),
                     );
                     let mut rd = DVector::zeros(st.b_vec.len());
                     dyn_k.mul_add(xi.as_slice(), st.b_vec.as_slice(), rd.as_mut_slice());
-                    rd -= &x[k + 1];
+                    rd -= &p.x[k + 1];
                     stat = stat.max(r_u.amax());
                     eq = rd.amax();
                     r_d = Some(rd);
                 }
                 let r_u = (k < n).then_some(r_u);
-                let r_s = g.rows.mul(if k < n { &u[k] } else { &no_u }, &x[k]) + &s[k] - &g.h;
+                let r_s = g.rows.mul(self.control(&p.u, k), &p.x[k]) + &p.s[k] - &g.h;
                 eq = eq.max(r_s.amax());
                 StageResidual { r_x, r_u, r_d, r_s, stat, eq }
             })
             .collect();
-        let mut rx = Vec::with_capacity(n + 1);
-        let mut ru = Vec::with_capacity(n);
-        let mut rd = Vec::with_capacity(n);
-        let mut rs = Vec::with_capacity(n + 1);
-        let mut res_stat = 0.0f64;
-        let mut res_eq = 0.0f64;
-        for r in per_stage {
-            res_stat = res_stat.max(r.stat);
-            res_eq = res_eq.max(r.eq);
-            rx.push(r.r_x);
-            rs.push(r.r_s);
-            if let (Some(a), Some(b)) = (r.r_u, r.r_d) {
-                ru.push(a);
-                rd.push(b);
+        let mut r = Residuals {
+            rx: Vec::with_capacity(n + 1),
+            ru: Vec::with_capacity(n),
+            rd: Vec::with_capacity(n),
+            rs: Vec::with_capacity(n + 1),
+            stat: 0.0,
+            eq: 0.0,
+            mu: self.complementarity(&p.s, &p.z),
+        };
+        for s in per_stage {
+            r.stat = r.stat.max(s.stat);
+            r.eq = r.eq.max(s.eq);
+            r.rx.push(s.r_x);
+            r.rs.push(s.r_s);
+            if let (Some(a), Some(b)) = (s.r_u, s.r_d) {
+                r.ru.push(a);
+                r.rd.push(b);
             }
         }
-        let mu = if mtot > 0 {
-            s.iter().zip(&z).map(|(a, b)| a.dot(b)).sum::<f64>() / mtot as f64
+        r
+    }
+
+    /// `μ = sᵀz / m` (0 without inequality rows).
+    fn complementarity(&self, s: &[DVector<f64>], z: &[DVector<f64>]) -> f64 {
+        if self.mtot > 0 {
+            s.iter().zip(z).map(|(a, b)| a.dot(b)).sum::<f64>() / self.mtot as f64
         } else {
             0.0
-        };
-        let residual = (res_stat / scale_g).max(res_eq / scale_b);
-        info.mu = mu;
+        }
+    }
+
+    /// The Newton direction at `p` for the complementarity residual `rc` and the residuals
+    /// `r`: the condensed LQ system `ĝ = r + Gᵀ S⁻¹ (Z r_s − r_c)` solved by the last Riccati
+    /// factorization, then Δs and Δz rebuilt.
+    fn condensed_direction(&self, p: &Iterate, r: NewtonRhs<'_>, rc: &[DVector<f64>]) -> Iterate {
+        let n = self.n;
+        // ĝ = r + Gᵀ S⁻¹ (Z r_s − r_c), per stage in parallel.
+        let (gx, gu): (Vec<DVector<f64>>, Vec<DVector<f64>>) = (0..=n)
+            .into_par_iter()
+            .map(|k| {
+                let t = (p.z[k].component_mul(&r.rs[k]) - &rc[k]).component_div(&p.s[k]);
+                let nuk = if k < n { r.ru[k].len() } else { 0 };
+                let (tu, tx) = self.ineq[k].rows.tr_mul(&t, nuk, r.rx[k].len());
+                let gu = if k < n { &r.ru[k] + tu } else { tu };
+                (&r.rx[k] + tx, gu)
+            })
+            .unzip();
+        let (dx, du, dpi) = self.ric.solve(&gx, &gu[..n], r.rd);
+        let (ds, dz): (Vec<DVector<f64>>, Vec<DVector<f64>>) = (0..=n)
+            .into_par_iter()
+            .map(|k| {
+                let gw = self.ineq[k].rows.mul(self.control(&du, k), &dx[k]);
+                let dsk = -&r.rs[k] - gw;
+                let dzk = -(&rc[k] + p.z[k].component_mul(&dsk)).component_div(&p.s[k]);
+                (dsk, dzk)
+            })
+            .unzip();
+        Iterate { x: dx, u: du, pi: dpi, s: ds, z: dz }
+    }
+
+    /// The stationarity residual of direction `d` in the unreduced Newton system with
+    /// right-hand side `r` (per stage, in parallel): `(e_x, e_u)` and its largest entry.
+    fn refinement_residual(
+        &self,
+        d: &Iterate,
+        r: &Residuals,
+    ) -> (Vec<DVector<f64>>, Vec<DVector<f64>>, f64) {
+        let (qp, n) = (self.qp, self.n);
+        let per_stage: Vec<(DVector<f64>, DVector<f64>, f64)> = (0..=n)
+            .into_par_iter()
+            .map(|k| {
+                let st = &qp.stages[k];
+                let (mut e, mut ru) = stationarity(
+                    st,
+                    &self.ineq[k].rows,
+                    (k < n).then(|| self.ric.dynamics(k)),
+                    (&d.x[k], self.control(&d.u, k), &d.z[k]),
+                    (d.pi.get(k), k.checked_sub(1).map(|j| &d.pi[j])),
+                    (&r.rx[k], self.control(&r.ru, k)),
+                );
+                // The control shift of the factorization is part of the Newton matrix.
+                for i in 0..ru.len() {
+                    ru[i] += 1e-14 * (1.0 + st.r_mat[(i, i)].abs()) * d.u[k][i];
+                }
+                let mut worst = if ru.is_empty() { 0.0 } else { ru.amax() };
+                if k >= 1 {
+                    worst = worst.max(e.amax());
+                } else {
+                    e.fill(0.0);
+                }
+                (e, ru, worst)
+            })
+            .collect();
+        let mut ex = Vec::with_capacity(n + 1);
+        let mut eu = Vec::with_capacity(n);
+        let mut worst = 0.0f64;
+        for (k, (e, ru, w)) in per_stage.into_iter().enumerate() {
+            worst = worst.max(w);
+            ex.push(e);
+            if k < n {
+                eu.push(ru);
+            }
+        }
+        (ex, eu, worst)
+    }
+
+    /// The Newton direction at `p` for complementarity residual `rc`, refined by up to `sweeps`
+    /// sweeps of iterative refinement on the stationarity of the unreduced Newton system (the
+    /// other equations hold by construction; large barrier weights cost the recursion digits)
+    /// until its residual is below `refine_tol` or stagnates.
+    fn refined_direction(
+        &self,
+        p: &Iterate,
+        r: &Residuals,
+        rc: &[DVector<f64>],
+        sweeps: usize,
+        refine_tol: f64,
+    ) -> Iterate {
+        let mut d = self.condensed_direction(p, r.rhs(), rc);
+        let zero_d: Vec<DVector<f64>> = r.rd.iter().map(|c| DVector::zeros(c.len())).collect();
+        let zero_s: Vec<DVector<f64>> = r.rs.iter().map(|c| DVector::zeros(c.len())).collect();
+        let mut last_worst = f64::INFINITY;
+        for _ in 0..sweeps {
+            let (ex, eu, worst) = self.refinement_residual(&d, r);
+            if self.settings.debug {
+                eprintln!("      refinement residual {worst:.3e}");
+            }
+            // Converged, or stagnating (a further sweep would not gain a digit).
+            if worst <= refine_tol || worst > 0.5 * last_worst {
+                break;
+            }
+            last_worst = worst;
+            let rhs = NewtonRhs { rx: &ex, ru: &eu, rd: &zero_d, rs: &zero_s };
+            d.add(&self.condensed_direction(p, rhs, &zero_s));
+        }
+        d
+    }
+
+    /// The step at `p` with residuals `r` and KKT error `kkt`: Mehrotra's predictor (the affine
+    /// direction, unrefined: it only sets the centering and the corrector's second-order term)
+    /// and corrector (refined to an inexact Newton step with forcing term 1e-3, and to the
+    /// round-off floor at the end). Without inequality rows, the refined Newton step.
+    fn newton_direction(&self, p: &Iterate, r: &Residuals, kkt: f64) -> Iterate {
+        let (n, mu) = (self.n, r.mu);
+        let refine_tol = (1e-3 * kkt * self.scale_g).max(1e-14 * self.scale_g);
+        let rc_aff: Vec<DVector<f64>> =
+            p.s.iter().zip(&p.z).map(|(a, b)| a.component_mul(b)).collect();
+        if self.mtot == 0 {
+            return self.refined_direction(p, r, &rc_aff, 4, refine_tol);
+        }
+        let aff = self.refined_direction(p, r, &rc_aff, 0, refine_tol);
+        let a_aff = self.step_length(p, &aff, 1.0);
+        let mu_aff =
+            p.s.iter()
+                .zip(&p.z)
+                .zip(aff.s.iter().zip(&aff.z))
+                .map(|((s, z), (ds, dz))| (s + ds * a_aff).dot(&(z + dz * a_aff)))
+                .sum::<f64>()
+                / self.mtot as f64;
+        let sigma = if mu > 0.0 { (mu_aff / mu).powi(3).min(1.0) } else { 0.0 };
+        let rc: Vec<DVector<f64>> = (0..=n)
+            .map(|k| {
+                p.s[k].component_mul(&p.z[k]) + aff.s[k].component_mul(&aff.z[k])
+                    - DVector::from_element(p.s[k].len(), sigma * mu)
+            })
+            .collect();
+        self.refined_direction(p, r, &rc, 4, refine_tol)
+    }
+
+    /// The largest step along `d` that keeps every slack and multiplier at least a fraction
+    /// `1 − tau` of its value (at most 1).
+    fn step_length(&self, p: &Iterate, d: &Iterate, tau: f64) -> f64 {
+        let mut alpha = 1.0f64;
+        for k in 0..=self.n {
+            alpha = alpha.min(max_step(&p.s[k], &d.s[k], tau)).min(max_step(&p.z[k], &d.z[k], tau));
+        }
+        alpha
+    }
+
+    /// The solution of iterate `p`: net multipliers per original bound and row.
+    fn solution(&self, p: Iterate, iterations: usize) -> OcpSolution {
+        let n = self.n;
+        let mut z_u = Vec::with_capacity(n);
+        let mut z_g = Vec::with_capacity(n + 1);
+        for k in 0..=n {
+            let st = &self.qp.stages[k];
+            let mut zu = DVector::zeros(st.nu());
+            let mut zg = DVector::zeros(st.ng());
+            for (r, src) in self.ineq[k].origin.iter().enumerate() {
+                match src.origin {
+                    RowOrigin::Control(i) => zu[i] += src.sign * p.z[k][r],
+                    RowOrigin::General(g) => zg[g] += src.sign * p.z[k][r],
+                }
+            }
+            if k < n {
+                z_u.push(zu);
+            }
+            z_g.push(zg);
+        }
+        OcpSolution { x: p.x, u: p.u, pi: p.pi, z_u, z_g, iterations }
+    }
+}
+
+/// Solves `qp`. Returns the solution (the best iterate if not converged), the status and
+/// statistics.
+pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStatus, IpmInfo) {
+    let mut ipm = OcpIpm::new(qp, settings);
+    let debug = settings.debug;
+    if debug {
+        ipm.print_sizes();
+    }
+    let mut p = ipm.start();
+    let mut info = IpmInfo::default();
+    let mut status = IpmStatus::MaxIterations;
+    let mut iterations = 0;
+    let mut progress = Progress::default();
+    for it in 0..=settings.max_iter {
+        iterations = it;
+        let r = ipm.residuals(&p);
+        let (scale_g, scale_b) = (ipm.scale_g, ipm.scale_b);
+        let residual = (r.stat / scale_g).max(r.eq / scale_b);
+        info.mu = r.mu;
         info.residual = residual;
         if debug {
-            eprintln!("ipm {it:3}: stat {res_stat:.3e} eq {res_eq:.3e} mu {mu:.3e} scale_g {scale_g:.2e} scale_b {scale_b:.2e}");
+            eprintln!(
+                "ipm {it:3}: stat {:.3e} eq {:.3e} mu {:.3e} scale_g {scale_g:.2e} scale_b \
+                 {scale_b:.2e}",
+                r.stat, r.eq, r.mu
+            );
         }
-        if !residual.is_finite() || !mu.is_finite() {
+        if !residual.is_finite() || !r.mu.is_finite() {
             status = IpmStatus::NumericalError;
             break;
         }
-        let kkt = residual.max(mu / scale_g);
-        if !first && kkt < best.0 {
-            if kkt < 0.5 * best.0 {
-                best_it = it;
-            }
-            best = (kkt, x.clone(), u.clone(), pi.clone(), s.clone(), z.clone());
-        }
-        if !first && residual <= settings.tol && mu <= settings.tol * scale_g {
-            status = IpmStatus::Solved;
-            break;
-        }
-        // Round-off ends the useful progress: stop when the KKT error has grown well past the
-        // best one seen (and return the best).
-        if !first
-            && best.0 <= settings.tol_acceptable
-            && (kkt > 1e3 * best.0 || mu < 1e-3 * settings.tol * scale_g)
-        {
-            break;
-        }
-        // Stalled: no halving of the best KKT error for `STALL_ITERATIONS` iterations (a QP
-        // without a strictly feasible point, or one the directions cannot resolve).
-        if it == settings.max_iter || it >= best_it + STALL_ITERATIONS {
+        let kkt = residual.max(r.mu / scale_g);
+        progress.record(it, kkt, &p);
+        if let Some(stop) = progress.stop(it, (residual, r.mu, kkt), scale_g, settings) {
+            status = stop;
             break;
         }
         // Barrier weights Σ = z/s.
-        let sig: Vec<DVector<f64>> = (0..=n).map(|k| z[k].component_div(&s[k])).collect();
-        if !ric.factorize(&rows, Some(&sig), 1e-14) {
+        let sig: Vec<DVector<f64>> = (0..=ipm.n).map(|k| p.z[k].component_div(&p.s[k])).collect();
+        if !ipm.ric.factorize(&ipm.rows, Some(&sig), 1e-14) {
             status = IpmStatus::NumericalError;
             break;
         }
-        if debug && ric.reg > 0.0 {
-            eprintln!("      riccati regularization {:.3e}", ric.reg);
+        if debug && ipm.ric.reg > 0.0 {
+            eprintln!("      riccati regularization {:.3e}", ipm.ric.reg);
         }
-        info.regularization = info.regularization.max(ric.reg);
-        // Newton direction for complementarity residual rc and stationarity residuals (rx, ru):
-        // solve the condensed LQ system, then rebuild Δs, Δz.
-        let solve_dir = |rxk: &[DVector<f64>],
-                         ruk: &[DVector<f64>],
-                         rdk: &[DVector<f64>],
-                         rsk: &[DVector<f64>],
-                         rc: &[DVector<f64>]| {
-            // ĝ = r + Gᵀ S⁻¹ (Z r_s − r_c), per stage in parallel.
-            let (gx, gu): (Vec<DVector<f64>>, Vec<DVector<f64>>) = (0..=n)
-                .into_par_iter()
-                .map(|k| {
-                    let t = (z[k].component_mul(&rsk[k]) - &rc[k]).component_div(&s[k]);
-                    let nuk = if k < n { ruk[k].len() } else { 0 };
-                    let (tu, tx) = ineq[k].rows.tr_mul(&t, nuk, rxk[k].len());
-                    let gu = if k < n { &ruk[k] + tu } else { tu };
-                    (&rxk[k] + tx, gu)
-                })
-                .unzip();
-            let (dx, du, dpi) = ric.solve(&gx, &gu[..n], rdk);
-            let (ds, dz): (Vec<DVector<f64>>, Vec<DVector<f64>>) = (0..=n)
-                .into_par_iter()
-                .map(|k| {
-                    let gw = ineq[k].rows.mul(if k < n { &du[k] } else { &no_u }, &dx[k]);
-                    let dsk = -&rsk[k] - gw;
-                    let dzk = -(&rc[k] + z[k].component_mul(&dsk)).component_div(&s[k]);
-                    (dsk, dzk)
-                })
-                .unzip();
-            (dx, du, dpi, ds, dz)
-        };
-        // Refinement target: the direction only has to be accurate relative to what this
-        // iteration can gain (an inexact Newton step with forcing term 1e-3), and to the round-off
-        // floor at the end.
-        let refine_tol = (1e-3 * kkt * scale_g).max(1e-14 * scale_g);
-        let direction = |rc: &[DVector<f64>], sweeps: usize| {
-            let (mut dx, mut du, mut dpi, mut ds, mut dz) = solve_dir(&rx, &ru, &rd, &rs, rc);
-            // Iterative refinement on the stationarity of the unreduced Newton system (the other
-            // equations hold by construction): large barrier weights cost the recursion digits.
-            let zero_d: Vec<DVector<f64>> = rd.iter().map(|c| DVector::zeros(c.len())).collect();
-            let zero_s: Vec<DVector<f64>> = rs.iter().map(|c| DVector::zeros(c.len())).collect();
-            let mut last_worst = f64::INFINITY;
-            for _ in 0..sweeps {
-                // Stationarity residual of the direction, per stage in parallel.
-                let per_stage: Vec<(DVector<f64>, DVector<f64>, f64)> = (0..=n)
-                    .into_par_iter()
-                    .map(|k| {
-                        let st = &qp.stages[k];
-                        let (mut e, mut r) = stationarity(
-                            st,
-                            &ineq[k].rows,
-                            (k < n).then(|| ric.dynamics(k)),
-                            (&dx[k], du.get(k).unwrap_or(&no_u), &dz[k]),
-                            (dpi.get(k), k.checked_sub(1).map(|j| &dpi[j])),
-                            (&rx[k], ru.get(k).unwrap_or(&no_u)),
-                        );
-                        // The control shift of the factorization is part of the Newton matrix.
-                        for i in 0..r.len() {
-                            r[i] += 1e-14 * (1.0 + st.r_mat[(i, i)].abs()) * du[k][i];
-                        }
-                        let mut worst = if r.is_empty() { 0.0 } else { r.amax() };
-                        if k >= 1 {
-                            worst = worst.max(e.amax());
-                        } else {
-                            e.fill(0.0);
-                        }
-                        (e, r, worst)
-                    })
-                    .collect();
-                let mut ex = Vec::with_capacity(n + 1);
-                let mut eu = Vec::with_capacity(n);
-                let mut worst = 0.0f64;
-                for (k, (e, r, w)) in per_stage.into_iter().enumerate() {
-                    worst = worst.max(w);
-                    ex.push(e);
-                    if k < n {
-                        eu.push(r);
-                    }
-                }
-                if debug {
-                    eprintln!("      refinement residual {worst:.3e}");
-                }
-                // Converged, or stagnating (a further sweep would not gain a digit).
-                if worst <= refine_tol || worst > 0.5 * last_worst {
-                    break;
-                }
-                last_worst = worst;
-                let zero_c: Vec<DVector<f64>> =
-                    rs.iter().map(|c| DVector::zeros(c.len())).collect();
-                let (cx, cu, cpi, cs, cz) = solve_dir(&ex, &eu, &zero_d, &zero_s, &zero_c);
-                for k in 0..=n {
-                    dx[k] += &cx[k];
-                    if k < n {
-                        du[k] += &cu[k];
-                        dpi[k] += &cpi[k];
-                    }
-                    ds[k] += &cs[k];
-                    dz[k] += &cz[k];
-                }
+        info.regularization = info.regularization.max(ipm.ric.reg);
+        let d = ipm.newton_direction(&p, &r, kkt);
+        let alpha = ipm.step_length(&p, &d, settings.tau);
+        p.step(&d, alpha);
+    }
+    if status != IpmStatus::Solved {
+        if let Some(best) = progress.best {
+            // Return the best iterate; it is a solution if its KKT error is acceptable.
+            p = best.iterate;
+            info.residual = best.kkt;
+            if best.kkt <= settings.tol_acceptable {
+                status = IpmStatus::Solved;
             }
-            (dx, du, dpi, ds, dz)
-        };
-        // Predictor.
-        let rc_aff: Vec<DVector<f64>> = s.iter().zip(&z).map(|(a, b)| a.component_mul(b)).collect();
-        let (dx, du, dpi, ds, dz) = if mtot == 0 {
-            direction(&rc_aff, 4)
-        } else {
-            // The affine direction only sets the centering and the corrector's second-order
-            // term (any value of which gives a valid Newton system): no refinement.
-            let (_, _, _, ds_a, dz_a) = direction(&rc_aff, 0);
-            let mut a_aff = 1.0f64;
-            for k in 0..=n {
-                a_aff =
-                    a_aff.min(max_step(&s[k], &ds_a[k], 1.0)).min(max_step(&z[k], &dz_a[k], 1.0));
-            }
-            let mu_aff = s
-                .iter()
-                .zip(&z)
-                .zip(ds_a.iter().zip(&dz_a))
-                .map(|((s, z), (ds, dz))| (s + ds * a_aff).dot(&(z + dz * a_aff)))
-                .sum::<f64>()
-                / mtot as f64;
-            let sigma = if mu > 0.0 { (mu_aff / mu).powi(3).min(1.0) } else { 0.0 };
-            let rc: Vec<DVector<f64>> = (0..=n)
-                .map(|k| {
-                    s[k].component_mul(&z[k]) + ds_a[k].component_mul(&dz_a[k])
-                        - DVector::from_element(s[k].len(), sigma * mu)
-                })
-                .collect();
-            direction(&rc, 4)
-        };
-        first = false;
-        let mut alpha = 1.0f64;
-        for k in 0..=n {
-            alpha = alpha.min(max_step(&s[k], &ds[k], settings.tau)).min(max_step(
-                &z[k],
-                &dz[k],
-                settings.tau,
-            ));
-        }
-        for k in 0..=n {
-            if k >= 1 {
-                x[k] += &dx[k] * alpha;
-            }
-            if k < n {
-                u[k] += &du[k] * alpha;
-                pi[k] += &dpi[k] * alpha;
-            }
-            s[k] += &ds[k] * alpha;
-            z[k] += &dz[k] * alpha;
         }
     }
-    if status != IpmStatus::Solved && best.0.is_finite() {
-        // Return the best iterate; it is a solution if its KKT error is acceptable.
-        (x, u, pi, _, z) = (best.1, best.2, best.3, best.4, best.5);
-        info.residual = best.0;
-        if best.0 <= settings.tol_acceptable {
-            status = IpmStatus::Solved;
-        }
-    }
-    // Net multipliers per original bound / row.
-    let mut z_u = Vec::with_capacity(n);
-    let mut z_g = Vec::with_capacity(n + 1);
-    for k in 0..=n {
-        let st = &qp.stages[k];
-        let mut zu = DVector::zeros(st.nu());
-        let mut zg = DVector::zeros(st.ng());
-        for (r, &(is_u, i, sign)) in ineq[k].origin.iter().enumerate() {
-            if is_u {
-                zu[i] += sign * z[k][r];
-            } else {
-                zg[i] += sign * z[k][r];
-            }
-        }
-        if k < n {
-            z_u.push(zu);
-        }
-        z_g.push(zg);
-    }
-    (OcpSolution { x, u, pi, z_u, z_g, iterations }, status, info)
+    (ipm.solution(p, iterations), status, info)
 }
 
 #[cfg(test)]

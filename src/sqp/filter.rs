@@ -146,12 +146,7 @@ impl Solver {
     /// Backtracking filter line search along `w.d` with second-order corrections; the accepted
     /// point is in `w.xt`, `w.ft`, `w.ct` (and `w.d` is the step taken).
     #[allow(clippy::needless_range_loop)]
-    pub(crate) fn filter_search<N: Nlp + ?Sized>(
-        &mut self,
-        nlp: &mut N,
-        trials: &mut u32,
-        qp_iters: &mut u32,
-    ) -> Search {
+    pub(crate) fn filter_search<N: Nlp + ?Sized>(&mut self, nlp: &mut N) -> Search {
         let ls = self.settings.line_search.clone();
         let fs = self.settings.filter.clone();
         let (theta, _) = violation(&self.w.c, &self.w.cl, &self.w.cu);
@@ -171,7 +166,7 @@ impl Solver {
             for j in 0..self.n {
                 w.xt[j] = (w.x[j] + alpha * w.d[j]).clamp(w.xl[j], w.xu[j]);
             }
-            *trials += 1;
+            self.step_work.trials += 1;
             let ft = match self.ev.functions(nlp, &w.xt, &mut w.ct) {
                 Ok(ft) => ft,
                 Err(e) => {
@@ -196,8 +191,7 @@ impl Solver {
                 return Search::Accepted { alpha, soc: false, f_type };
             }
             if first && ls.second_order_correction && self.m > 0 && theta_t >= theta {
-                if let Some(f_type) = self.filter_soc(nlp, theta, f, gd, theta_t, trials, qp_iters)
-                {
+                if let Some(f_type) = self.filter_soc(nlp, theta, f, gd, theta_t) {
                     return Search::Accepted { alpha: 1.0, soc: true, f_type };
                 }
             }
@@ -216,13 +210,11 @@ impl Solver {
         f: f64,
         gd: f64,
         theta_full: f64,
-        trials: &mut u32,
-        qp_iters: &mut u32,
     ) -> Option<bool> {
         let fs = self.settings.filter.clone();
         let mut theta_old = theta_full;
         for p in 0..fs.max_soc {
-            if !self.soc_point(nlp, p > 0, trials, qp_iters) {
+            if !self.soc_point(nlp, p > 0) {
                 return None;
             }
             let w = &self.w;

@@ -31,8 +31,6 @@ impl Solver {
         nlp: &mut N,
         elastic: bool,
         theta_lin: f64,
-        trials: &mut u32,
-        qp_iters: &mut u32,
     ) -> Search {
         let ls = self.settings.line_search.clone();
         let (theta1, _) = violation(&self.w.c, &self.w.cl, &self.w.cu);
@@ -70,7 +68,7 @@ impl Solver {
             for j in 0..self.n {
                 w.xt[j] = (w.x[j] + alpha * w.d[j]).clamp(w.xl[j], w.xu[j]);
             }
-            *trials += 1;
+            self.step_work.trials += 1;
             match self.ev.functions(nlp, &w.xt, &mut w.ct) {
                 Ok(ft) => {
                     nonfinite = false;
@@ -88,7 +86,7 @@ impl Solver {
                         && !elastic
                         && self.m > 0
                         && theta_t > theta1
-                        && self.try_soc(nlp, phi0 - ls.armijo * pred + tiny, nu, trials, qp_iters)
+                        && self.try_soc(nlp, phi0 - ls.armijo * pred + tiny, nu)
                     {
                         return Search::Accepted { alpha: 1.0, soc: true, f_type: false };
                     }
@@ -102,15 +100,8 @@ impl Solver {
 
     /// Second-order correction: same QP matrices, constraint bounds shifted by the violation at
     /// `x + d`. On success the corrected point is in `w.xt`.
-    fn try_soc<N: Nlp + ?Sized>(
-        &mut self,
-        nlp: &mut N,
-        phi_target: f64,
-        nu: f64,
-        trials: &mut u32,
-        qp_iters: &mut u32,
-    ) -> bool {
-        if !self.soc_point(nlp, false, trials, qp_iters) {
+    fn try_soc<N: Nlp + ?Sized>(&mut self, nlp: &mut N, phi_target: f64, nu: f64) -> bool {
+        if !self.soc_point(nlp, false) {
             return false;
         }
         let w = &mut self.w;
@@ -129,13 +120,7 @@ impl Solver {
     /// `w.dsoc`, the point `x + d̂` (projected onto the bounds) to `w.xt`, `w.ft`, `w.ct`.
     /// `false` if the QP or the evaluation fails.
     #[allow(clippy::needless_range_loop)]
-    pub(crate) fn soc_point<N: Nlp + ?Sized>(
-        &mut self,
-        nlp: &mut N,
-        from_soc: bool,
-        trials: &mut u32,
-        qp_iters: &mut u32,
-    ) -> bool {
+    pub(crate) fn soc_point<N: Nlp + ?Sized>(&mut self, nlp: &mut N, from_soc: bool) -> bool {
         let t = Instant::now();
         let w = &mut self.w;
         let base = if from_soc { &w.dsoc } else { &w.d };
@@ -146,7 +131,7 @@ impl Solver {
         if !matches!(upd, Some(Ok(()))) {
             return false;
         }
-        if !self.run_qp(false, qp_iters).is_solved() {
+        if !self.run_qp(false).is_solved() {
             return false;
         }
         let Some(qp) = self.qp.as_ref() else { return false };
@@ -159,7 +144,7 @@ impl Solver {
             w.xt[j] = (w.x[j] + w.dsoc[j]).clamp(w.xl[j], w.xu[j]);
             w.dsoc[j] = w.xt[j] - w.x[j];
         }
-        *trials += 1;
+        self.step_work.trials += 1;
         match self.ev.functions(nlp, &w.xt, &mut w.ct) {
             Ok(ft) => {
                 w.ft = ft;

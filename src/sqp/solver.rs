@@ -46,6 +46,41 @@ struct Best {
     score: f64,
 }
 
+impl Best {
+    /// The current iterate of `w` (iteration `iter`, measures `meas`, score `score`).
+    fn current(w: &Work, meas: Measures, iter: usize, score: f64) -> Self {
+        Self {
+            x: w.x.clone(),
+            lam: w.lam.clone(),
+            z: w.z.clone(),
+            c: w.c.clone(),
+            f: w.f,
+            meas,
+            iter,
+            score,
+        }
+    }
+}
+
+/// Work counted over one iteration's step: QP iterations (all its QP solves) and line-search
+/// trial points.
+#[derive(Default, Clone, Copy)]
+pub(crate) struct StepWork {
+    pub(crate) qp_iterations: u32,
+    pub(crate) trials: u32,
+}
+
+/// The step of an iteration, accepted by the line search: from the elastic QP or not, its
+/// length, whether it was a second-order correction, and (filter) whether it was an f-type
+/// step.
+#[derive(Clone, Copy)]
+struct Accepted {
+    elastic: bool,
+    alpha: f64,
+    soc: bool,
+    f_type: bool,
+}
+
 /// Details of the step that produced the current iterate (for its log row).
 #[derive(Default, Clone, Copy)]
 struct StepInfo {
@@ -79,6 +114,8 @@ pub struct Solver {
     pub(crate) filter: Filter,
     pub(crate) timing: Timing,
     pub(crate) log: IterationLog,
+    /// Work of the current iteration's step (reset at its start).
+    pub(crate) step_work: StepWork,
     callback: Option<ProgressCallback>,
     pub(crate) qp_factory: Option<QpFactory>,
     /// Name of the factory's backend (for the log).
@@ -142,6 +179,7 @@ impl Solver {
             filter: Filter::default(),
             timing: Timing::default(),
             log,
+            step_work: StepWork::default(),
             callback: None,
             qp_factory: None,
             qp_factory_name: None,
@@ -320,9 +358,11 @@ impl Solver {
         measures(&w.glag, &w.c, &w.cl, &w.cu, &w.x, &w.xl, &w.xu, &w.lam, &w.z)
     }
 
+    /// The SQP iteration: measure and log the iterate, keep the best, stop
+    /// ([`Solver::termination`]) or find a step ([`Solver::find_step`]), update the filter and
+    /// the step box, accept.
     fn iterate<N: Nlp + ?Sized>(&mut self, nlp: &mut N) -> SqpResult {
         let (tp, td, tc) = self.tolerances();
-        let s = self.settings.clone();
         let mut stats: Vec<IterationStats> = Vec::new();
         let mut best: Option<Best> = None;
         let mut acceptable = 0usize;
@@ -330,173 +370,42 @@ impl Solver {
         let mut info = StepInfo::default();
         let status = loop {
             let meas = self.current_measures();
-            let row = IterationStats {
-                iter,
-                objective: self.w.f / self.ev.obj_scale,
-                inf_pr: meas.inf_pr,
-                inf_du: meas.inf_du,
-                inf_co: meas.inf_co,
-                step_norm: info.step_norm,
-                alpha: info.alpha,
-                qp_iterations: info.qp_iterations,
-                penalty: info.penalty,
-                regularization: info.regularization,
-                elastic: info.elastic,
-                soc: info.soc,
-                trials: info.trials,
-                time: self.elapsed(),
-            };
+            let row = self.log_row(iter, meas, &info);
             stats.push(row);
-            self.log.row(&row);
             let score = meas.score(tp, td, tc);
             if best.as_ref().is_none_or(|b| score <= b.score) {
-                let w = &self.w;
-                best = Some(Best {
-                    x: w.x.clone(),
-                    lam: w.lam.clone(),
-                    z: w.z.clone(),
-                    c: w.c.clone(),
-                    f: w.f,
-                    meas,
-                    iter,
-                    score,
-                });
+                best = Some(Best::current(&self.w, meas, iter, score));
             }
-            if meas.within(tp, td, tc) {
-                break SqpStatus::Solved;
-            }
-            if meas.within(s.acceptable_tol_primal, s.acceptable_tol_dual, s.acceptable_tol_compl) {
-                acceptable += 1;
-                if acceptable >= s.acceptable_iter {
-                    break SqpStatus::AcceptableSolved;
-                }
-            } else {
-                acceptable = 0;
-            }
-            if iter >= s.max_iter {
-                break SqpStatus::MaxIterations;
-            }
-            // Stop before an iteration that would not end within the limit, predicted from the
-            // last one's duration (a QP of the structured backend cannot be interrupted).
+            // The last iteration's duration, to stop before one that would not end within the
+            // time limit (a QP of the structured backend cannot be interrupted).
             let last_iteration = match (stats.iter().rev().nth(1), stats.last()) {
                 (Some(a), Some(b)) => b.time - a.time,
                 _ => 0.0,
             };
-            if self.elapsed() + last_iteration >= s.max_time {
-                break SqpStatus::TimeLimit;
+            if let Some(status) = self.termination(meas, &row, last_iteration, &mut acceptable) {
+                break status;
             }
-            if let Some(cb) = self.callback.as_mut() {
-                if cb(&row).is_break() {
-                    break SqpStatus::UserStop;
-                }
-            }
-            let is_acceptable = |b: &Option<Best>| {
-                b.as_ref().is_some_and(|b| {
-                    b.meas.within(
-                        s.acceptable_tol_primal,
-                        s.acceptable_tol_dual,
-                        s.acceptable_tol_compl,
-                    )
-                })
+            let best_acceptable = best.as_ref().is_some_and(|b| self.is_acceptable(b.meas));
+            self.step_work = StepWork::default();
+            let step = match self.find_step(nlp, best_acceptable) {
+                Ok(step) => step,
+                Err(status) => break status,
             };
-
-            // Step, with retries after a failed line search: first (if infeasible) the
-            // elastic QP (with the filter: the restoration phase), then larger Hessian shifts.
-            let filter = s.globalization == Globalization::Filter;
-            let mut qp_iters = 0u32;
-            let mut trials = 0u32;
-            let mut ls_failures = 0u32;
-            let mut force_elastic = false;
-            let outcome = loop {
-                let want_elastic = force_elastic || (filter && self.filter.restoration);
-                let step = self.compute_step(nlp, 2 * ls_failures, want_elastic, &mut qp_iters);
-                let (elastic, theta_lin, theta_inf) = match step {
-                    Step::Ready { elastic, theta_lin, theta_inf } => {
-                        (elastic, theta_lin, theta_inf)
-                    }
-                    Step::Fail(SqpStatus::QpFailed) if is_acceptable(&best) => {
-                        break Err(SqpStatus::AcceptableSolved)
-                    }
-                    Step::Fail(st) => break Err(st),
-                };
-                let (theta1, theta_max) = violation(&self.w.c, &self.w.cl, &self.w.cu);
-                // Local infeasibility: the linearization cannot reduce the violation, measured
-                // per unit of the (relative) step box so that a small box does not fake it.
-                if elastic
-                    && theta_max > tp
-                    && (theta1 - theta_inf) / self.radius.min(1.0)
-                        <= s.tol_infeasibility * theta1.max(1.0)
-                {
-                    break Err(SqpStatus::LocallyInfeasible);
-                }
-                let search = if filter && !elastic {
-                    self.filter_search(nlp, &mut trials, &mut qp_iters)
-                } else {
-                    self.line_search(nlp, elastic, theta_lin, &mut trials, &mut qp_iters)
-                };
-                match search {
-                    Search::Accepted { alpha, soc, f_type } => {
-                        break Ok((elastic, alpha, soc, f_type))
-                    }
-                    Search::Failed { nonfinite: true } => break Err(SqpStatus::NumericalError),
-                    Search::Failed { .. } if elastic && theta_max > tp => {
-                        break Err(SqpStatus::LocallyInfeasible)
-                    }
-                    Search::Failed { .. } if !elastic && theta_max > tp && self.m > 0 => {
-                        self.log.note(format_args!(
-                            "line search failed; retry with the elastic QP{}",
-                            if filter { " (restoration)" } else { "" }
-                        ));
-                        force_elastic = true;
-                    }
-                    Search::Failed { .. } => {
-                        ls_failures += 1;
-                        self.hess.bfgs_reset();
-                        self.log.note(format_args!("line search failed; retry {ls_failures}"));
-                        if ls_failures > 3 {
-                            break Err(if is_acceptable(&best) {
-                                SqpStatus::AcceptableSolved
-                            } else {
-                                SqpStatus::LineSearchFailed
-                            });
-                        }
-                    }
-                }
-            };
-            let (elastic, alpha, soc, f_type) = match outcome {
-                Ok(v) => v,
-                Err(st) => break st,
-            };
-            if filter {
-                self.update_filter(elastic, f_type);
+            if self.settings.globalization == Globalization::Filter {
+                self.update_filter(step.elastic, step.f_type);
             }
-            // Step box: after a shortened step the next QP may move at most twice as far (in
-            // relative terms) as this step did, so that a linearization that is poor far away
-            // makes the next QP infeasible (elastic) rather than produce another huge step;
-            // after a full step the box doubles, up to `step_bound`. It never shrinks below
-            // MIN_RADIUS, so that progress (and infeasibility detection) cannot stall on it.
-            let rel = (0..self.n).fold(0.0f64, |a, j| {
-                a.max((self.w.xt[j] - self.w.x[j]).abs() / self.w.x[j].abs().max(1.0))
-            });
-            if s.step_box == StepBox::Adaptive {
-                self.radius = if alpha < 1.0 {
-                    (2.0 * rel).max(MIN_RADIUS)
-                } else {
-                    (2.0 * self.radius.max(rel)).min(s.step_bound)
-                }
-                .min(s.step_bound);
-            }
+            self.update_step_box(step.alpha);
             info = StepInfo {
                 step_norm: self.w.d.iter().fold(0.0f64, |a, v| a.max(v.abs())),
-                alpha,
-                qp_iterations: qp_iters,
+                alpha: step.alpha,
+                qp_iterations: self.step_work.qp_iterations,
                 penalty: self.nu,
                 regularization: self.hess.delta,
-                elastic,
-                soc,
-                trials,
+                elastic: step.elastic,
+                soc: step.soc,
+                trials: self.step_work.trials,
             };
-            if self.accept(nlp, elastic, alpha).is_err() {
+            if self.accept(nlp, step.elastic, step.alpha).is_err() {
                 break SqpStatus::NumericalError;
             }
             iter += 1;
@@ -505,21 +414,169 @@ impl Solver {
         // iterate), not the iterate with the best KKT score.
         let best = if status == SqpStatus::LocallyInfeasible {
             let meas = self.current_measures();
-            let w = &self.w;
-            Some(Best {
-                x: w.x.clone(),
-                lam: w.lam.clone(),
-                z: w.z.clone(),
-                c: w.c.clone(),
-                f: w.f,
-                meas,
-                iter,
-                score: meas.score(tp, td, tc),
-            })
+            Some(Best::current(&self.w, meas, iter, meas.score(tp, td, tc)))
         } else {
             best
         };
         self.finish(status, best, stats, iter)
+    }
+
+    /// The log row of iterate `iter` with measures `meas`, produced by the step `info`;
+    /// written to the log.
+    fn log_row(&mut self, iter: usize, meas: Measures, info: &StepInfo) -> IterationStats {
+        let row = IterationStats {
+            iter,
+            objective: self.w.f / self.ev.obj_scale,
+            inf_pr: meas.inf_pr,
+            inf_du: meas.inf_du,
+            inf_co: meas.inf_co,
+            step_norm: info.step_norm,
+            alpha: info.alpha,
+            qp_iterations: info.qp_iterations,
+            penalty: info.penalty,
+            regularization: info.regularization,
+            elastic: info.elastic,
+            soc: info.soc,
+            trials: info.trials,
+            time: self.elapsed(),
+        };
+        self.log.row(&row);
+        row
+    }
+
+    /// Are `meas` within the acceptable tolerances?
+    fn is_acceptable(&self, meas: Measures) -> bool {
+        let s = &self.settings;
+        meas.within(s.acceptable_tol_primal, s.acceptable_tol_dual, s.acceptable_tol_compl)
+    }
+
+    /// Why the solve stops at the current iterate (measures `meas`, log row `row`), if it does:
+    /// converged, acceptable for `acceptable_iter` consecutive iterates (`acceptable` counts
+    /// them), the iteration limit, the time limit (before an iteration predicted by the last
+    /// one's duration `last_iteration` not to end within it), or the progress callback.
+    fn termination(
+        &mut self,
+        meas: Measures,
+        row: &IterationStats,
+        last_iteration: f64,
+        acceptable: &mut usize,
+    ) -> Option<SqpStatus> {
+        let (tp, td, tc) = self.tolerances();
+        if meas.within(tp, td, tc) {
+            return Some(SqpStatus::Solved);
+        }
+        if self.is_acceptable(meas) {
+            *acceptable += 1;
+            if *acceptable >= self.settings.acceptable_iter {
+                return Some(SqpStatus::AcceptableSolved);
+            }
+        } else {
+            *acceptable = 0;
+        }
+        if row.iter >= self.settings.max_iter {
+            return Some(SqpStatus::MaxIterations);
+        }
+        if self.elapsed() + last_iteration >= self.settings.max_time {
+            return Some(SqpStatus::TimeLimit);
+        }
+        if let Some(cb) = self.callback.as_mut() {
+            if cb(row).is_break() {
+                return Some(SqpStatus::UserStop);
+            }
+        }
+        None
+    }
+
+    /// The step at the current iterate, with retries after a failed line search: first (if
+    /// infeasible) the elastic QP (with the filter: the restoration phase), then larger Hessian
+    /// shifts. `best_acceptable`: the best iterate so far is acceptable (a QP or line-search
+    /// failure then ends the solve as acceptable). The error is how the solve ends.
+    fn find_step<N: Nlp + ?Sized>(
+        &mut self,
+        nlp: &mut N,
+        best_acceptable: bool,
+    ) -> Result<Accepted, SqpStatus> {
+        let tp = self.settings.tol_primal;
+        let filter = self.settings.globalization == Globalization::Filter;
+        let mut ls_failures = 0u32;
+        let mut force_elastic = false;
+        loop {
+            let want_elastic = force_elastic || (filter && self.filter.restoration);
+            let (elastic, theta_lin, theta_inf) =
+                match self.compute_step(nlp, 2 * ls_failures, want_elastic) {
+                    Step::Ready { elastic, theta_lin, theta_inf } => {
+                        (elastic, theta_lin, theta_inf)
+                    }
+                    Step::Fail(SqpStatus::QpFailed) if best_acceptable => {
+                        return Err(SqpStatus::AcceptableSolved)
+                    }
+                    Step::Fail(st) => return Err(st),
+                };
+            let (theta1, theta_max) = violation(&self.w.c, &self.w.cl, &self.w.cu);
+            // Local infeasibility: the linearization cannot reduce the violation, measured
+            // per unit of the (relative) step box so that a small box does not fake it.
+            if elastic
+                && theta_max > tp
+                && (theta1 - theta_inf) / self.radius.min(1.0)
+                    <= self.settings.tol_infeasibility * theta1.max(1.0)
+            {
+                return Err(SqpStatus::LocallyInfeasible);
+            }
+            let search = if filter && !elastic {
+                self.filter_search(nlp)
+            } else {
+                self.line_search(nlp, elastic, theta_lin)
+            };
+            match search {
+                Search::Accepted { alpha, soc, f_type } => {
+                    return Ok(Accepted { elastic, alpha, soc, f_type })
+                }
+                Search::Failed { nonfinite: true } => return Err(SqpStatus::NumericalError),
+                Search::Failed { .. } if elastic && theta_max > tp => {
+                    return Err(SqpStatus::LocallyInfeasible)
+                }
+                Search::Failed { .. } if !elastic && theta_max > tp && self.m > 0 => {
+                    self.log.note(format_args!(
+                        "line search failed; retry with the elastic QP{}",
+                        if filter { " (restoration)" } else { "" }
+                    ));
+                    force_elastic = true;
+                }
+                Search::Failed { .. } => {
+                    ls_failures += 1;
+                    self.hess.bfgs_reset();
+                    self.log.note(format_args!("line search failed; retry {ls_failures}"));
+                    if ls_failures > 3 {
+                        return Err(if best_acceptable {
+                            SqpStatus::AcceptableSolved
+                        } else {
+                            SqpStatus::LineSearchFailed
+                        });
+                    }
+                }
+            }
+        }
+    }
+
+    /// Step box: after a shortened step (`alpha < 1`) the next QP may move at most twice as far
+    /// (in relative terms) as this step did, so that a linearization that is poor far away
+    /// makes the next QP infeasible (elastic) rather than produce another huge step; after a
+    /// full step the box doubles, up to `step_bound`. It never shrinks below MIN_RADIUS, so
+    /// that progress (and infeasibility detection) cannot stall on it.
+    fn update_step_box(&mut self, alpha: f64) {
+        if self.settings.step_box != StepBox::Adaptive {
+            return;
+        }
+        let rel = (0..self.n).fold(0.0f64, |a, j| {
+            a.max((self.w.xt[j] - self.w.x[j]).abs() / self.w.x[j].abs().max(1.0))
+        });
+        let bound = self.settings.step_bound;
+        self.radius = if alpha < 1.0 {
+            (2.0 * rel).max(MIN_RADIUS)
+        } else {
+            (2.0 * self.radius.max(rel)).min(bound)
+        }
+        .min(bound);
     }
 
     /// Moves to the accepted trial point and evaluates derivatives there.
@@ -577,16 +634,11 @@ impl Solver {
     }
 
     fn start_failure(&mut self) -> SqpResult {
-        let w = &self.w;
+        let nan = Measures { inf_pr: f64::NAN, inf_du: f64::NAN, inf_co: f64::NAN };
         let best = Best {
-            x: w.x.clone(),
-            lam: w.lam.clone(),
-            z: w.z.clone(),
             c: vec![f64::NAN; self.m],
             f: f64::NAN,
-            meas: Measures { inf_pr: f64::NAN, inf_du: f64::NAN, inf_co: f64::NAN },
-            iter: 0,
-            score: f64::INFINITY,
+            ..Best::current(&self.w, nan, 0, f64::INFINITY)
         };
         self.finish(SqpStatus::NumericalError, Some(best), Vec::new(), 0)
     }
@@ -599,16 +651,8 @@ impl Solver {
         iterations: usize,
     ) -> SqpResult {
         let w = &self.w;
-        let best = best.unwrap_or_else(|| Best {
-            x: w.x.clone(),
-            lam: w.lam.clone(),
-            z: w.z.clone(),
-            c: w.c.clone(),
-            f: w.f,
-            meas: Measures::default(),
-            iter: iterations,
-            score: f64::INFINITY,
-        });
+        let best = best
+            .unwrap_or_else(|| Best::current(w, Measures::default(), iterations, f64::INFINITY));
         let (lambda, z) = self.ev.unscale_multipliers(&best.lam, &best.z);
         let mut viol = 0.0f64;
         for i in 0..self.m {

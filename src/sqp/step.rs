@@ -27,7 +27,7 @@ pub(crate) enum Step {
 }
 
 impl Solver {
-    fn solve_main_qp(&mut self, qp_iters: &mut u32) -> Result<QpStatus, SqpStatus> {
+    fn solve_main_qp(&mut self) -> Result<QpStatus, SqpStatus> {
         let t = Instant::now();
         self.asm.refresh_scaled();
         if self.qp.is_none() {
@@ -51,11 +51,11 @@ impl Solver {
                 return Err(SqpStatus::QpFailed);
             }
         }
-        Ok(self.run_qp(false, qp_iters))
+        Ok(self.run_qp(false))
     }
 
     /// Solves the already-updated main (`elastic == false`) or elastic QP.
-    pub(crate) fn run_qp(&mut self, elastic: bool, qp_iters: &mut u32) -> QpStatus {
+    pub(crate) fn run_qp(&mut self, elastic: bool) -> QpStatus {
         let remaining = self.settings.max_time - self.elapsed();
         let t = Instant::now();
         for ((zs, &z), &d) in self.tmp_n.iter_mut().zip(&self.w.z).zip(&self.asm.col_scale) {
@@ -77,7 +77,7 @@ impl Solver {
         }
         let st = qp.solve();
         let info = qp.info();
-        *qp_iters += info.iterations;
+        self.step_work.qp_iterations += info.iterations;
         self.timing.qp_reduction += info.reduce_time + info.recover_time;
         self.ev.counts.qp_solves += 1;
         let seconds = t.elapsed().as_secs_f64();
@@ -205,18 +205,17 @@ impl Solver {
         nlp: &mut N,
         extra_shifts: u32,
         force_elastic: bool,
-        qp_iters: &mut u32,
     ) -> Step {
         if let Err(st) = self.prepare_qp(nlp, extra_shifts, false) {
             return Step::Fail(st);
         }
         if force_elastic && self.m > 0 {
-            return self.elastic_step(nlp, extra_shifts, qp_iters);
+            return self.elastic_step(nlp, extra_shifts);
         }
         let mut shifts = 0;
         let mut failures = 0;
         loop {
-            let st = match self.solve_main_qp(qp_iters) {
+            let st = match self.solve_main_qp() {
                 Ok(s) => s,
                 Err(s) => return Step::Fail(s),
             };
@@ -246,18 +245,13 @@ impl Solver {
         if self.m == 0 {
             return Step::Fail(SqpStatus::QpFailed);
         }
-        self.elastic_step(nlp, extra_shifts, qp_iters)
+        self.elastic_step(nlp, extra_shifts)
     }
 
     /// The elastic step. After an elastic step the Hessian is rebuilt with that step's
     /// multipliers (`±ν` on violated rows): the elastic QP models the l1 penalty function, whose
     /// curvature includes the constraints' (`w.lam` is zero then, see `Solver::accept`).
-    fn elastic_step<N: Nlp + ?Sized>(
-        &mut self,
-        nlp: &mut N,
-        extra_shifts: u32,
-        qp_iters: &mut u32,
-    ) -> Step {
+    fn elastic_step<N: Nlp + ?Sized>(&mut self, nlp: &mut N, extra_shifts: u32) -> Step {
         if self.qp_factory.is_some() && !self.unstructured_elastic {
             self.log.notice(format_args!(
                 "the QP is infeasible (the linearization is inconsistent) and its elastic form \
@@ -309,7 +303,7 @@ impl Solver {
         };
         // An iteration-limited solution is inexact but usable, as for the main QP.
         let usable = |st: QpStatus| st.is_solved() || st == QpStatus::MaxIterations;
-        let st = self.run_qp(true, qp_iters);
+        let st = self.run_qp(true);
         if !usable(st) {
             self.log.note(format_args!("elastic QP status {st:?}"));
             return Step::Fail(fail(st));
@@ -330,7 +324,7 @@ impl Solver {
         // objective model, `θ_∞` (the best the linearization allows within the step box).
         let gmax = self.w.g.iter().fold(1.0f64, |a, v| a.max(v.abs()));
         let nu_inf = (1e3 * self.nu.max(gmax)).min(pen.max);
-        let theta_inf = match self.solve_elastic_with(nu_inf, qp_iters) {
+        let theta_inf = match self.solve_elastic_with(nu_inf) {
             Some(t) => t.min(theta_lin),
             None => theta_lin,
         };
@@ -339,7 +333,7 @@ impl Solver {
         let mut nu = self.nu;
         while theta_lin > target && nu < nu_inf {
             nu = (nu * pen.elastic_increase).min(nu_inf);
-            match self.solve_elastic_with(nu, qp_iters) {
+            match self.solve_elastic_with(nu) {
                 Some(t) => {
                     theta_lin = t;
                     self.nu = nu;
@@ -358,14 +352,14 @@ impl Solver {
     }
 
     /// Re-solves the elastic QP with penalty `nu`; its linearized violation if usable.
-    fn solve_elastic_with(&mut self, nu: f64, qp_iters: &mut u32) -> Option<f64> {
+    fn solve_elastic_with(&mut self, nu: f64) -> Option<f64> {
         let el = self.elastic.as_mut()?;
         el.set_penalty(nu);
         let upd = el.solver.as_mut().map(|s| s.update_vectors(&el.qp));
         if !matches!(upd, Some(Ok(()))) {
             return None;
         }
-        let st = self.run_qp(true, qp_iters);
+        let st = self.run_qp(true);
         if !(st.is_solved() || st == QpStatus::MaxIterations) {
             return None;
         }
