@@ -135,9 +135,11 @@ fn arm_tree_upper_capacity_is_confirmed_by_direct_solves() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// With 3 SQP iterations per solve nothing converges on the full arm (its lift takes 7): every
+/// With 3 iterations per solve nothing converges on the full arm (its SQP lift takes 7): every
 /// solve is unknown, none is counted liftable or infeasible, and the study says it found nothing
-/// rather than a capacity.
+/// rather than a capacity. With the default solver choice (`auto`) the first mass is solved by
+/// the SQP, then again by the interior-point solver from the same start, and every later solve
+/// by the interior-point solver only.
 #[test]
 fn unconverged_solves_are_unknown_not_infeasible() {
     let file = ProblemFile::from_file(arm()).unwrap();
@@ -159,6 +161,12 @@ fn unconverged_solves_are_unknown_not_infeasible() {
     }
     assert_eq!(v.resolution, Resolution::UnknownBelow);
     assert_eq!((v.capacity_kg, v.upper_kg), (None, Some(0.0)));
+    let first = v.solves[0].first_attempt.as_ref().expect("the SQP's attempt is recorded");
+    assert_eq!((first.solver.as_str(), first.iterations), ("sqp", 3));
+    assert_eq!(v.solves[0].solver, "ipm");
+    for r in &v.solves[1..] {
+        assert_eq!((r.solver.as_str(), r.first_attempt.is_none()), ("ipm", true), "{r:?}");
+    }
     assert!(v.limited_by.is_empty());
 }
 

@@ -3,14 +3,37 @@
 
 use super::options::default_model_dir;
 use anyhow::{bail, Context, Result};
-use clap::Args;
+use clap::{Args, ValueEnum};
 use hybrid_trajopt::io::capacity_report::{capacity_markdown, progress_line};
 use hybrid_trajopt::io::output::{default_dir, write_capacity_outputs, OutputDir};
 use hybrid_trajopt::io::problem_file::ProblemFile;
 use hybrid_trajopt::io::problem_file::ProblemOptions;
-use hybrid_trajopt::study::{capacity_with_progress, CapacityOptions, CapacityVariant};
+use hybrid_trajopt::study::{
+    capacity_with_progress, CapacityOptions, CapacitySolver, CapacityVariant, WarmIpm,
+};
 use std::path::PathBuf;
 use std::process::ExitCode;
+
+/// `capacity --solver`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum CapacitySolverArg {
+    /// Gauss-Newton SQP with structured QPs.
+    Sqp,
+    /// Interior point with the exact Hessian.
+    Ipm,
+    /// The SQP, then the interior point once an SQP solve does not converge.
+    Auto,
+}
+
+impl From<CapacitySolverArg> for CapacitySolver {
+    fn from(v: CapacitySolverArg) -> Self {
+        match v {
+            CapacitySolverArg::Sqp => Self::Sqp,
+            CapacitySolverArg::Ipm => Self::Ipm,
+            CapacitySolverArg::Auto => Self::Auto,
+        }
+    }
+}
 
 /// `capacity`'s arguments.
 #[derive(Args)]
@@ -41,9 +64,19 @@ pub struct CapacityCommand {
     /// Variants solved at the same time (default: as many as cores, at most one per variant).
     #[arg(long)]
     jobs: Option<usize>,
-    /// SQP iteration limit of every solve (default 80).
+    /// Iteration limit of every solve, either solver (default 150).
     #[arg(long)]
     max_iter: Option<usize>,
+    /// NLP solver: `sqp`, `ipm`, or `auto` (default: the SQP until one of its solves does not
+    /// converge, then the interior-point solver for that mass, from the same start, and for the
+    /// variant's later solves).
+    #[arg(long, value_enum)]
+    solver: Option<CapacitySolverArg>,
+    /// Interior-point solves warm-started from an interior-point solution also take its
+    /// multipliers, with a small initial barrier (1e-4) and bound push (1e-6): fewer iterations
+    /// on short steps, but longer steps fail (off by default, see `CapacityOptions::warm_ipm`).
+    #[arg(long)]
+    warm_multipliers: bool,
     /// Wall-time limit of every solve (s; default 120).
     #[arg(long)]
     max_time: Option<f64>,
@@ -105,6 +138,12 @@ impl CapacityCommand {
         }
         if let Some(t) = self.max_time {
             o.max_time = t;
+        }
+        if let Some(v) = self.solver {
+            o.solver = v.into();
+        }
+        if self.warm_multipliers {
+            o.warm_ipm = Some(WarmIpm::default());
         }
         if let Some(m) = self.max_solves {
             o.max_solves = m;

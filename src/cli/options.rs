@@ -231,6 +231,7 @@ impl SolveArgs {
             ipm_settings: Some(self.ipm_settings()?),
             max_time: self.max_time,
             payload_continuation: !self.no_continuation,
+            warm_duals: None,
         })
     }
 

@@ -65,14 +65,16 @@ pub fn bracket_text(v: &VariantCapacity) -> String {
 
 /// One line per solve, as printed during the search.
 pub fn progress_line(r: &SolveRecord) -> String {
-    let from = r.warm_start_from_kg.map_or("default guess".into(), |m| format!("{m:.2} kg"));
+    let from = r.warm_start_from_kg.map_or("default guess".into(), |m| {
+        format!("{m:.2} kg{}", if r.warm_multipliers { " (with multipliers)" } else { "" })
+    });
     format!(
         "capacity {:<11} #{:<2} {:<11} {:>7.2} kg from {from}: {} {} it {:.1} s, target {:.2} mm, peak force {:.3} ({}) -> {}; bracket [{}, {}]",
         r.variant.name(),
         r.solve,
         format!("{:?}", r.phase).to_lowercase(),
         r.mass_kg,
-        r.status,
+        solver_text(r),
         r.iterations,
         r.time_s,
         r.max_tracking_error_m * 1e3,
@@ -82,6 +84,15 @@ pub fn progress_line(r: &SolveRecord) -> String {
         kg(r.bracket_liftable_kg),
         kg(r.bracket_upper_kg),
     )
+}
+
+/// `ipm: solved`, with a first attempt: `sqp: max_iterations (80 it) -> ipm: solved`.
+fn solver_text(r: &SolveRecord) -> String {
+    let this = format!("{}: {}", r.solver, r.status);
+    match &r.first_attempt {
+        Some(f) => format!("{}: {} ({} it) -> {this}", f.solver, f.status, f.iterations),
+        None => this,
+    }
 }
 
 /// The tables as Markdown: one row per variant, then every solve.
@@ -94,12 +105,14 @@ pub fn capacity_markdown(report: &CapacityReport) -> String {
     let _ = writeln!(
         s,
         "Payload capacity for `{}` (every payload of {} gets the mass; liftable: solved, targets \
-         within {:.1} mm, executable in actuator space; masses {range}, tolerance {:.2} kg; {} \
-         solves in {:.0} s on {} threads)\n",
+         within {:.1} mm, executable in actuator space; masses {range}, tolerance {:.2} kg; solver \
+         {}, at most {} iterations per solve; {} solves in {:.0} s on {} threads)\n",
         report.problem,
         report.payload_frames.join(", "),
         report.target_tolerance_m * 1e3,
         report.tolerance_kg,
+        report.solver.name(),
+        report.max_iter,
         report.total_solves,
         report.wall_time_s,
         report.threads
@@ -138,7 +151,7 @@ pub fn capacity_markdown(report: &CapacityReport) -> String {
     }
     for v in &report.variants {
         let _ = writeln!(s, "\n### {}\n", v.variant.name());
-        s += "| # | phase | mass (kg) | start from (kg) | status | iterations | time (s) | objective | target error (mm) | peak force / limit | peak speed / limit | executable | verdict |\n";
+        s += "| # | phase | mass (kg) | start from (kg) | solver: status | iterations | time (s) | objective | target error (mm) | peak force / limit | peak speed / limit | executable | verdict |\n";
         s += "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
         for r in &v.solves {
             let _ = writeln!(
@@ -147,8 +160,11 @@ pub fn capacity_markdown(report: &CapacityReport) -> String {
                 r.solve,
                 format!("{:?}", r.phase).to_lowercase(),
                 r.mass_kg,
-                r.warm_start_from_kg.map_or("default".into(), |m| format!("{m:.2}")),
-                r.status,
+                r.warm_start_from_kg.map_or("default".into(), |m| format!(
+                    "{m:.2}{}",
+                    if r.warm_multipliers { " (with multipliers)" } else { "" }
+                )),
+                solver_text(r),
                 r.iterations,
                 r.time_s,
                 r.objective,

@@ -45,7 +45,7 @@ pub use settings::{
     IpmSettings, IpmSettingsError, LineSearchSettings, MuStrategy, RegularizationSettings,
     RestorationSettings,
 };
-pub use solver::Ipm;
+pub use solver::{Ipm, WarmDuals};
 pub use status::{IpmCounts, IpmIteration, IpmResult, IpmStatus, IpmTiming};
 
 use thiserror::Error;

@@ -66,11 +66,43 @@ impl Ipm {
         P: Nlp + ?Sized,
         B: KktBackend<P>,
     {
+        self.solve_from_warm(nlp, backend, x0, None)
+    }
+
+    /// Solves from `x0` and, if given, the multipliers of a previous solve of a neighbouring
+    /// problem (same variables and constraints; [`WarmDuals`]) instead of the least-squares
+    /// constraint multipliers and [`IpmSettings::bound_mult_init`]. A warm start usually also
+    /// wants a small [`IpmSettings::mu_init`] and [`IpmSettings::bound_push`] /
+    /// [`IpmSettings::bound_frac`], so that the start stays near the previous solution.
+    pub fn solve_from_warm<P, B>(
+        &mut self,
+        nlp: &mut P,
+        backend: &mut B,
+        x0: &[f64],
+        duals: Option<&WarmDuals>,
+    ) -> Result<IpmResult, IpmError>
+    where
+        P: Nlp + ?Sized,
+        B: KktBackend<P>,
+    {
         let settings = self.settings.clone();
         let out = if settings.print_level > 0 { self.out.as_mut() } else { None };
         let mut run = Run::new(nlp, backend, &settings, out, x0)?;
+        if let Some(d) = duals {
+            run.warm_duals(d)?;
+        }
         Ok(run.run())
     }
+}
+
+/// Multipliers to start an interior-point solve from, unscaled and with the sign conventions of
+/// [`IpmResult`] (whose `lambda` and `z` they usually are).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WarmDuals {
+    /// Constraint multipliers (length m; Lagrangian `f + λᵀg + zᵀx`).
+    pub lambda: Vec<f64>,
+    /// Net bound multipliers (length n; positive at the upper bound, negative at the lower).
+    pub z: Vec<f64>,
 }
 
 /// Simple bounds after relaxation (`has_*` false where infinite).
@@ -423,6 +455,40 @@ where
             _ => vec![0.0; self.m],
         };
         self.filter = Filter::new(&self.s.line_search, asum(&self.c));
+        Ok(())
+    }
+
+    /// Replaces the start's multipliers by `d` (scaled like the problem): `λ̃ = λ s_f / s_c`;
+    /// a bound multiplier is the warm one's side (`−z` at the lower bound, `z` at the upper),
+    /// at least `μ / slack`, so that every complementarity product starts at `μ` or above.
+    fn warm_duals(&mut self, d: &WarmDuals) -> Result<(), IpmError> {
+        if d.lambda.len() != self.m || d.z.len() != self.n {
+            return Err(IpmError::Start(format!(
+                "warm multipliers have {} constraint and {} bound entries, expected {} and {}",
+                d.lambda.len(),
+                d.z.len(),
+                self.m,
+                self.n
+            )));
+        }
+        if first_non_finite(&d.lambda).is_some() || first_non_finite(&d.z).is_some() {
+            return Err(IpmError::Start("non-finite warm multipliers".into()));
+        }
+        for i in 0..self.m {
+            self.lam[i] = d.lambda[i] * self.sf / self.sc[i];
+        }
+        let mu = self.mu;
+        for i in 0..self.n {
+            let z = d.z[i] * self.sf;
+            if self.bounds.has_lo[i] {
+                let slack = (self.x[i] - self.bounds.lo[i]).max(f64::MIN_POSITIVE);
+                self.zl[i] = (-z).max(mu / slack);
+            }
+            if self.bounds.has_hi[i] {
+                let slack = (self.bounds.hi[i] - self.x[i]).max(f64::MIN_POSITIVE);
+                self.zu[i] = z.max(mu / slack);
+            }
+        }
         Ok(())
     }
 

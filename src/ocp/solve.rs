@@ -7,7 +7,7 @@ use super::problem::LiftProblem;
 use super::solution::{Summary, Trajectory};
 use super::status::{IpmTimingSplit, SolveStatus, SolverDetail, SolverStats};
 use super::transcription::EulerTranscription;
-use crate::ipm::{Ipm, IpmResult, IpmSettings};
+use crate::ipm::{Ipm, IpmResult, IpmSettings, WarmDuals};
 use crate::sqp::{Solver, SqpResult, SqpSettings};
 use crate::Error;
 
@@ -45,6 +45,11 @@ pub struct SolveOptions {
     /// solve at lighter payloads first and warm-start from that plan ([`super::continuation`]).
     /// Default true.
     pub payload_continuation: bool,
+    /// Multipliers to start the interior-point solver from, with `warm_start` (usually the
+    /// `lambda` and `z` of an earlier interior-point solve of the same problem with other
+    /// data, e.g. another payload mass); ignored by the SQP. Default `None`: least-squares
+    /// constraint multipliers and [`IpmSettings::bound_mult_init`].
+    pub warm_duals: Option<WarmDuals>,
 }
 
 /// The NLP solver of [`solve_problem`].
@@ -85,6 +90,7 @@ impl Default for SolveOptions {
             ipm_settings: None,
             max_time: None,
             payload_continuation: true,
+            warm_duals: None,
         }
     }
 }
@@ -152,6 +158,7 @@ fn solve_with_continuation(
         ipm_settings: options.ipm_settings.clone(),
         max_time: options.max_time,
         payload_continuation: false,
+        warm_duals: None,
     };
     let light = solve_direct(plan.light, light_options)?;
     let spent = start.elapsed().as_secs_f64();
@@ -288,7 +295,14 @@ fn solve_ipm(mut nlp: EulerTranscription, options: SolveOptions) -> Result<OcpRe
     let mut kkt = super::kkt::StructuredKkt::new(&nlp)
         .map_err(|e| crate::ipm::IpmError::Start(e.to_string()))?;
     let mut ipm = Ipm::new(settings)?;
-    let r = ipm.solve(&mut nlp, &mut kkt)?;
+    let r = match &options.warm_duals {
+        Some(d) => {
+            let mut x0 = vec![0.0; crate::nlp::Nlp::num_variables(&nlp)];
+            crate::nlp::Nlp::initial_point(&nlp, &mut x0);
+            ipm.solve_from_warm(&mut nlp, &mut kkt, &x0, Some(d))?
+        }
+        None => ipm.solve(&mut nlp, &mut kkt)?,
+    };
     let wall = start.elapsed().as_secs_f64();
     let problem = nlp.problem();
     let status = SolveStatus::from(r.status);

@@ -20,8 +20,16 @@
 //! solve ended `solved`; an unknown mass is retried once a start at most half as far is solved.
 //!
 //! Every solve is guarded by an iteration and a wall-time budget ([`CapacityOptions::max_iter`],
-//! [`CapacityOptions::max_time`]), and the acceptable-tolerance stop of the SQP is disabled
-//! (`acceptable_iter` above `max_iter`): a capacity solve either reaches `solved` or is unknown.
+//! [`CapacityOptions::max_time`]), and the acceptable-tolerance stop of either solver is
+//! disabled (`acceptable_iter` above `max_iter`): a capacity solve either reaches `solved` or is
+//! unknown. The solver is [`CapacityOptions::solver`]: by default ([`CapacitySolver::Auto`]) the
+//! SQP until one of its solves does not converge, then the interior-point solver (that mass is
+//! solved again from the same start, and the variant's later solves use it). A warm start
+//! carries the plan (states, accelerations, efforts, loop forces); the Gauss-Newton SQP's QP
+//! Hessian does not use constraint multipliers, and its first QP returns new ones. An
+//! interior-point solve can also start from the interior-point multipliers of the nearest solved
+//! mass ([`CapacityOptions::warm_ipm`], off by default: faster on short steps, less robust on
+//! long ones).
 //!
 //! Variants run in parallel on one rayon pool with as many threads as cores (or
 //! [`CapacityOptions::jobs`] if larger): [`CapacityOptions::jobs`] workers take one variant at a
@@ -29,16 +37,19 @@
 //! oversubscribed. Variants are handed out by a counter, not as rayon jobs, so a worker waiting
 //! inside a solve never picks up a whole other search (which would inflate its solve's wall time).
 
-use super::capacity_options::{CapacityOptions, CapacityVariant};
+use super::capacity_options::{CapacityOptions, CapacitySolver, CapacityVariant, WarmIpm};
 use super::capacity_records::{
-    CapacityPlan, CapacityReport, Reason, Saturation, SolveRecord, VariantCapacity, Verdict,
+    CapacityPlan, CapacityReport, FirstAttempt, Reason, Saturation, SolveRecord, VariantCapacity,
+    Verdict,
 };
 use super::capacity_search::{Attempt, Bracket, Next, Phase, Search, SearchSettings};
 use super::StudyError;
 use crate::io::problem_file::{ProblemFile, ProblemOptions};
+use crate::ipm::{IpmSettings, WarmDuals};
 use crate::ocp::compare::{evaluate, ComparisonRow};
 use crate::ocp::{
-    problem_settings, solve_problem, LiftProblem, SolveOptions, SolveStatus, Summary, Trajectory,
+    problem_settings, solve_problem, LiftProblem, NlpSolver, OcpResult, SolveOptions, SolveStatus,
+    Summary, Trajectory,
 };
 use crate::sqp::SqpSettings;
 use crate::Error;
@@ -98,6 +109,7 @@ pub fn capacity_with_progress(
         tolerance_kg: options.tolerance,
         target_tolerance_m: options.target_tolerance,
         max_iter: options.max_iter,
+        solver: options.solver,
         max_time_s: options.max_time,
         jobs,
         threads,
@@ -171,14 +183,19 @@ struct VariantStudy {
     variant: CapacityVariant,
     problem_options: ProblemOptions,
     settings: SqpSettings,
+    ipm_settings: IpmSettings,
+    warm_ipm: Option<WarmIpm>,
+    solver: CapacitySolver,
     search: SearchSettings,
     target_tolerance: f64,
 }
 
-/// A solve that ended `solved`: its plan can start a neighbour's solve.
+/// A solve that ended `solved`: its plan (and, from the interior-point solver, its multipliers)
+/// can start a neighbour's solve.
 struct Converged {
     mass: f64,
     trajectory: Trajectory,
+    duals: Option<WarmDuals>,
 }
 
 /// What a variant's search has gathered: every record, the converged plans (warm starts), and
@@ -191,11 +208,12 @@ struct Gathered {
 }
 
 impl Gathered {
-    /// Adds a solve; keeps the plans at the ends of `bracket` only.
-    fn add(&mut self, plan: CapacityPlan, bracket: &Bracket) {
+    /// Adds a solve (with the interior-point multipliers of its result, if any); keeps the
+    /// plans at the ends of `bracket` only.
+    fn add(&mut self, plan: CapacityPlan, duals: Option<WarmDuals>, bracket: &Bracket) {
         let mass = plan.record.mass_kg;
         if plan.summary.status == SolveStatus::Solved {
-            self.converged.push(Converged { mass, trajectory: plan.trajectory.clone() });
+            self.converged.push(Converged { mass, trajectory: plan.trajectory.clone(), duals });
         }
         self.records.push(plan.record.clone());
         self.plans.retain(|p| !same(p.record.mass_kg, mass));
@@ -241,12 +259,21 @@ impl VariantStudy {
         settings.acceptable_iter = settings.acceptable_iter.max(options.max_iter + 1);
         settings.print_level = 0;
         settings.validate().map_err(crate::sqp::SqpError::from)?;
+        let mut ipm_settings = options.ipm_settings.clone().unwrap_or_default();
+        ipm_settings.max_iter = options.max_iter;
+        ipm_settings.max_time = options.max_time;
+        ipm_settings.acceptable_iter = ipm_settings.acceptable_iter.max(options.max_iter + 1);
+        ipm_settings.print_level = 0;
+        ipm_settings.validate().map_err(crate::ipm::IpmError::from)?;
         let step = options.step.unwrap_or((start / 3.0).max(4.0 * options.tolerance));
         Ok(Self {
             file: file.clone(),
             variant,
             problem_options,
             settings,
+            ipm_settings,
+            warm_ipm: options.warm_ipm,
+            solver: options.solver,
             search: SearchSettings {
                 from: range.from,
                 to: top,
@@ -268,6 +295,7 @@ impl VariantStudy {
         let start = Instant::now();
         let mut search = Search::new(self.search.clone());
         let mut gathered = Gathered::default();
+        let mut solver = self.solver.first();
         let resolution = loop {
             if abort.load(Ordering::SeqCst) {
                 return Err(StudyError::Aborted.into());
@@ -277,17 +305,20 @@ impl VariantStudy {
                 Next::Solve { mass, phase } => (mass, phase),
             };
             let warm = nearest_converged(mass, &gathered.converged);
-            let mut plan = self.solve_at(mass, phase, warm, gathered.records.len() + 1)?;
+            let (mut plan, duals) =
+                self.solve_at(mass, phase, warm, gathered.records.len() + 1, &mut solver)?;
+            let solved = plan.summary.status == SolveStatus::Solved;
             let attempt = Attempt {
                 start: warm.map(|w| w.mass),
-                solved: plan.summary.status == SolveStatus::Solved,
+                solved,
+                margin: self.margin(&plan.record).filter(|_| solved),
             };
             search.record(mass, phase, plan.record.verdict.class(), attempt);
             let bracket = search.bracket();
             plan.record.bracket_liftable_kg = bracket.liftable;
             plan.record.bracket_upper_kg = bracket.upper.map(|u| u.0);
             progress(&plan.record);
-            gathered.add(plan, &bracket);
+            gathered.add(plan, duals, &bracket);
         };
         let b = search.bracket();
         let plan = gathered.take_plan(b.liftable);
@@ -311,23 +342,37 @@ impl VariantStudy {
         })
     }
 
-    /// Solves the problem at `mass` from `warm` (the default guess when `None`) and judges it.
+    /// Solves the problem at `mass` from `warm` (the default guess when `None`) with `solver`
+    /// and judges it. With [`CapacitySolver::Auto`], an SQP solve that does not end `solved` is
+    /// repeated with the interior-point solver from the same start, and `solver` becomes the
+    /// interior-point solver for the variant's later solves.
     fn solve_at(
         &self,
         mass: f64,
         phase: Phase,
         warm: Option<&Converged>,
         number: usize,
-    ) -> Result<CapacityPlan, Error> {
+        solver: &mut NlpSolver,
+    ) -> Result<(CapacityPlan, Option<WarmDuals>), Error> {
         let problem =
             LiftProblem::from_file(&with_payload_mass(&self.file, mass)?, &self.problem_options)?;
-        let options = SolveOptions {
-            settings: Some(self.settings.clone()),
-            warm_start: warm.map(|w| w.trajectory.clone()),
-            target_tolerance: self.target_tolerance,
-            ..SolveOptions::default()
-        };
-        let result = solve_problem(problem.clone(), options)?;
+        let mut result = self.solve_with(&problem, warm, *solver)?;
+        let mut first_attempt = None;
+        if self.solver == CapacitySolver::Auto
+            && *solver == NlpSolver::Sqp
+            && result.summary.status != SolveStatus::Solved
+        {
+            let s = &result.summary;
+            first_attempt = Some(FirstAttempt {
+                solver: solver_name(*solver).into(),
+                status: s.status.to_string(),
+                iterations: s.iterations,
+                time_s: s.wall_time_s,
+            });
+            *solver = NlpSolver::Ipm;
+            result = self.solve_with(&problem, warm, *solver)?;
+        }
+        let used = *solver;
         let row = evaluate(&problem, &result)?;
         let tree = self.variant != CapacityVariant::Full;
         let verdict = judge(&result.summary, &row, self.target_tolerance, tree);
@@ -344,9 +389,12 @@ impl VariantStudy {
             phase,
             mass_kg: mass,
             warm_start_from_kg: warm.map(|w| w.mass),
+            solver: solver_name(used).into(),
+            warm_multipliers: warm.is_some_and(|w| self.warm_duals(w, used).is_some()),
+            first_attempt: first_attempt.clone(),
             status: s.status,
             iterations: s.iterations,
-            time_s: s.wall_time_s,
+            time_s: s.wall_time_s + first_attempt.as_ref().map_or(0.0, |f| f.time_s),
             objective: s.objective,
             tracking_error_m: s.tracking_error.clone(),
             max_tracking_error_m: row.target_error,
@@ -362,9 +410,73 @@ impl VariantStudy {
             bracket_liftable_kg: None,
             bracket_upper_kg: None,
         };
-        Ok(CapacityPlan { problem, trajectory: result.trajectory, summary: result.summary, record })
+        let duals = result.ipm.map(|r| WarmDuals { lambda: r.lambda, z: r.z });
+        let plan = CapacityPlan {
+            problem,
+            trajectory: result.trajectory,
+            summary: result.summary,
+            record,
+        };
+        Ok((plan, duals))
     }
 }
+
+impl VariantStudy {
+    /// The usage of the limit that decides a tree plan's liftability: its peak actuator force
+    /// or speed over the limit, mapped into actuator space. `None` for the full model, whose
+    /// plans meet the actuator limits by construction (its peak usage stays at 1).
+    fn margin(&self, record: &SolveRecord) -> Option<f64> {
+        let m = record.peak_force_ratio.max(record.peak_speed_ratio);
+        (self.variant != CapacityVariant::Full && m.is_finite()).then_some(m)
+    }
+
+    /// The multipliers an interior-point solve (`solver`) starting from `warm` starts with.
+    fn warm_duals<'w>(&self, warm: &'w Converged, solver: NlpSolver) -> Option<&'w WarmDuals> {
+        let on = solver == NlpSolver::Ipm && self.warm_ipm.is_some();
+        warm.duals.as_ref().filter(|_| on)
+    }
+
+    /// One solve of `problem` from `warm` with `solver` and the study's budgets.
+    fn solve_with(
+        &self,
+        problem: &LiftProblem,
+        warm: Option<&Converged>,
+        solver: NlpSolver,
+    ) -> Result<OcpResult, Error> {
+        let duals = warm.and_then(|w| self.warm_duals(w, solver)).cloned();
+        let ipm_settings = match (&duals, &self.warm_ipm) {
+            (Some(_), Some(w)) => IpmSettings {
+                mu_init: w.mu_init,
+                bound_push: w.bound_push,
+                bound_frac: w.bound_push,
+                ..self.ipm_settings.clone()
+            },
+            _ => self.ipm_settings.clone(),
+        };
+        let options = SolveOptions {
+            settings: Some(self.settings.clone()),
+            ipm_settings: Some(ipm_settings),
+            solver,
+            warm_start: warm.map(|w| w.trajectory.clone()),
+            warm_duals: duals,
+            target_tolerance: self.target_tolerance,
+            ..SolveOptions::default()
+        };
+        solve_problem(problem.clone(), options)
+    }
+}
+
+/// `sqp` or `ipm`.
+fn solver_name(solver: NlpSolver) -> &'static str {
+    match solver {
+        NlpSolver::Sqp => "sqp",
+        NlpSolver::Ipm => "ipm",
+    }
+}
+
+/// Stroke violation of a mapped tree plan still counted as within the stroke (m): ten times the
+/// interior-point solver's default bound relaxation on a stroke bound below 1 m.
+pub const STROKE_TOLERANCE: f64 = 1e-7;
 
 /// The verdict on a solve (see the module documentation); `row` is its evaluation in actuator
 /// space, and executability counts for tree plans (`tree`) only.
@@ -382,7 +494,9 @@ pub fn judge(summary: &Summary, row: &ComparisonRow, target_tolerance: f64, tree
         .filter(|(_, &e)| e.is_nan() || e > target_tolerance)
         .map(|(f, &e)| Reason::TargetMissed { frame: f.clone(), error_m: e })
         .collect();
-    if tree && !row.executable {
+    // The ratios' own tolerances rather than `row.executable`, whose stroke tolerance (1e-9 m)
+    // is below the interior-point solver's bound relaxation (1e-8 x max(1, |bound|)).
+    if tree {
         if row.max_force_ratio > 1.0 + 1e-6 {
             reasons.push(Reason::ForceLimit {
                 actuator: row.max_force_actuator.clone(),
@@ -395,7 +509,7 @@ pub fn judge(summary: &Summary, row: &ComparisonRow, target_tolerance: f64, tree
                 ratio: row.max_speed_ratio,
             });
         }
-        if row.max_stroke_violation > 1e-9 {
+        if row.max_stroke_violation > STROKE_TOLERANCE {
             reasons.push(Reason::Stroke { violation_m: row.max_stroke_violation });
         }
     }

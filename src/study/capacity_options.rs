@@ -5,7 +5,9 @@
 use super::StudyError;
 use crate::io::problem_file::ProblemOptions;
 use crate::io::problem_file::VariantKind;
+use crate::ipm::IpmSettings;
 use crate::model::TreeLimitSet;
+use crate::ocp::NlpSolver;
 use crate::sqp::SqpSettings;
 use serde::Serialize;
 
@@ -57,6 +59,58 @@ impl CapacityVariant {
             Self::TreeMiddle => (VariantKind::Tree, TreeLimitSet::Middle),
             Self::TreeUpper => (VariantKind::Tree, TreeLimitSet::Upper),
         }
+    }
+}
+
+/// The NLP solver of a study's solves.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CapacitySolver {
+    /// Every solve with the SQP ([`NlpSolver::Sqp`]).
+    Sqp,
+    /// Every solve with the interior-point solver ([`NlpSolver::Ipm`]).
+    Ipm,
+    /// The SQP until one of its solves does not converge; that mass is solved again with the
+    /// interior-point solver from the same start, and the variant's later solves use the
+    /// interior-point solver only. The default: the SQP is faster on light payloads, the
+    /// interior-point solver converges where every actuator of the full model is at its limit.
+    #[default]
+    Auto,
+}
+
+impl CapacitySolver {
+    /// `sqp`, `ipm` or `auto`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Sqp => "sqp",
+            Self::Ipm => "ipm",
+            Self::Auto => "auto",
+        }
+    }
+
+    /// The solver of a variant's first solve.
+    pub fn first(self) -> NlpSolver {
+        match self {
+            Self::Ipm => NlpSolver::Ipm,
+            Self::Sqp | Self::Auto => NlpSolver::Sqp,
+        }
+    }
+}
+
+/// How an interior-point solve starts from a neighbouring mass's interior-point solution: with
+/// its multipliers ([`crate::ipm::WarmDuals`]), a small initial barrier and a small push off the
+/// bounds, so that the start stays near that solution (active bounds stay nearly active).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct WarmIpm {
+    /// Initial barrier parameter of a warm-started solve. Default `1e-4`.
+    pub mu_init: f64,
+    /// `bound_push` and `bound_frac` of a warm-started solve. Default `1e-6`.
+    pub bound_push: f64,
+}
+
+impl Default for WarmIpm {
+    fn default() -> Self {
+        Self { mu_init: 1e-4, bound_push: 1e-6 }
     }
 }
 
@@ -129,8 +183,20 @@ pub struct CapacityOptions {
     /// Variants solved at the same time; 0: as many as cores, at most one per variant.
     /// Default 0.
     pub jobs: usize,
-    /// SQP iteration limit of every solve. Default 80.
+    /// Iteration limit of every solve (either solver). Default 150.
     pub max_iter: usize,
+    /// Which solver. Default [`CapacitySolver::Auto`].
+    pub solver: CapacitySolver,
+    /// Interior-point settings (before the budgets above are applied); `None`: the defaults.
+    /// Default `None`.
+    pub ipm_settings: Option<IpmSettings>,
+    /// Interior-point solves warm-started from an interior-point solution start with its
+    /// multipliers ([`WarmIpm`]); `None`: from its plan only, with `ipm_settings`' start.
+    /// Default `None`: measured on the hybrid arm (`capacity --variants full --solver ipm`),
+    /// the multipliers cut 1-1.5 kg steps from 19-22 to 4-7 iterations, but steps of 2.5 kg
+    /// and more that the plan alone solves in 53-82 iterations no longer converge in 150, and
+    /// the search ends at 12.25 kg instead of 29.31 kg.
+    pub warm_ipm: Option<WarmIpm>,
     /// Wall-time limit of every solve (s). Default 120.
     pub max_time: f64,
     /// At most this many solves per variant. Default 40.
@@ -157,7 +223,10 @@ impl Default for CapacityOptions {
             tolerance: 0.25,
             target_tolerance: 0.005,
             jobs: 0,
-            max_iter: 80,
+            max_iter: 150,
+            solver: CapacitySolver::Auto,
+            ipm_settings: None,
+            warm_ipm: None,
             max_time: 120.0,
             max_solves: 40,
             step: None,
@@ -216,6 +285,10 @@ impl CapacityOptions {
         }
         if !(self.step_growth.is_finite() && self.step_growth >= 1.0) {
             return Err(bad("step growth", format!("must be >= 1, got {}", self.step_growth)));
+        }
+        if let Some(w) = self.warm_ipm {
+            positive("warm ipm mu_init", w.mu_init, "")?;
+            positive("warm ipm bound_push", w.bound_push, "")?;
         }
         if self.max_iter == 0 {
             return Err(bad("max iter", "must be >= 1".into()));

@@ -2,7 +2,7 @@
 //!
 //! The entry point here is [`CapacityReport`]; [`SolveRecord`] is one solve.
 
-use super::capacity_options::{CapacityVariant, MassRange};
+use super::capacity_options::{CapacitySolver, CapacityVariant, MassRange};
 use super::capacity_search::{Class, Phase, Resolution};
 use crate::ocp::{LiftProblem, SolveStatus, Summary, Trajectory};
 use serde::Serialize;
@@ -114,11 +114,19 @@ pub struct SolveRecord {
     pub mass_kg: f64,
     /// The mass whose plan was the initial guess (`None`: the default guess).
     pub warm_start_from_kg: Option<f64>,
-    /// How the solve ended.
+    /// The solver whose result this is: `sqp` or `ipm`.
+    pub solver: String,
+    /// The solve started from the warm start's interior-point multipliers as well as its plan
+    /// ([`super::WarmIpm`]).
+    pub warm_multipliers: bool,
+    /// With [`super::CapacitySolver::Auto`]: the SQP solve that did not converge at this mass
+    /// before the interior-point solve of this record.
+    pub first_attempt: Option<FirstAttempt>,
+    /// Solver status.
     pub status: SolveStatus,
-    /// SQP iterations.
+    /// Iterations of the solve (`solver`'s; the first attempt's are in `first_attempt`).
     pub iterations: usize,
-    /// Wall time of the solve (s).
+    /// Wall time of the solve, with the first attempt's (s).
     pub time_s: f64,
     /// Objective.
     pub objective: f64,
@@ -149,6 +157,19 @@ pub struct SolveRecord {
     pub bracket_liftable_kg: Option<f64>,
     /// The bracket after this solve: smallest mass above it not liftable or unknown (kg).
     pub bracket_upper_kg: Option<f64>,
+}
+
+/// A solve that did not converge and was repeated with another solver from the same start.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FirstAttempt {
+    /// Its solver (`sqp`).
+    pub solver: String,
+    /// How it ended.
+    pub status: String,
+    /// Its iterations.
+    pub iterations: usize,
+    /// Its wall time (s).
+    pub time_s: f64,
 }
 
 /// A plan written with the report: the problem it solves and its solution.
@@ -210,6 +231,8 @@ pub struct CapacityReport {
     pub target_tolerance_m: f64,
     /// Iteration limit per solve.
     pub max_iter: usize,
+    /// Solver choice (`sqp`, `ipm` or `auto`).
+    pub solver: CapacitySolver,
     /// Time limit per solve (s).
     pub max_time_s: f64,
     /// Variants solved at the same time.

@@ -11,6 +11,14 @@
 //!   top of the range;
 //! - `U − L > tolerance`: bisect `[L, U]`. A midpoint where the solver did not converge becomes
 //!   the new `U`, so the search closes in on `L` with ever shorter warm-started steps;
+//! - with a **margin** (a solve's usage of the limit that decides liftability, e.g. the peak
+//!   actuator force / limit of a tree plan mapped into actuator space: at most 1 when liftable,
+//!   above 1 when not), the next mass is where the margin's secant through `L` and `U` crosses 1,
+//!   moved 0.45 tolerance towards the farther end so that one more solve can close the bracket
+//!   (safeguarded regula falsi: a plain bisection after two trials that moved the same end, and
+//!   never closer than a tenth of the bracket to either end). While stepping up, the secant of
+//!   the two largest liftable masses' margins predicts the step (at least 0.95 tolerance, at
+//!   most twice the plain one);
 //! - `U − L ≤ tolerance`: done if `U` is not liftable, or if `U` is unknown and cannot be retried
 //!   (the search ends with the bracket's upper end unknown, [`Resolution::UnknownAbove`]).
 //!
@@ -139,6 +147,9 @@ pub struct Attempt {
     pub start: Option<f64>,
     /// The solve ended `solved`: its plan can start other solves.
     pub solved: bool,
+    /// Usage of the deciding limit (≤ 1 liftable, > 1 not; see the module documentation);
+    /// `None` when the variant has none or the solve did not converge.
+    pub margin: Option<f64>,
 }
 
 /// Per mass tried: its latest class, the distance to the start of its last attempt (kg;
@@ -149,6 +160,7 @@ struct Tried {
     class: Class,
     start_distance: f64,
     retries: usize,
+    margin: Option<f64>,
 }
 
 /// The state of one variant's search.
@@ -161,6 +173,8 @@ pub struct Search {
     solved: Vec<f64>,
     step: f64,
     solves: usize,
+    /// Which end of the bracket each bisection-phase solve moved (true: the lower).
+    moved_lower: Vec<bool>,
 }
 
 impl Search {
@@ -168,7 +182,15 @@ impl Search {
     pub fn new(settings: SearchSettings) -> Self {
         let grid = 10f64.powf((settings.tolerance / 4.0).log10().floor());
         let step = settings.step;
-        Self { s: settings, grid, tried: Vec::new(), solved: Vec::new(), step, solves: 0 }
+        Self {
+            s: settings,
+            grid,
+            tried: Vec::new(),
+            solved: Vec::new(),
+            step,
+            solves: 0,
+            moved_lower: Vec::new(),
+        }
     }
 
     fn round(&self, m: f64) -> f64 {
@@ -260,7 +282,7 @@ impl Search {
         };
         match b.upper {
             None if lo >= self.s.to - 0.5 * self.grid => Next::Done(Resolution::RangeTop),
-            None => Next::Solve { mass: self.round(lo + self.step), phase: Phase::BracketUp },
+            None => Next::Solve { mass: self.step_up(lo), phase: Phase::BracketUp },
             Some((hi, Class::Unknown)) if self.can_retry(hi) => {
                 Next::Solve { mass: hi, phase: Phase::Retry }
             }
@@ -268,11 +290,63 @@ impl Search {
                 Class::Unknown => Next::Done(Resolution::UnknownAbove),
                 _ => Next::Done(Resolution::Resolved),
             },
-            Some((hi, _)) => {
-                let mid = self.round(0.5 * (lo + hi));
-                // The grid is finer than a quarter of the tolerance: the midpoint is inside.
-                Next::Solve { mass: mid, phase: Phase::Bisect }
+            Some((hi, _)) => Next::Solve { mass: self.inside(lo, hi), phase: Phase::Bisect },
+        }
+    }
+
+    /// The margin recorded at `mass`.
+    fn margin(&self, mass: f64) -> Option<f64> {
+        self.tried.iter().find(|t| same(t.mass, mass)).and_then(|t| t.margin)
+    }
+
+    /// The next mass above the largest liftable `lo`: the plain step, or where the secant of
+    /// the two largest liftable masses' margins crosses 1 plus 0.45 tolerance (at least 0.95
+    /// tolerance above `lo`, so that a step that is not liftable closes the bracket, at most
+    /// twice the plain step).
+    fn step_up(&self, lo: f64) -> f64 {
+        let plain = lo + self.step;
+        let mut lifted: Vec<(f64, f64)> = self
+            .tried
+            .iter()
+            .filter(|t| t.class == Class::Liftable)
+            .filter_map(|t| t.margin.map(|r| (t.mass, r)))
+            .collect();
+        lifted.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let predicted = match lifted.as_slice() {
+            [.., (m1, r1), (m2, r2)] if r2 > r1 && m2 > m1 => {
+                let root = m2 + (1.0 - r2) * (m2 - m1) / (r2 - r1);
+                Some((root + 0.45 * self.s.tolerance).clamp(
+                    lo + 0.95 * self.s.tolerance,
+                    (lo + 2.0 * self.step).max(lo + 0.95 * self.s.tolerance),
+                ))
             }
+            _ => None,
+        };
+        self.round(predicted.unwrap_or(plain))
+    }
+
+    /// The next mass inside the bracket `(lo, hi)`: the margin's secant (see the module
+    /// documentation) or the midpoint.
+    fn inside(&self, lo: f64, hi: f64) -> f64 {
+        let mid = 0.5 * (lo + hi);
+        let stalled = matches!(self.moved_lower.as_slice(), [.., a, b] if a == b);
+        let secant = match (self.margin(lo), self.margin(hi)) {
+            (Some(rl), Some(rh)) if !stalled && rl <= 1.0 && rh > 1.0 => {
+                let root = lo + (1.0 - rl) * (hi - lo) / (rh - rl);
+                let shift = 0.45 * self.s.tolerance;
+                let toward = if root - lo > hi - root { root - shift } else { root + shift };
+                let guard = 0.1 * (hi - lo);
+                Some(toward.clamp(lo + guard, hi - guard))
+            }
+            _ => None,
+        };
+        let m = self.round(secant.unwrap_or(mid));
+        // The grid is finer than a quarter of the tolerance: a midpoint is inside; a secant
+        // point rounded onto an end falls back to the midpoint.
+        if m > lo && m < hi {
+            m
+        } else {
+            self.round(mid)
         }
     }
 
@@ -285,14 +359,19 @@ impl Search {
         if attempt.solved {
             self.solved.push(mass);
         }
+        if phase == Phase::Bisect && class != Class::Unknown {
+            self.moved_lower.push(class == Class::Liftable);
+        }
+        let margin = if attempt.solved { attempt.margin } else { None };
         let start_distance = attempt.start.map_or(f64::INFINITY, |m| (m - mass).abs());
         match self.tried.iter_mut().find(|t| same(t.mass, mass)) {
             Some(t) => {
                 t.class = class;
                 t.start_distance = start_distance;
+                t.margin = margin;
                 t.retries += usize::from(phase == Phase::Retry);
             }
-            None => self.tried.push(Tried { mass, class, start_distance, retries: 0 }),
+            None => self.tried.push(Tried { mass, class, start_distance, retries: 0, margin }),
         }
     }
 
@@ -351,7 +430,12 @@ mod tests {
                     if done {
                         solved.push(mass);
                     }
-                    search.record(mass, phase, class, Attempt { start, solved: done });
+                    search.record(
+                        mass,
+                        phase,
+                        class,
+                        Attempt { start, solved: done, margin: None },
+                    );
                 }
             }
         }
@@ -435,6 +519,70 @@ mod tests {
         let (lo, (hi, c)) = (b.liftable.unwrap(), b.upper.unwrap());
         assert_eq!(c, Class::NotLiftable);
         assert!(lo <= 40.0 && 40.0 < hi && hi - lo <= 0.25, "[{lo}, {hi}]");
+    }
+
+    /// Runs a search whose every solve converges, liftable where `margin(mass) <= 1`, with the
+    /// margin recorded; returns (resolution, bracket, masses tried).
+    fn run_with_margin(
+        s: SearchSettings,
+        margin: impl Fn(f64) -> f64,
+    ) -> (Resolution, Bracket, Vec<f64>) {
+        let mut search = Search::new(s);
+        let mut masses = Vec::new();
+        loop {
+            match search.next() {
+                Next::Done(r) => return (r, search.bracket(), masses),
+                Next::Solve { mass, phase } => {
+                    let r = margin(mass);
+                    let class = if r <= 1.0 { Class::Liftable } else { Class::NotLiftable };
+                    masses.push(mass);
+                    let attempt = Attempt { start: None, solved: true, margin: Some(r) };
+                    search.record(mass, phase, class, attempt);
+                }
+            }
+        }
+    }
+
+    /// With the margin (the tree plans' peak force / limit, nearly affine in the mass), the
+    /// secant closes the bracket on the true boundary in fewer solves than bisection, for
+    /// affine, concave and convex margins, and never claims a wrong bracket.
+    #[test]
+    fn the_margin_secant_brackets_with_fewer_solves() {
+        type Margin = Box<dyn Fn(f64) -> f64>;
+        let margins: [(&str, Margin); 4] = [
+            ("affine, capacity 15.17", Box::new(|m| 0.5 + (1.0 - 0.5) * m / 15.17)),
+            ("concave, capacity 6.7", Box::new(|m| 0.645 + 0.355 * (m / 6.7).sqrt())),
+            ("convex, capacity 12.0", Box::new(|m| 0.6 + 0.4 * (m / 12.0).powi(3))),
+            ("steep near 40.3", Box::new(|m| 0.9 + 0.1 * (m / 40.3).powi(8))),
+        ];
+        for (name, margin) in margins {
+            let root = bisect_root(&margin);
+            let (r, b, with) = run_with_margin(settings(), &margin);
+            assert_eq!(r, Resolution::Resolved, "{name}: {with:?}");
+            let (lo, (hi, _)) = (b.liftable.unwrap(), b.upper.unwrap());
+            assert!(lo <= root && root < hi && hi - lo <= 0.25 + 1e-12, "{name}: [{lo}, {hi}]");
+            let (_, _, without) = run(settings(), threshold(root));
+            assert!(
+                with.len() < without.len(),
+                "{name}: {} solves with the margin ({with:?}), {} without ({without:?})",
+                with.len(),
+                without.len()
+            );
+        }
+    }
+
+    /// The mass where an increasing `margin` crosses 1 (bisection to 1e-12).
+    fn bisect_root(margin: &dyn Fn(f64) -> f64) -> f64 {
+        let (mut lo, mut hi) = (0.0, 200.0);
+        while hi - lo > 1e-12 {
+            let mid = 0.5 * (lo + hi);
+            if margin(mid) <= 1.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
     }
 
     #[test]

@@ -13,9 +13,10 @@ pub mod capacity_records;
 pub mod capacity_search;
 
 pub use capacity::{capacity, capacity_with_progress, judge, with_payload_mass};
-pub use capacity_options::{CapacityOptions, CapacityVariant, MassRange};
+pub use capacity_options::{CapacityOptions, CapacitySolver, CapacityVariant, MassRange, WarmIpm};
 pub use capacity_records::{
-    CapacityPlan, CapacityReport, Reason, Saturation, SolveRecord, VariantCapacity, Verdict,
+    CapacityPlan, CapacityReport, FirstAttempt, Reason, Saturation, SolveRecord, VariantCapacity,
+    Verdict,
 };
 pub use capacity_search::{Class, Phase, Resolution};
 
