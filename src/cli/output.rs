@@ -59,7 +59,19 @@ pub fn print_summary(s: &Summary) {
              acceptable_*), not to the strict ones; the trajectory is usable, exit code 0",
             s.status
         ),
-        _ => print_not_solved(s),
+        SolveStatus::LocallyInfeasible if s.solver.infeasibility.is_some() => {
+            let verdict = s.solver.infeasibility.as_ref().map_or("", |v| v.message.as_str());
+            eprintln!(
+                "  NOT SOLVED (locally_infeasible): the trajectory written is the point where the \
+                 violation is stationary; {verdict}"
+            );
+        }
+        _ => {
+            print_not_solved(s);
+            if let Some(v) = &s.solver.infeasibility {
+                eprintln!("  {}", v.message);
+            }
+        }
     }
 }
 

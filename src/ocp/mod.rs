@@ -34,6 +34,7 @@ pub(crate) mod elimination;
 pub mod exact_hessian;
 pub mod guess;
 pub mod hessian;
+pub mod infeasibility;
 pub mod kkt;
 mod lagrangian;
 pub mod layout;
@@ -54,6 +55,7 @@ pub use compare::{
     actuator_plan, compare_variants, compare_variants_with_plans, variant_label, ActuatorPlan,
     Comparison, ComparisonPlans, ComparisonRow,
 };
+pub use infeasibility::{InfeasibilityVerdict, LimitKind, SaturatedLimit, UnmetConstraint};
 pub use kkt::{KktTiming, StructuredKkt};
 pub use layout::Layout;
 pub use problem::{Bounds, FrameTarget, LiftProblem, ModelSource, ProblemError};

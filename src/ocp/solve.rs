@@ -3,6 +3,7 @@
 //! The entry point here is [`solve_problem`].
 
 use super::guess;
+use super::infeasibility::verdict_for;
 use super::problem::LiftProblem;
 use super::solution::{Summary, Trajectory};
 use super::status::{IpmTimingSplit, SolveStatus, SolverDetail, SolverStats};
@@ -255,6 +256,21 @@ fn solve_sqp(mut nlp: EulerTranscription, options: SolveOptions) -> Result<OcpRe
     let problem = nlp.problem();
     let status = SolveStatus::from(sqp.status);
     let trajectory = Trajectory::from_solution(problem, &sqp.x, sqp.objective, status)?;
+    let infeasibility = verdict_for(
+        &mut nlp,
+        status,
+        &sqp.x,
+        || {
+            format!(
+                "the SQP's elastic QP cannot reduce the linearized l1 constraint violation from \
+                 the returned iterate (max violation {:.3e}): a first-order stationary point of \
+                 the violation",
+                sqp.constraint_violation
+            )
+        },
+        options.log,
+    )?;
+    let problem = nlp.problem();
     let message =
         (sqp.status == crate::sqp::SqpStatus::QpFailed && options.structured_qp).then(|| {
             "a QP subproblem could not be solved; an infeasible one (inconsistent linearization) \
@@ -268,8 +284,9 @@ fn solve_sqp(mut nlp: EulerTranscription, options: SolveOptions) -> Result<OcpRe
         variables: nlp.layout().num_variables(),
         constraints: nlp.layout().num_constraints(),
         longest_linear_solve_s: sqp.timing.longest_qp_solve,
-        message,
+        message: join_messages(message, infeasibility.as_ref()),
         continuation: None,
+        infeasibility,
         detail: SolverDetail::Sqp {
             timing_s: sqp.timing,
             qp_solves: sqp.counts.qp_solves,
@@ -307,6 +324,16 @@ fn solve_ipm(mut nlp: EulerTranscription, options: SolveOptions) -> Result<OcpRe
     let problem = nlp.problem();
     let status = SolveStatus::from(r.status);
     let trajectory = Trajectory::from_solution(problem, &r.x, r.objective, status)?;
+    let certificate = || {
+        format!(
+            "the interior point's restoration phase converged (its barrier error below tol) to a \
+             stationary point of the l1 violation of the dynamics rows at a violation above \
+             infeasibility_tol (max unscaled residual {:.3e})",
+            r.constraint_violation
+        )
+    };
+    let infeasibility = verdict_for(&mut nlp, status, &r.x, certificate, options.log)?;
+    let problem = nlp.problem();
     let kt = kkt.timing();
     let per_iter = |t: f64| if r.iterations > 0 { t / r.iterations as f64 } else { 0.0 };
     let share = |t: f64| if r.timing.total > 0.0 { t / r.timing.total } else { 0.0 };
@@ -316,8 +343,13 @@ fn solve_ipm(mut nlp: EulerTranscription, options: SolveOptions) -> Result<OcpRe
         variables: nlp.layout().num_variables(),
         constraints: nlp.layout().num_constraints(),
         longest_linear_solve_s: r.timing.longest_linear_solve,
-        message: Some(r.message.clone()),
+        message: match &infeasibility {
+            // The verdict names the rows of the restoration's message.
+            Some(v) if v.certificate.is_some() => Some(v.message.clone()),
+            v => join_messages(Some(r.message.clone()), v.as_ref()),
+        },
         continuation: None,
+        infeasibility,
         detail: SolverDetail::Ipm {
             timing_s: IpmTimingSplit {
                 solver: r.timing,
@@ -337,4 +369,15 @@ fn solve_ipm(mut nlp: EulerTranscription, options: SolveOptions) -> Result<OcpRe
     let summary = Summary::new(problem, &trajectory, status, r.iterations, wall, stats)?
         .with_target_tolerance(options.target_tolerance);
     Ok(OcpResult { trajectory, summary, sqp: None, ipm: Some(r) })
+}
+
+/// The solver's own message followed by the infeasibility verdict's.
+fn join_messages(
+    message: Option<String>,
+    verdict: Option<&super::InfeasibilityVerdict>,
+) -> Option<String> {
+    match (message, verdict) {
+        (Some(m), Some(v)) => Some(format!("{m}; {}", v.message)),
+        (m, v) => m.or_else(|| v.map(|v| v.message.clone())),
+    }
 }

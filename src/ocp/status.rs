@@ -124,6 +124,10 @@ pub struct SolverStats {
     /// include it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub continuation: Option<super::continuation::ContinuationRecord>,
+    /// For a `locally_infeasible` solve: what the solver proved, the unmet constraints and the
+    /// limits at their bounds, by name ([`super::infeasibility`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub infeasibility: Option<super::infeasibility::InfeasibilityVerdict>,
     /// The solver and its own statistics (`solver`: `sqp` or `ipm`).
     #[serde(flatten)]
     pub detail: SolverDetail,
@@ -241,6 +245,7 @@ mod tests {
             longest_linear_solve_s: 0.01,
             message: None,
             continuation: None,
+            infeasibility: None,
             detail: SolverDetail::Sqp {
                 timing_s: Timing::default(),
                 qp_solves: 3,

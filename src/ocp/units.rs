@@ -52,5 +52,13 @@ pub fn summary_units() -> BTreeMap<String, String> {
         ("solver.timing_s", "s"),
         ("solver.inf_pr", "largest constraint violation of the scaled NLP"),
         ("solver.inf_du", "dual infeasibility of the scaled NLP"),
+        (
+            "solver.infeasibility.unmet.max_residual",
+            "as its unit field: N m or N (dynamics), rad, m, rad/s or m/s (integration), m (loop)",
+        ),
+        (
+            "solver.infeasibility.saturated.bound",
+            "N m or N (effort), rad/s or m/s (speed), rad or m (position)",
+        ),
     ])
 }
