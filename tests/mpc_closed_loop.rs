@@ -3,7 +3,7 @@
 //! - a short one on our hybrid arm (`problems/hybrid_arm_lift.toml`, N = 10, 100 Hz, a 10 N push
 //!   and effort noise): hand within 2 mm of the target at the end;
 //! - issue 18's acceptance run, the RH5 15 kg lift (`problems/rh5_lift_15kg.toml`, the default
-//!   `[mpc]` settings: N = 20 at 100 Hz, a 30 N push for 0.1 s on the left hand): both hands
+//!   `[mpc]` settings: N = 10 at 100 Hz, a 30 N push for 0.1 s on the left hand): both hands
 //!   within 5 mm of their targets at the end.
 //!
 //! Both check that the plan played open loop on the same plant ends at least 10x farther from
@@ -154,7 +154,7 @@ fn hybrid_arm_closed_loop_compensates_a_known_actuator_delay() {
     );
 }
 
-/// Issue 18's acceptance: the RH5 15 kg lift at 100 Hz (N = 20), plant payload +20 %, 30 N on
+/// Issue 18's acceptance: the RH5 15 kg lift at 100 Hz (N = 10), plant payload +20 %, 30 N on
 /// the left hand for 0.1 s: hands within 5 mm at the end (the plan, 1.2 s, then 0.5 s of hold),
 /// open loop at least 10x worse for each hand, every command within the limits, plant loop
 /// residual <= 1e-6 m. `sqp-solve mpc problems/rh5_lift_15kg.toml --mismatch payload=+20%
@@ -167,7 +167,7 @@ fn rh5_lift_closed_loop_at_100_hz_with_heavier_payload_and_a_push() {
     assert!(plan.success());
     let plan = plan.trajectory;
     let settings = MpcSettings::default();
-    assert_eq!((settings.horizon, settings.rate), (20, 100.0));
+    assert_eq!((settings.horizon, settings.rate), (10, 100.0));
     let ticks = ((plan.t.last().unwrap() + settings.hold) * settings.rate).round() as usize;
 
     let quiet = vec![0.0; problem.model().active_joints().len()];

@@ -246,6 +246,14 @@ fn print_report(r: &MpcReport) {
         m.qp_iterations.median,
         m.qp_iterations.max
     );
+    let (c, a) = (&m.cpu_time, &m.solve_time_all);
+    eprintln!(
+        "  processor time per tick: median {:.2} ms, p99 {:.2} ms, max {:.2} ms; every tick (the first included): p99 {:.2} ms",
+        c.median * 1e3,
+        c.p99 * 1e3,
+        c.max * 1e3,
+        a.p99 * 1e3
+    );
     eprintln!(
         "  plant loop residual max {:.1e} m (drift before projection {:.1e} m); efforts outside the limits before clamping: {:.1e} (relative)",
         m.max_loop_residual, m.max_loop_drift, m.max_limit_excess

@@ -28,6 +28,8 @@ pub struct TickLog {
     pub applied: Vec<f64>,
     /// Controller wall time (s); 0 open loop.
     pub solve_time: f64,
+    /// Controller processor time (s, [`super::TickStats::cpu_time`]); 0 open loop.
+    pub cpu_time: f64,
     /// Its parts in the real-time iterations (zero open loop).
     pub timing: RtiTiming,
     /// Interior-point iterations of the tick (0 open loop).
@@ -118,6 +120,7 @@ fn log(
         command: command.iter().copied().collect(),
         applied: record.applied.iter().copied().collect(),
         solve_time: 0.0,
+        cpu_time: 0.0,
         timing: RtiTiming::default(),
         qp_iterations: 0,
         iterations: 0,
@@ -170,6 +173,7 @@ pub fn run_closed_loop(
         let record = plant.advance(&step.command, h)?;
         let mut entry = log(start, &step.command, &record, errors);
         entry.solve_time = step.stats.solve_time;
+        entry.cpu_time = step.stats.cpu_time;
         entry.timing = step.stats.timing;
         entry.qp_iterations = step.stats.qp_iterations;
         entry.iterations = step.stats.iterations;
@@ -249,6 +253,10 @@ pub struct RunSummary {
     pub mean_reference_error: f64,
     /// Controller time per tick (s), the first tick (its initial iterations) excluded.
     pub solve_time: Percentiles,
+    /// Controller processor time per tick (s, [`TickLog::cpu_time`]), the first tick excluded.
+    pub cpu_time: Percentiles,
+    /// Controller time per tick (s), every tick (the first included).
+    pub solve_time_all: Percentiles,
     /// The first tick's time (s).
     pub first_tick_time: f64,
     /// Interior-point iterations per tick, the first tick excluded.
@@ -304,6 +312,10 @@ impl Run {
             max_reference_error: ref_errors.iter().copied().fold(0.0, f64::max),
             mean_reference_error: ref_errors.iter().sum::<f64>() / ref_errors.len().max(1) as f64,
             solve_time: Percentiles::of(&times),
+            cpu_time: Percentiles::of(&later.iter().map(|t| t.cpu_time).collect::<Vec<_>>()),
+            solve_time_all: Percentiles::of(
+                &self.ticks.iter().map(|t| t.solve_time).collect::<Vec<_>>(),
+            ),
             first_tick_time: self.ticks.first().map_or(0.0, |t| t.solve_time),
             qp_iterations: Percentiles::of(&iters),
             qp_status,

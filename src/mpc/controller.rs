@@ -7,7 +7,9 @@ use super::settings::MpcSettings;
 use crate::algorithms::{project_onto_loops, ProjectionSettings};
 use crate::model::Data;
 use crate::ocp::guess::{from_trajectory, static_efforts};
-use crate::ocp::{EulerTranscription, Layout, LiftProblem, TrackingReference, Trajectory};
+use crate::ocp::{
+    EulerTranscription, Layout, LiftProblem, Relinearization, TrackingReference, Trajectory,
+};
 use crate::qp::QpStatus;
 use crate::sim::{Plant, PlantSettings};
 use crate::Error;
@@ -34,6 +36,10 @@ pub struct Prediction {
 pub struct TickStats {
     /// Wall time of the tick (s): projection, observer, shift, evaluation, QP.
     pub solve_time: f64,
+    /// Processor time of the tick's thread (s; Linux' per-thread run time, 0 where it cannot
+    /// be read): `solve_time` less the time the thread waited for a core (other jobs on a
+    /// loaded machine).
+    pub cpu_time: f64,
     /// The real-time iterations' share of `solve_time` by part (summed over the tick's
     /// iterations); the rest is the projection, the observer, the shift and the references.
     pub timing: RtiTiming,
@@ -102,6 +108,8 @@ pub struct Mpc {
     predictor: Option<Plant>,
     /// The pool the real-time iterations run in ([`MpcSettings::threads`]).
     pool: Arc<rayon::ThreadPool>,
+    /// Whether the next tick relinearizes every knot (after a rejected step).
+    relinearize_all: bool,
 }
 
 impl Mpc {
@@ -128,7 +136,7 @@ impl Mpc {
         let x = from_trajectory(&horizon, &layout, plan)?;
         let (u_lower, u_upper) = (horizon.bounds.u_lower.clone(), horizon.bounds.u_upper.clone());
         let mut nlp = EulerTranscription::new(horizon, Some(x.clone()))?;
-        let rti = RtiQp::new(&mut nlp, settings.qp_iterations, settings.qp_tolerance)?;
+        let rti = RtiQp::new(&mut nlp, &settings)?;
         let model = &problem.model;
         let (in_flight, predictor) = if settings.delay > 0 {
             let (hold, _) = static_efforts(problem)?;
@@ -165,6 +173,7 @@ impl Mpc {
             settings,
             tick: 0,
             last: None,
+            relinearize_all: false,
             u_lower,
             u_upper,
         })
@@ -190,8 +199,14 @@ impl Mpc {
     pub fn tick(&mut self, q: &DVector<f64>, v: &DVector<f64>) -> Result<MpcStep, Error> {
         let start = Instant::now();
         let pool = Arc::clone(&self.pool);
-        let mut step = pool.install(|| self.tick_in_pool(q, v))?;
+        let (step, cpu_time) = pool.install(|| {
+            let cpu = thread_cpu_time();
+            let step = self.tick_in_pool(q, v);
+            (step, cpu.zip(thread_cpu_time()).map_or(0.0, |(a, b)| b - a))
+        });
+        let mut step = step?;
         step.stats.solve_time = start.elapsed().as_secs_f64();
+        step.stats.cpu_time = cpu_time;
         Ok(step)
     }
 
@@ -239,8 +254,16 @@ impl Mpc {
         let mut last: Option<RtiStats> = None;
         let mut rejected = false;
         let mut timing = RtiTiming::default();
-        for _ in 0..iterations {
-            let s = self.rti.solve(&mut self.nlp, &self.x, &mut self.step)?;
+        let n_knots = self.layout.n;
+        for i in 0..iterations {
+            // After a shift: the first knot, the last ones and `relinearize` more in turn;
+            // every knot on the first tick's iterations and after a rejected step.
+            let plan = if i == 0 && self.tick > 0 && !self.relinearize_all {
+                Relinearization::shifted(n_knots, self.tick, self.settings.relinearize)
+            } else {
+                Relinearization::all(n_knots)
+            };
+            let s = self.rti.solve(&mut self.nlp, &self.x, &mut self.step, &plan)?;
             total_qp += s.qp_iterations;
             timing = timing.add(&s.timing);
             if self.step_is_acceptable(s.status) {
@@ -252,6 +275,7 @@ impl Mpc {
             }
             last = Some(s);
         }
+        self.relinearize_all = rejected;
         let stats = last.unwrap_or(RtiStats {
             status: QpStatus::NumericalError,
             qp_iterations: 0,
@@ -283,6 +307,7 @@ impl Mpc {
             prediction,
             stats: TickStats {
                 solve_time: start.elapsed().as_secs_f64(),
+                cpu_time: 0.0,
                 timing,
                 qp_iterations: total_qp,
                 iterations,
@@ -317,6 +342,9 @@ impl Mpc {
         let n = self.layout.n;
         // Stages 1..N−1 move to 0..N−2; stage N−1 keeps its value (repeated).
         self.x.copy_within(sv..n * sv, 0);
+        // The kept derivatives and elimination move with it.
+        self.nlp.shift_knots();
+        self.rti.shift();
     }
 
     /// The current iterate as a prediction from `(q, v)` at time `t` (with a delay: the
@@ -337,4 +365,12 @@ impl Mpc {
         }
         p
     }
+}
+
+/// The calling thread's processor time so far (s): the first field of Linux'
+/// `/proc/thread-self/schedstat` (ns on a core); `None` elsewhere.
+fn thread_cpu_time() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = text.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
 }

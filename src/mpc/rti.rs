@@ -7,9 +7,10 @@
 //! close to the new one, so the Newton-type step converges over the ticks). Its patterns are
 //! fixed once; each iteration writes values only.
 
+use super::settings::MpcSettings;
 use crate::nlp::Nlp;
 use crate::ocp::reduction::OcpQpSolver;
-use crate::ocp::EulerTranscription;
+use crate::ocp::{EulerTranscription, Relinearization};
 use crate::qp::ocp_ipm::IpmSettings;
 use crate::qp::{CscMatrix, QpInfo, QpSolver, QpStatus, SparseQp};
 use crate::sqp::GaussNewtonPlan;
@@ -85,13 +86,11 @@ fn eval_error(e: crate::nlp::EvalError) -> Error {
 }
 
 impl RtiQp {
-    /// Fixes the QP patterns of `nlp` and builds the backend with an interior-point budget of
-    /// `qp_iterations` per solve and the relative KKT tolerance `qp_tolerance`.
-    pub fn new(
-        nlp: &mut EulerTranscription,
-        qp_iterations: usize,
-        qp_tolerance: f64,
-    ) -> Result<Self, Error> {
+    /// Fixes the QP patterns of `nlp` and builds the backend with the interior-point budget
+    /// and tolerance of `settings` ([`MpcSettings::qp_iterations`],
+    /// [`MpcSettings::qp_tolerance`]).
+    pub fn new(nlp: &mut EulerTranscription, settings: &MpcSettings) -> Result<Self, Error> {
+        let (qp_iterations, qp_tolerance) = (settings.qp_iterations, settings.qp_tolerance);
         let (n, m) = (nlp.num_variables(), nlp.num_constraints());
         let jp = nlp.jacobian_pattern();
         let (a, jac_map) = CscMatrix::from_triplets(m, n, &jp.rows, &jp.cols).map_err(qp_error)?;
@@ -109,6 +108,8 @@ impl RtiQp {
         qp.l.fill(0.0);
         qp.u.fill(0.0);
         let mut backend = OcpQpSolver::new(nlp.layout(), &qp)?;
+        // The iteration takes the primal step only.
+        backend.set_equality_multipliers(false);
         let defaults = IpmSettings::default();
         backend.set_ipm_settings(IpmSettings {
             max_iter: qp_iterations,
@@ -132,16 +133,32 @@ impl RtiQp {
         })
     }
 
-    /// Linearizes `nlp` at `x` and solves the QP; `step` receives the step (length n).
+    /// Moves the kept linearization one stage earlier, with the iterate's and `nlp`'s shift
+    /// ([`EulerTranscription::shift_knots`]); the next [`RtiQp::solve`] must relinearize the
+    /// first knot and the last ones ([`Relinearization::shifted`]).
+    pub fn shift(&mut self) {
+        self.backend.shift();
+    }
+
+    /// Linearizes `nlp` at `x` (the derivatives of the knots `plan` marks; the others keep
+    /// those of the last solve, shifted) and solves the QP; `step` receives the step
+    /// (length n).
     pub fn solve(
         &mut self,
         nlp: &mut EulerTranscription,
         x: &[f64],
         step: &mut [f64],
+        plan: &Relinearization,
     ) -> Result<RtiStats, Error> {
         let start = Instant::now();
-        nlp.constraints(x, &mut self.cons).map_err(eval_error)?;
+        let partial = !plan.is_all();
+        if partial {
+            nlp.relinearize(x, plan).map_err(eval_error)?;
+        }
+        // The gradient first: it evaluates the knots with derivatives, which the constraints
+        // then reuse (the other order evaluates every knot twice).
         nlp.gradient(x, &mut self.qp.q).map_err(eval_error)?;
+        nlp.constraints(x, &mut self.cons).map_err(eval_error)?;
         nlp.jacobian_values(x, &mut self.jac).map_err(eval_error)?;
         nlp.least_squares_values(x, &mut self.weights, &mut self.ls_jac).map_err(eval_error)?;
         let evaluated = Instant::now();
@@ -162,7 +179,11 @@ impl RtiQp {
             self.qp.lb[j] = self.xl[j] - xj;
             self.qp.ub[j] = self.xu[j] - xj;
         }
-        self.backend.update_values(&self.qp)?;
+        if partial {
+            self.backend.update_values_relinearized(&self.qp, plan)?;
+        } else {
+            self.backend.update_values(&self.qp)?;
+        }
         let assembled = Instant::now();
         let status = self.backend.solve();
         let info: QpInfo = self.backend.info();

@@ -8,7 +8,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MpcSettings {
-    /// Intervals N of the receding horizon (its length is N / rate). Default 20.
+    /// Intervals N of the receding horizon (its length is N / rate). Default 10 (a 0.1 s
+    /// horizon at 100 Hz: on the RH5 lift it tracks within 0.5 mm at half the time per tick of
+    /// N = 20, see README, MPC).
     pub horizon: usize,
     /// Control rate (Hz): one tick per 1/rate s, which is also the horizon's interval.
     /// Default 100.
@@ -18,10 +20,18 @@ pub struct MpcSettings {
     pub qp_iterations: usize,
     /// Relative KKT tolerance of the interior point within a tick ([`IpmSettings::tol`] of the
     /// QP): a real-time iteration's QP need not be solved further than the next tick's
-    /// linearization error. Default 1e-8 (the offline solves use 1e-12).
+    /// linearization error. Default 1e-5 (the offline solves use 1e-12; on the RH5 lift 1e-5
+    /// takes 3 interior-point iterations per tick where 1e-8 took 5, the hands at the same
+    /// distances from the targets).
     ///
     /// [`IpmSettings::tol`]: crate::qp::ocp_ipm::IpmSettings::tol
     pub qp_tolerance: f64,
+    /// Knots relinearized per tick in turn, besides the first and the last ones: the other
+    /// knots keep the derivatives and elimination of the tick they were last relinearized at,
+    /// shifted with the iterate (see [`crate::ocp::relinearization`]); each is at most
+    /// ⌈(N − 1) / relinearize⌉ ticks old. `relinearize ≥ N − 1` relinearizes every knot.
+    /// Default 2.
+    pub relinearize: usize,
     /// Real-time iterations on the first horizon before the first command (the robot is at rest
     /// at its start). Default 10.
     pub initial_iterations: usize,
@@ -63,10 +73,11 @@ pub struct MpcSettings {
 impl Default for MpcSettings {
     fn default() -> Self {
         Self {
-            horizon: 20,
+            horizon: 10,
             rate: 100.0,
             qp_iterations: 20,
-            qp_tolerance: 1e-8,
+            qp_tolerance: 1e-5,
+            relinearize: 2,
             initial_iterations: 10,
             hold: 0.5,
             frame: 1e4,

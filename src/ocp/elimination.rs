@@ -22,6 +22,7 @@
 //! interior-point method and elastic QPs keep the stage structure this way).
 
 use super::layout::Layout;
+use super::relinearization::Relinearization;
 use faer::linalg::solvers::{PartialPivLu, Solve};
 use faer::{MatMut, MatRef};
 use nalgebra::{DMatrix, DVector};
@@ -274,6 +275,60 @@ impl BlockMap {
     }
 }
 
+impl BlockMap {
+    /// [`BlockMap::load`] of the entries `plan` marks new: the dynamics rows of stage k if
+    /// `plan.dynamics[k]`, its loop rows (at knot k + 1) if `plan.loops[k + 1]`, the integration
+    /// rows (constants) always; the other blocks keep their values (those of an earlier tick,
+    /// shifted with [`shift_blocks`]).
+    pub fn load_relinearized(
+        &self,
+        values: &[f64],
+        blocks: &mut [StageBlocks],
+        plan: &Relinearization,
+    ) -> Result<(), (usize, usize)> {
+        let dynamics = |k: usize| plan.dynamics.get(k).copied().unwrap_or(true);
+        let loops = |k: usize| plan.loops.get(k + 1).copied().unwrap_or(true);
+        for (k, b) in blocks.iter_mut().enumerate() {
+            for v in [&mut b.va, &mut b.vv1, &mut b.vv0, &mut b.qq1, &mut b.qq0, &mut b.qv1] {
+                v.fill(0.0);
+            }
+            if dynamics(k) {
+                for m in [&mut b.dq, &mut b.dv, &mut b.da, &mut b.du, &mut b.dl] {
+                    m.fill(0.0);
+                }
+            }
+            if loops(k) {
+                b.lq.fill(0.0);
+            }
+        }
+        for (slot, &v) in self.slots.iter().zip(values) {
+            match *slot {
+                Slot::Dq(k, i, j) if dynamics(k) => blocks[k].dq[(i, j)] += v,
+                Slot::Dv(k, i, j) if dynamics(k) => blocks[k].dv[(i, j)] += v,
+                Slot::Da(k, i, j) if dynamics(k) => blocks[k].da[(i, j)] += v,
+                Slot::Du(k, i, j) if dynamics(k) => blocks[k].du[(i, j)] += v,
+                Slot::Dl(k, i, j) if dynamics(k) => blocks[k].dl[(i, j)] += v,
+                Slot::Va(k, i) => blocks[k].va[i] += v,
+                Slot::Vv1(k, i) => blocks[k].vv1[i] += v,
+                Slot::Vv0(k, i) => blocks[k].vv0[i] += v,
+                Slot::Qq1(k, i) => blocks[k].qq1[i] += v,
+                Slot::Qq0(k, i) => blocks[k].qq0[i] += v,
+                Slot::Qv1(k, i) => blocks[k].qv1[i] += v,
+                Slot::Lq(k, i, j) if loops(k) => blocks[k].lq[(i, j)] += v,
+                Slot::Foreign(r, c) if v != 0.0 => return Err((r, c)),
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Moves every stage's blocks one stage earlier (stage k takes stage k + 1's), as a receding
+/// horizon shifts its iterate; the last stage's slot then holds the first's, to be loaded anew.
+pub(crate) fn shift_blocks(blocks: &mut [StageBlocks]) {
+    blocks.rotate_left(1);
+}
+
 /// Writes the right-hand sides `b` (one per transcription row) into the blocks.
 pub(crate) fn set_rhs(l: &Layout, b: &[f64], blocks: &mut [StageBlocks]) {
     for (k, bk) in blocks.iter_mut().enumerate() {
@@ -389,25 +444,71 @@ impl Elimination {
         let nz = nv - nc;
         let nx = 2 * nz;
         let nw = na + if relaxed { nv } else { 0 };
-        let spaces: Vec<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>)> = (0..=n)
+        let spaces: Vec<Spaces> = (0..=n)
             .into_par_iter()
             .map(|k| {
                 if k == 0 {
-                    return Ok((
-                        DMatrix::zeros(nv, nz),
-                        DMatrix::zeros(nv, nc),
-                        DMatrix::zeros(nc, nc),
-                    ));
+                    return Ok(zero_spaces(nv, nc));
                 }
-                loop_spaces(&blocks[k - 1].lq)
-                    .ok_or(EliminationError { knot: k, what: "loop Jacobian rank deficient" })
+                knot_spaces(blocks, k)
             })
             .collect::<Result<_, _>>()?;
+        let refs: Vec<SpacesRef> = spaces.iter().map(|(z, y, r)| (z, y, r)).collect();
         let knots = (0..=n)
             .into_par_iter()
-            .map(|k| knot_elimination(l, blocks, &spaces, k, relaxed))
+            .map(|k| knot_elimination(l, blocks, &refs, k, relaxed))
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Self { nz, nx, nw, knots })
+    }
+
+    /// Moves every knot's elimination one knot earlier (knot k takes knot k + 1's), as a
+    /// receding horizon shifts its iterate and its stage blocks by one tick. The first knot and
+    /// the last two are then not valid until [`Elimination::update`] with a plan that includes
+    /// them ([`Relinearization::shifted`] does).
+    pub fn shift(&mut self) {
+        self.knots.rotate_left(1);
+    }
+
+    /// Redoes the knots whose blocks `plan` marks new (their null spaces from the loop rows
+    /// of `blocks`, and every knot whose elimination uses a new null space or new dynamics
+    /// rows, [`Relinearization::elimination`]); the other knots stay as they are.
+    pub fn update(
+        &mut self,
+        l: &Layout,
+        blocks: &[StageBlocks],
+        plan: &Relinearization,
+    ) -> Result<(), EliminationError> {
+        let (nv, nc, n) = (l.nv, l.nc, l.n);
+        if plan.horizon() != n || self.knots.len() != n + 1 || self.nw != l.na {
+            return Err(EliminationError { knot: 0, what: "relinearization of another horizon" });
+        }
+        let fresh: Vec<Option<Spaces>> = (0..=n)
+            .into_par_iter()
+            .map(|k| match k {
+                0 => Ok(Some(zero_spaces(nv, nc))),
+                _ if plan.loops[k] => knot_spaces(blocks, k).map(Some),
+                _ => Ok(None),
+            })
+            .collect::<Result<_, _>>()?;
+        let refs: Vec<SpacesRef> = fresh
+            .iter()
+            .zip(&self.knots)
+            .map(|(f, e)| match f {
+                Some((z, y, r)) => (z, y, r),
+                None => (&e.z, &e.y, &e.r),
+            })
+            .collect();
+        let redone: Vec<(usize, KnotElimination)> = (0..=n)
+            .into_par_iter()
+            .filter(|&k| plan.elimination(k))
+            .map(|k| Ok((k, knot_elimination(l, blocks, &refs, k, false)?)))
+            .collect::<Result<_, EliminationError>>()?;
+        // Knots whose null space is new but whose elimination is not redone cannot exist (a new
+        // null space redoes its own knot), so every kept knot keeps its own spaces.
+        for (k, e) in redone {
+            self.knots[k] = e;
+        }
+        Ok(())
     }
 
     /// The offsets for the blocks' right-hand sides.
@@ -497,11 +598,27 @@ impl Elimination {
     }
 }
 
+/// A knot's loop spaces `(Z, Y, R)` ([`loop_spaces`]).
+type Spaces = (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>);
+/// The same, borrowed.
+type SpacesRef<'a> = (&'a DMatrix<f64>, &'a DMatrix<f64>, &'a DMatrix<f64>);
+
+/// The spaces of knot 0 (q_0 is not a variable): empty null space.
+fn zero_spaces(nv: usize, nc: usize) -> Spaces {
+    (DMatrix::zeros(nv, nv - nc), DMatrix::zeros(nv, nc), DMatrix::zeros(nc, nc))
+}
+
+/// The loop spaces of knot k ≥ 1 (from stage k − 1's loop rows).
+fn knot_spaces(blocks: &[StageBlocks], k: usize) -> Result<Spaces, EliminationError> {
+    loop_spaces(&blocks[k - 1].lq)
+        .ok_or(EliminationError { knot: k, what: "loop Jacobian rank deficient" })
+}
+
 /// The matrix part of knot k's elimination.
 fn knot_elimination(
     l: &Layout,
     blocks: &[StageBlocks],
-    spaces: &[(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>)],
+    spaces: &[SpacesRef<'_>],
     k: usize,
     relaxed: bool,
 ) -> Result<KnotElimination, EliminationError> {
@@ -516,8 +633,8 @@ fn knot_elimination(
     } else {
         (DVector::zeros(nv), DVector::zeros(nv))
     };
-    let zk = &spaces[k].0;
-    let zm = if k >= 1 { &spaces[k - 1].0 } else { &spaces[0].0 };
+    let zk = spaces[k].0;
+    let zm = if k >= 1 { spaces[k - 1].0 } else { spaces[0].0 };
     // δv_k in terms of X_k = (y_k, y_{k−1}).
     let mut gv = DMatrix::zeros(nv, nx);
     gv.view_mut((0, 0), (nv, nz)).copy_from(&diag_mul(&b1, zk));
@@ -545,7 +662,7 @@ fn knot_elimination(
         return Ok(KnotElimination { gamma, ..base });
     }
     let b = &blocks[k];
-    let zp = &spaces[k + 1].0;
+    let zp = spaces[k + 1].0;
     let a1 = -div(&b.qq1, &b.qv1);
     let a0 = -div(&b.qq0, &b.qv1);
     let g1 = -div(&b.vv1, &b.va);

@@ -40,6 +40,7 @@ mod lagrangian;
 pub mod layout;
 pub mod problem;
 pub mod reduction;
+pub mod relinearization;
 pub mod sections;
 pub mod size;
 pub mod solution;
@@ -59,6 +60,7 @@ pub use infeasibility::{InfeasibilityVerdict, LimitKind, SaturatedLimit, UnmetCo
 pub use kkt::{KktTiming, StructuredKkt};
 pub use layout::Layout;
 pub use problem::{Bounds, FrameTarget, LiftProblem, ModelSource, ProblemError};
+pub use relinearization::Relinearization;
 pub use sections::{
     ControlCost, CostSection, FrameCost, HorizonSection, LimitsSection, PostureCost, StartSection,
     TranscriptionKind, VariantKind, VariantSection, VelocityCost,

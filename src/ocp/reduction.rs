@@ -25,10 +25,11 @@
 //! reduction and recovery into `Timing::qp_reduction` (`summary.json`: `timing_s.qp_reduction`).
 
 use super::elimination::{
-    equality_multipliers, group_size, knot_variables, local_index, row_of, set_rhs, var_of,
-    BlockMap, Elimination, KnotOffset, StageBlocks,
+    equality_multipliers, group_size, knot_variables, local_index, row_of, set_rhs, shift_blocks,
+    var_of, BlockMap, Elimination, KnotOffset, StageBlocks,
 };
 use super::layout::Layout;
+use super::relinearization::Relinearization;
 use crate::qp::ocp_ipm::{solve_ocp_qp, IpmSettings, IpmStatus};
 use crate::qp::ocp_qp::{OcpQp, OcpStage};
 use crate::qp::{
@@ -68,6 +69,13 @@ pub struct OcpQpSolver {
     z: Vec<f64>,
     info: QpInfo,
     settings: IpmSettings,
+    /// The elimination of the last solve, kept for a relinearized one
+    /// ([`OcpQpSolver::update_values_relinearized`]).
+    cache: Option<Elimination>,
+    /// The knots the next solve eliminates anew (`None`: all).
+    plan: Option<Relinearization>,
+    /// Whether a solve recovers the equality multipliers (default true).
+    multipliers: bool,
 }
 
 impl OcpQpSolver {
@@ -111,9 +119,46 @@ impl OcpQpSolver {
             z: vec![0.0; qp.n()],
             info: QpInfo::default(),
             settings: IpmSettings::default(),
+            cache: None,
+            plan: None,
+            multipliers: true,
         };
-        s.load(qp)?;
+        s.load(qp, None)?;
         Ok(s)
+    }
+
+    /// Whether a solve recovers the multipliers of the equality rows (default true; a
+    /// real-time iteration, which takes the primal step only, turns it off). Without them
+    /// [`QpSolution::y`] is zero.
+    pub fn set_equality_multipliers(&mut self, on: bool) {
+        self.multipliers = on;
+        if !on {
+            self.y.fill(0.0);
+        }
+    }
+
+    /// Moves the stage blocks and the kept elimination one stage earlier, as a receding
+    /// horizon shifts its iterate by one tick (see [`super::relinearization`]); the next
+    /// values must come through [`OcpQpSolver::update_values_relinearized`] with a plan that
+    /// includes the first knot and the last ones ([`Relinearization::shifted`]).
+    pub fn shift(&mut self) {
+        shift_blocks(&mut self.blocks);
+        if let Some(e) = &mut self.cache {
+            e.shift();
+        }
+    }
+
+    /// [`QpSolver::update_values`] that takes from `qp`'s constraint matrix only the blocks
+    /// `plan` marks new, keeping the others (and their elimination) from the last solve; the
+    /// right-hand sides, costs and bounds are all new. Without a kept elimination (before the
+    /// first solve, or after a failed one) every block is loaded.
+    pub fn update_values_relinearized(
+        &mut self,
+        qp: &SparseQp,
+        plan: &Relinearization,
+    ) -> Result<(), QpError> {
+        let plan = (self.cache.is_some() && plan.horizon() == self.l.n).then_some(plan);
+        self.load(qp, plan)
     }
 
     /// The interior-point settings of the reduced QPs (default [`IpmSettings::default`]): a
@@ -122,13 +167,22 @@ impl OcpQpSolver {
         self.settings = settings;
     }
 
-    /// Copies the QP's values into the stage blocks, checking the structure.
-    fn load(&mut self, qp: &SparseQp) -> Result<(), QpError> {
+    /// Copies the QP's values into the stage blocks (with a `plan`: the blocks it marks new),
+    /// checking the structure.
+    fn load(&mut self, qp: &SparseQp, plan: Option<&Relinearization>) -> Result<(), QpError> {
         let l = self.l.clone();
-        self.block_map.load(&qp.A.nzval, &mut self.blocks).map_err(|(r, c)| QpError::Invalid {
+        let loaded = match plan {
+            Some(p) => self.block_map.load_relinearized(&qp.A.nzval, &mut self.blocks, p),
+            None => self.block_map.load(&qp.A.nzval, &mut self.blocks),
+        };
+        loaded.map_err(|(r, c)| QpError::Invalid {
             what: "transcription QP",
             detail: format!("unexpected Jacobian entry at row {r}, column {c}"),
         })?;
+        self.plan = plan.cloned();
+        if plan.is_none() {
+            self.cache = None;
+        }
         set_rhs(&l, &qp.l, &mut self.blocks);
         for e in &mut self.p_entries {
             e.clear();
@@ -172,6 +226,10 @@ impl OcpQpSolver {
     }
 }
 
+fn elimination_error(e: super::elimination::EliminationError) -> QpError {
+    QpError::Backend { backend: "riccati", detail: e.to_string() }
+}
+
 /// `Γᵀ P Γ` for the symmetric `P` given by its entries (both triangles): only the rows of `Γ`
 /// that `P` touches enter (a knot's cost involves the tracked positions, the independent
 /// velocities and the efforts, not every variable of the knot group), gathered into compact
@@ -207,21 +265,27 @@ fn sandwich(p: &[(usize, usize, f64)], gam: &DMatrix<f64>) -> DMatrix<f64> {
 }
 
 impl OcpQpSolver {
-    /// Builds the reduced OCP-QP: the elimination, the reduced dynamics, the costs and the
-    /// bounds through the maps; returns it with the per-knot affine maps.
-    fn reduce(&self) -> Result<(OcpQp, Vec<KnotMap>, Elimination), QpError> {
+    /// The elimination of the loaded blocks: anew, or the kept one with the knots of the
+    /// loaded plan redone.
+    fn eliminate(&mut self) -> Result<Elimination, QpError> {
         let l = &self.l;
-        let err = |e: super::elimination::EliminationError| QpError::Backend {
-            backend: "riccati",
-            detail: e.to_string(),
+        let kept = match (self.plan.take(), self.cache.take()) {
+            (Some(plan), Some(mut e)) => e.update(l, &self.blocks, &plan).map(|()| e),
+            _ => Elimination::new(l, &self.blocks, false),
         };
-        let elim = Elimination::new(l, &self.blocks, false).map_err(err)?;
-        let offsets = elim.offsets(l, &self.blocks).map_err(err)?;
+        kept.map_err(elimination_error)
+    }
+
+    /// Builds the reduced OCP-QP of elimination `elim`: the reduced dynamics, the costs and the
+    /// bounds through the maps; returns it with the per-knot affine maps.
+    fn reduce(&self, elim: &Elimination) -> Result<(OcpQp, Vec<KnotMap>), QpError> {
+        let l = &self.l;
+        let offsets = elim.offsets(l, &self.blocks).map_err(elimination_error)?;
         let (mut stages, mut maps): (Vec<OcpStage>, Vec<KnotMap>) =
-            (0..=l.n).into_par_iter().map(|k| self.stage_dynamics(&elim, &offsets[k], k)).unzip();
+            (0..=l.n).into_par_iter().map(|k| self.stage_dynamics(elim, &offsets[k], k)).unzip();
         self.map_costs_and_bounds(&mut stages, &mut maps, elim.nx);
         let x0 = DVector::zeros(elim.nx);
-        Ok((OcpQp { stages, x0 }, maps, elim))
+        Ok((OcpQp { stages, x0 }, maps))
     }
 
     /// Stage k's reduced dynamics and its knot map (costs and bounds still empty).
@@ -355,6 +419,9 @@ impl OcpQpSolver {
                 }
             }
         }
+        if !self.multipliers {
+            return Ok(());
+        }
         // w = P x + q + z; the multipliers solve Aᵀ y = −w (see `equality_multipliers`).
         let mut w = self.qp_q.clone();
         self.qp_p.sym_upper_mul_add(&self.x, &mut w);
@@ -378,17 +445,21 @@ impl QpSolver for OcpQpSolver {
     }
 
     fn update_values(&mut self, qp: &SparseQp) -> Result<(), QpError> {
-        self.load(qp)
+        self.load(qp, None)
     }
 
     fn solve(&mut self) -> QpStatus {
         let t = Instant::now();
-        let result = self.reduce().and_then(|(qp, maps, elim)| {
+        let result = self.eliminate().and_then(|elim| {
+            let (qp, maps) = self.reduce(&elim)?;
             let t1 = Instant::now();
             let (sol, status, _info) = solve_ocp_qp(&qp, &self.settings);
             let t2 = Instant::now();
             self.info.iterations = sol.iterations as u32;
             self.recover(&maps, &elim, &sol)?;
+            if status != IpmStatus::NumericalError {
+                self.cache = Some(elim);
+            }
             self.info.reduce_time = (t1 - t).as_secs_f64();
             self.info.reduced_solve_time = (t2 - t1).as_secs_f64();
             self.info.recover_time = t2.elapsed().as_secs_f64();

@@ -9,6 +9,7 @@ use super::exact_hessian::ExactHessianPlan;
 use super::hessian::{knot_curvature_values, HessianPlan};
 use super::layout::{BlockPatterns, Layout};
 use super::problem::LiftProblem;
+use super::relinearization::Relinearization;
 use super::tracking::TrackingReference;
 use crate::algorithms::{
     compute_joint_jacobians, compute_loop_jacobian, compute_loop_jacobian_transpose_derivative,
@@ -423,6 +424,46 @@ impl EulerTranscription {
         self.ls_pattern = LeastSquaresPattern { n_residuals: row, jacobian: p };
         self.ls_rows = rows;
         self.ls_offsets = offsets;
+    }
+
+    /// Moves every knot's evaluation one knot earlier (knot k takes knot k + 1's values and
+    /// derivatives), as a receding horizon shifts its iterate by one tick; the last knot's slot
+    /// then holds the first's, to be evaluated anew ([`Self::relinearize`] with a plan that
+    /// includes it). Forgets the cached evaluation point.
+    pub fn shift_knots(&mut self) {
+        self.knots.rotate_left(1);
+        self.invalidate();
+    }
+
+    /// Evaluates every knot's values at `x` and the derivatives of the knots `plan` names
+    /// ([`Relinearization::derivatives`]); the other knots keep the derivatives of their last
+    /// evaluation (with [`Self::shift_knots`]: of the knot they were a tick earlier). `x` then
+    /// counts as evaluated: [`Nlp::gradient`], [`Nlp::jacobian_values`] and
+    /// [`Nlp::least_squares_values`] at `x` use these derivatives until the next evaluation.
+    /// The receding-horizon controller's real-time iteration with kept derivatives
+    /// ([`super::relinearization`]).
+    pub fn relinearize(&mut self, x: &[f64], plan: &Relinearization) -> Result<(), EvalError> {
+        if plan.horizon() != self.layout.n {
+            return Err(EvalError::Failed {
+                what: "relinearization",
+                detail: format!(
+                    "a plan for {} intervals on a horizon of {}",
+                    plan.horizon(),
+                    self.layout.n
+                ),
+            });
+        }
+        let mut knots = std::mem::take(&mut self.knots);
+        let this = &*self;
+        let result: Result<(), EvalError> = knots
+            .par_iter_mut()
+            .enumerate()
+            .try_for_each(|(k, knot)| this.evaluate_knot(x, k, knot, plan.derivatives(k)));
+        self.knots = knots;
+        result?;
+        self.values_at = Some(x.to_vec());
+        self.derivatives_at = Some(x.to_vec());
+        Ok(())
     }
 
     /// Evaluates every knot's values (and derivatives when `derivatives`) at `x`, in parallel.
