@@ -96,9 +96,9 @@ mod tests {
             // Two in turn, plus knots 0 and N − 1 (one of the two may be N − 1).
             let fresh = r.dynamics.iter().filter(|&&b| b).count();
             assert!((3..=4).contains(&fresh), "tick {tick}: {fresh}");
-            for k in 1..n {
-                age[k] = if r.dynamics[k] && r.loops[k] { 0 } else { age[k] + 1 };
-                assert!(age[k] < 5, "knot {k} is {} ticks old at tick {tick}", age[k]);
+            for (k, a) in age.iter_mut().enumerate().take(n).skip(1) {
+                *a = if r.dynamics[k] && r.loops[k] { 0 } else { *a + 1 };
+                assert!(*a < 5, "knot {k} is {a} ticks old at tick {tick}");
             }
             for k in 0..=n {
                 let neighbour =
