@@ -26,23 +26,8 @@
 use super::kkt::violation;
 use super::merit::Search;
 use super::settings::FilterSettings;
-use super::solver::Solver;
+use super::state::{Filter, Solver};
 use crate::nlp::Nlp;
-
-/// The filter and its bookkeeping.
-#[derive(Debug, Clone, Default)]
-pub(crate) struct Filter {
-    /// Entries `((1 − γ_θ) θ, f − γ_φ θ)`, none dominating another.
-    entries: Vec<(f64, f64)>,
-    /// Largest violation of any one constraint (max-norm) a trial point may have.
-    pub(crate) theta_max: f64,
-    pub(crate) theta_min: f64,
-    /// In the restoration phase.
-    pub(crate) restoration: bool,
-    /// Consecutive iterations whose first trial point only the filter rejected.
-    rejections: u32,
-    resets: u32,
-}
 
 /// Verdict on one trial point.
 enum Verdict {

@@ -4,7 +4,7 @@
 //! The entry point here is `Solver::line_search` (see [`crate::sqp`] for the algorithm).
 
 use super::kkt::violation;
-use super::solver::Solver;
+use super::state::Solver;
 use crate::nlp::Nlp;
 use std::time::Instant;
 

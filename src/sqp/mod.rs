@@ -146,6 +146,7 @@ mod log;
 mod merit;
 mod settings;
 mod solver;
+mod state;
 mod status;
 mod step;
 mod work;
@@ -155,7 +156,7 @@ pub use settings::{
     DualStep, FilterSettings, Globalization, HessianMode, InertiaCheck, LineSearchSettings,
     PenaltySettings, RegularizationSettings, SettingsError, SqpSettings, StepBox,
 };
-pub use solver::{ProgressCallback, QpFactory, Solver};
+pub use state::{ProgressCallback, QpFactory, Solver};
 pub use status::{EvalCounts, IterationStats, SqpResult, SqpStatus, Timing};
 
 use crate::nlp::{Nlp, NlpError};

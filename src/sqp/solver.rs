@@ -3,36 +3,25 @@
 //! The entry point here is [`Solver`]: [`Solver::new`] fixes every pattern from the problem's
 //! declarations, [`Solver::solve`] runs the iteration (see [`crate::sqp`] for the algorithm).
 
-use super::assemble::{ElasticQp, QpAssembly};
+use super::assemble::QpAssembly;
 use super::eval::Evaluator;
-use super::filter::Filter;
 use super::hessian::QpHessian;
 use super::kkt::{measures, violation, Measures};
 use super::log::IterationLog;
 use super::merit::Search;
 use super::settings::{DualStep, Globalization, SqpSettings, StepBox};
+use super::state::{Filter, ProgressCallback, QpFactory, Solver, StepWork};
 use super::status::{IterationStats, SqpResult, SqpStatus, Timing};
 use super::step::Step;
 use super::work::Work;
 use super::SqpError;
 use crate::nlp::{first_non_finite, Nlp, NlpError};
-use crate::qp::{is_finite_bound, QpSolver};
+use crate::qp::is_finite_bound;
 use std::io::Write;
-use std::ops::ControlFlow;
 use std::time::Instant;
 
 /// Smallest relative step box (see the step-box comment in `iterate`).
 const MIN_RADIUS: f64 = 1e-4;
-
-/// Progress callback: called with every iteration's statistics; `ControlFlow::Break(())`
-/// stops the solve with [`SqpStatus::UserStop`].
-pub type ProgressCallback = Box<dyn FnMut(&IterationStats) -> ControlFlow<()> + Send>;
-
-/// Builds the backend of the main QP from its first instance (e.g. a structure-exploiting
-/// solver that knows the problem's stages); the elastic QP keeps the settings' backend.
-pub type QpFactory = Box<
-    dyn Fn(&crate::qp::SparseQp) -> Result<Box<dyn crate::qp::QpSolver>, crate::qp::QpError> + Send,
->;
 
 /// The best iterate seen so far.
 struct Best {
@@ -62,14 +51,6 @@ impl Best {
     }
 }
 
-/// Work counted over one iteration's step: QP iterations (all its QP solves) and line-search
-/// trial points.
-#[derive(Default, Clone, Copy)]
-pub(crate) struct StepWork {
-    pub(crate) qp_iterations: u32,
-    pub(crate) trials: u32,
-}
-
 /// The step of an iteration, accepted by the line search: from the elastic QP or not, its
 /// length, whether it was a second-order correction, and (filter) whether it was an f-type
 /// step.
@@ -92,38 +73,6 @@ struct StepInfo {
     elastic: bool,
     soc: bool,
     trials: u32,
-}
-
-/// SQP solver for an [`Nlp`]; see the [module documentation](crate::sqp).
-pub struct Solver {
-    pub(crate) settings: SqpSettings,
-    pub(crate) n: usize,
-    pub(crate) m: usize,
-    pub(crate) hess: QpHessian,
-    pub(crate) asm: QpAssembly,
-    pub(crate) qp: Option<Box<dyn QpSolver>>,
-    pub(crate) elastic: Option<ElasticQp>,
-    pub(crate) ev: Evaluator,
-    pub(crate) w: Work,
-    pub(crate) tmp_n: Vec<f64>,
-    pub(crate) tmp_m: Vec<f64>,
-    pub(crate) zero_n: Vec<f64>,
-    pub(crate) nu: f64,
-    /// Current relative step box `r` (`|d_j| ≤ r max(1, |x_j|)`), at most `step_bound`.
-    pub(crate) radius: f64,
-    pub(crate) filter: Filter,
-    pub(crate) timing: Timing,
-    pub(crate) log: IterationLog,
-    /// Work of the current iteration's step (reset at its start).
-    pub(crate) step_work: StepWork,
-    callback: Option<ProgressCallback>,
-    pub(crate) qp_factory: Option<QpFactory>,
-    /// Name of the factory's backend (for the log).
-    qp_factory_name: Option<&'static str>,
-    /// With a factory: may the elastic QP go to the settings' (unstructured) backend?
-    pub(crate) unstructured_elastic: bool,
-    start: Instant,
-    finite_kinds: Vec<(bool, bool)>,
 }
 
 fn check_bounds(what: &'static str, lo: &[f64], hi: &[f64]) -> Result<(), NlpError> {
@@ -226,10 +175,6 @@ impl Solver {
     /// The settings in use.
     pub fn settings(&self) -> &SqpSettings {
         &self.settings
-    }
-
-    pub(crate) fn elapsed(&self) -> f64 {
-        self.start.elapsed().as_secs_f64()
     }
 
     /// Solves from the problem's [`Nlp::initial_point`].

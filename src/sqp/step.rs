@@ -10,7 +10,7 @@
 
 use super::assemble::ElasticQp;
 use super::kkt::{sanitize, violation};
-use super::solver::Solver;
+use super::state::Solver;
 use super::status::SqpStatus;
 use crate::nlp::Nlp;
 use crate::qp::{create_solver, is_finite_bound, QpStatus};
