@@ -57,6 +57,8 @@ pub const MAX_SWEEP_STEPS: usize = 100_000;
 /// Sweeps independent joint `joint` from `from` to `to` in `steps` equal intervals (steps + 1
 /// points, at most [`MAX_SWEEP_STEPS`] intervals), tracking the assembly branch by warm starts
 /// from the previous point.
+///
+/// Long: one loop over the points fills every column of the report (assembly, map, limits).
 pub fn sweep_report(
     model: &Model,
     joint: &str,

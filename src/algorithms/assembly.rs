@@ -146,6 +146,8 @@ pub fn check_within_limits(model: &Model, q_independent: &[f64], what: &str) -> 
 /// With `warm_start` (nq), Newton starts there (independent joints replaced by their targets); if
 /// it does not converge, or without a warm start, continuation runs from q = 0. Writes the loop
 /// residual and Jacobian into `data`.
+///
+/// Long: Newton from the warm start, then continuation from q = 0, sharing one failure report.
 pub fn assemble(
     model: &Model,
     data: &mut Data,

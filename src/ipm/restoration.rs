@@ -54,6 +54,56 @@ struct State {
     zeta: f64,
 }
 
+/// A Newton direction of the restoration problem ([`Run::restoration_direction`]): the primal
+/// and multiplier steps, and what the line search needs from the point it was computed at.
+struct RestorationDirection {
+    dx: Vec<f64>,
+    dlam: Vec<f64>,
+    /// Steps of the slacks `p, n` of the relaxed rows.
+    dp: Vec<f64>,
+    dn: Vec<f64>,
+    /// Steps of the multipliers of `p, n ≥ 0`.
+    dzp: Vec<f64>,
+    dzn: Vec<f64>,
+    /// Steps of the bound multipliers of `x`.
+    dzl: Vec<f64>,
+    dzu: Vec<f64>,
+    /// Gradient of the restoration barrier objective in `x` (for the slope).
+    grad_x: Vec<f64>,
+    /// Restoration constraint values at the point.
+    cr: Vec<f64>,
+    /// Bound slacks of `x` at the point.
+    sl: Vec<f64>,
+    su: Vec<f64>,
+    /// Inertia correction `δ_w` and curvature estimate of the factorization (for the log).
+    delta: f64,
+    beta: f64,
+}
+
+/// Largest step lengths of a direction: `primal` for `x, p, n`, `dual` for the bound
+/// multipliers.
+#[derive(Clone, Copy)]
+struct StepLengths {
+    primal: f64,
+    dual: f64,
+}
+
+/// A trial point of the restoration line search.
+struct RestorationTrial {
+    x: Vec<f64>,
+    p: Vec<f64>,
+    nn: Vec<f64>,
+}
+
+/// How an accepted restoration step was taken: its primal and dual lengths, and the trial
+/// points it took.
+#[derive(Clone, Copy)]
+struct TakenStep {
+    alpha: f64,
+    alpha_dual: f64,
+    trials: u32,
+}
+
 impl State {
     /// Restoration constraint values `c − p + n` on the relaxed rows, `c` elsewhere.
     fn constraint_values(&self, c: &[f64], p: &[f64], nn: &[f64]) -> Vec<f64> {
@@ -92,62 +142,15 @@ where
             );
             self.log(&line);
         }
-        let mu = self.mu.max(amax(&self.c));
-        let rho = rs.rho;
-        let mut p = Vec::with_capacity(rows.len());
-        let mut nn = Vec::with_capacity(rows.len());
-        for &i in &rows {
-            let ci = self.c[i];
-            let a = (mu - rho * ci) / (2.0 * rho);
-            let n_i = a + (a * a + mu * ci / (2.0 * rho)).max(0.0).sqrt();
-            nn.push(n_i.max(1e-30));
-            p.push((ci + n_i).max(1e-30));
-        }
-        let zp = p.iter().map(|v| mu / v).collect();
-        let zn = nn.iter().map(|v| mu / v).collect();
-        let x_ref = self.x.clone();
-        let d2 = x_ref.iter().map(|v| (1.0f64).min(1.0 / v.abs().max(1e-300)).powi(2)).collect();
-        let zl = self.zl.iter().map(|z| z.min(rho)).collect();
-        let zu = self.zu.iter().map(|z| z.min(rho)).collect();
-        let mut st = State {
-            rows,
-            p,
-            nn,
-            zp,
-            zn,
-            lam: vec![0.0; self.m],
-            zl,
-            zu,
-            x_ref,
-            d2,
-            mu,
-            zeta: mu.sqrt(),
-        };
+        let mut st = self.restoration_start(rows);
         let theta_r0 = asum(&st.constraint_values(&self.c, &st.p, &st.nn));
         let mut filter = Filter::new(&ls, theta_r0);
         let mut it = 0usize;
         loop {
             let e_mu = self.restoration_error(&st, st.mu);
             if it > 0 {
-                let (sl, su) = self.bounds.slacks(&self.x);
-                let theta = asum(&self.c);
-                let phi = self.f + self.bounds.barrier(self.mu, &sl, &su);
-                if theta <= rs.required_reduction * theta_start
-                    && self.filter.acceptable(theta, phi)
-                {
-                    self.leave_restoration(&st);
-                    return Ok(Restored::Returned);
-                }
-                let floor = self.s.mu_floor(self.sf);
-                if st.mu <= floor * 1.0001 && e_mu <= self.s.kappa_eps * floor.max(self.s.tol) {
-                    let viol = amax(&self.c);
-                    if viol > rs.infeasibility_tol {
-                        return Ok(Restored::Infeasible(self.infeasibility_message(viol)));
-                    }
-                    return Ok(Restored::Failed(format!(
-                        "the restoration phase converged at violation {viol:.2e}, but the \
-                         filter does not accept the point"
-                    )));
+                if let Some(end) = self.restoration_ended(&st, e_mu, theta_start) {
+                    return Ok(end);
                 }
             }
             if self.elapsed() >= self.s.max_time {
@@ -180,6 +183,72 @@ where
             let meas = self.measures(self.mu);
             self.record(&meas);
         }
+    }
+
+    /// The restoration start at the current iterate for the relaxed `rows`: `μ_R = max(μ,
+    /// ‖c‖∞)`, the slacks `p, n` that solve the restoration's complementarity for the current
+    /// violation (IPOPT's closed form), their multipliers `μ_R / p`, `μ_R / n`, the reference
+    /// point `x_R` with `D_R`, and the bound multipliers capped at `ρ`.
+    fn restoration_start(&self, rows: Vec<usize>) -> State {
+        let mu = self.mu.max(amax(&self.c));
+        let rho = self.s.restoration.rho;
+        let mut p = Vec::with_capacity(rows.len());
+        let mut nn = Vec::with_capacity(rows.len());
+        for &i in &rows {
+            let ci = self.c[i];
+            let a = (mu - rho * ci) / (2.0 * rho);
+            let n_i = a + (a * a + mu * ci / (2.0 * rho)).max(0.0).sqrt();
+            nn.push(n_i.max(1e-30));
+            p.push((ci + n_i).max(1e-30));
+        }
+        let zp = p.iter().map(|v| mu / v).collect();
+        let zn = nn.iter().map(|v| mu / v).collect();
+        let x_ref = self.x.clone();
+        let d2 = x_ref.iter().map(|v| (1.0f64).min(1.0 / v.abs().max(1e-300)).powi(2)).collect();
+        let zl = self.zl.iter().map(|z| z.min(rho)).collect();
+        let zu = self.zu.iter().map(|z| z.min(rho)).collect();
+        State {
+            rows,
+            p,
+            nn,
+            zp,
+            zn,
+            lam: vec![0.0; self.m],
+            zl,
+            zu,
+            x_ref,
+            d2,
+            mu,
+            zeta: mu.sqrt(),
+        }
+    }
+
+    /// How the phase ends at the current iterate, if it does: back to the main iteration when
+    /// the violation fell to `required_reduction · θ_start` at a point the original filter
+    /// accepts, or (converged restoration problem, barrier error `e_mu` within tolerance at the
+    /// smallest μ) locally infeasible or stuck.
+    fn restoration_ended(&mut self, st: &State, e_mu: f64, theta_start: f64) -> Option<Restored> {
+        let settings = self.s;
+        let rs = &settings.restoration;
+        let (sl, su) = self.bounds.slacks(&self.x);
+        let theta = asum(&self.c);
+        let phi = self.f + self.bounds.barrier(self.mu, &sl, &su);
+        if theta <= rs.required_reduction * theta_start && self.filter.acceptable(theta, phi) {
+            self.leave_restoration(st);
+            return Some(Restored::Returned);
+        }
+        let floor = self.s.mu_floor(self.sf);
+        if st.mu <= floor * 1.0001 && e_mu <= self.s.kappa_eps * floor.max(self.s.tol) {
+            let viol = amax(&self.c);
+            if viol > rs.infeasibility_tol {
+                return Some(Restored::Infeasible(self.infeasibility_message(viol)));
+            }
+            return Some(Restored::Failed(format!(
+                "the restoration phase converged at violation {viol:.2e}, but the filter does \
+                 not accept the point"
+            )));
+        }
+        None
     }
 
     /// The barrier error of the restoration problem at parameter `mu`.
@@ -232,10 +301,17 @@ where
     /// One Newton step with line search on the restoration problem; false if the line search
     /// fails.
     fn restoration_step(&mut self, st: &mut State, filter: &mut Filter) -> Result<bool, StepError> {
+        let d = self.restoration_direction(st)?;
+        let lengths = self.restoration_step_lengths(st, &d);
+        self.restoration_line_search(st, filter, &d, lengths)
+    }
+
+    /// The Newton direction of the restoration problem at the current iterate: the KKT system
+    /// updated and factored (inertia-corrected), solved for `(dx, dλ)`, and the eliminated slack
+    /// and multiplier steps recovered from it.
+    fn restoration_direction(&mut self, st: &State) -> Result<RestorationDirection, StepError> {
         let rho = self.s.restoration.rho;
-        let ls = self.s.line_search.clone();
         let mu = st.mu;
-        let tau = self.s.tau_min.max(1.0 - mu);
         let t_update = Instant::now();
         let hm = self.hessian_multipliers(&st.lam);
         let point = KktPoint {
@@ -255,7 +331,6 @@ where
             rdiag[i] = st.p[k] / st.zp[k] + st.nn[k] / st.zn[k];
         }
         let fac = self.factor_corrected(&sigma, Some(&rdiag))?;
-        let (delta, t_factor) = (fac.delta, fac.seconds);
         let jtl = self.jt_mul(&st.lam);
         let grad_x: Vec<f64> = (0..self.n)
             .map(|i| {
@@ -278,7 +353,7 @@ where
         }
         let t_solve = Instant::now();
         let (dx, dlam) = self.solve_kkt(&rx, &rc)?;
-        self.note_linear_solve(t_factor + t_solve.elapsed().as_secs_f64());
+        self.note_linear_solve(fac.seconds + t_solve.elapsed().as_secs_f64());
         let nr = st.rows.len();
         let mut dp = vec![0.0; nr];
         let mut dn = vec![0.0; nr];
@@ -301,68 +376,88 @@ where
                 dzu[i] = mu / su[i] - st.zu[i] + st.zu[i] / su[i] * dx[i];
             }
         }
-        let all = vec![true; nr];
-        let alpha_max = self
+        Ok(RestorationDirection {
+            dx,
+            dlam,
+            dp,
+            dn,
+            dzp,
+            dzn,
+            dzl,
+            dzu,
+            grad_x,
+            cr,
+            sl,
+            su,
+            delta: fac.delta,
+            beta: fac.beta,
+        })
+    }
+
+    /// The fraction-to-the-boundary step lengths of a direction: primal (`x` within its bounds,
+    /// `p, n > 0`) and dual (every bound multiplier positive).
+    fn restoration_step_lengths(&self, st: &State, d: &RestorationDirection) -> StepLengths {
+        let tau = self.s.tau_min.max(1.0 - st.mu);
+        let all = vec![true; st.rows.len()];
+        let primal = self
             .bounds
-            .max_step(&sl, &su, &dx, tau)
-            .min(max_step_positive(&st.p, &dp, &all, tau))
-            .min(max_step_positive(&st.nn, &dn, &all, tau));
-        let alpha_z = max_step_positive(&st.zl, &dzl, &self.bounds.has_lo, tau)
-            .min(max_step_positive(&st.zu, &dzu, &self.bounds.has_hi, tau))
-            .min(max_step_positive(&st.zp, &dzp, &all, tau))
-            .min(max_step_positive(&st.zn, &dzn, &all, tau));
-        let mut slope: f64 = (0..self.n).map(|i| grad_x[i] * dx[i]).sum();
+            .max_step(&d.sl, &d.su, &d.dx, tau)
+            .min(max_step_positive(&st.p, &d.dp, &all, tau))
+            .min(max_step_positive(&st.nn, &d.dn, &all, tau));
+        let dual = max_step_positive(&st.zl, &d.dzl, &self.bounds.has_lo, tau)
+            .min(max_step_positive(&st.zu, &d.dzu, &self.bounds.has_hi, tau))
+            .min(max_step_positive(&st.zp, &d.dzp, &all, tau))
+            .min(max_step_positive(&st.zn, &d.dzn, &all, tau));
+        StepLengths { primal, dual }
+    }
+
+    /// The restoration filter's backtracking line search along `d` from the primal step
+    /// length; the first accepted trial point becomes the iterate
+    /// ([`Self::take_restoration_step`]). False if the step falls below the filter's smallest.
+    fn restoration_line_search(
+        &mut self,
+        st: &mut State,
+        filter: &mut Filter,
+        d: &RestorationDirection,
+        lengths: StepLengths,
+    ) -> Result<bool, StepError> {
+        let rho = self.s.restoration.rho;
+        let ls = self.s.line_search.clone();
+        let mu = st.mu;
+        let nr = st.rows.len();
+        let mut slope: f64 = (0..self.n).map(|i| d.grad_x[i] * d.dx[i]).sum();
         for k in 0..nr {
-            slope += (rho - mu / st.p[k]) * dp[k] + (rho - mu / st.nn[k]) * dn[k];
+            slope += (rho - mu / st.p[k]) * d.dp[k] + (rho - mu / st.nn[k]) * d.dn[k];
         }
         let cur = LineSearchPoint {
-            theta: asum(&cr),
+            theta: asum(&d.cr),
             phi: self.restoration_phi(st, &self.x, &st.p, &st.nn),
             slope,
         };
         let alpha_min = filter.min_step(&ls, &cur);
-        let mut alpha = alpha_max;
+        let mut alpha = lengths.primal;
         let mut trials = 0u32;
         loop {
             if alpha < alpha_min {
                 return Ok(false);
             }
             trials += 1;
-            let xt: Vec<f64> = (0..self.n).map(|i| self.x[i] + alpha * dx[i]).collect();
-            let pt: Vec<f64> = (0..nr).map(|k| st.p[k] + alpha * dp[k]).collect();
-            let nt: Vec<f64> = (0..nr).map(|k| st.nn[k] + alpha * dn[k]).collect();
-            if let Some((ft, ct)) = self.eval_fc(&xt) {
-                let theta_t = asum(&st.constraint_values(&ct, &pt, &nt));
-                let phi_t = self.restoration_phi(st, &xt, &pt, &nt);
+            let trial = RestorationTrial {
+                x: (0..self.n).map(|i| self.x[i] + alpha * d.dx[i]).collect(),
+                p: (0..nr).map(|k| st.p[k] + alpha * d.dp[k]).collect(),
+                nn: (0..nr).map(|k| st.nn[k] + alpha * d.dn[k]).collect(),
+            };
+            if let Some((ft, ct)) = self.eval_fc(&trial.x) {
+                let theta_t = asum(&st.constraint_values(&ct, &trial.p, &trial.nn));
+                let phi_t = self.restoration_phi(st, &trial.x, &trial.p, &trial.nn);
                 if let Some(acc) = filter.accepts_trial(&ls, &cur, alpha, alpha, theta_t, phi_t) {
                     if acc != Acceptance::Armijo {
                         filter.augment(&ls, cur.theta, cur.phi);
                     }
-                    self.x = xt;
                     self.f = ft;
                     self.c = ct;
-                    st.p = pt;
-                    st.nn = nt;
-                    for i in 0..self.m {
-                        st.lam[i] += alpha * dlam[i];
-                    }
-                    for i in 0..self.n {
-                        st.zl[i] += alpha_z * dzl[i];
-                        st.zu[i] += alpha_z * dzu[i];
-                    }
-                    for k in 0..nr {
-                        st.zp[k] += alpha_z * dzp[k];
-                        st.zn[k] += alpha_z * dzn[k];
-                    }
-                    self.safeguard_restoration(st);
-                    self.last_step.step_norm = amax(&dx);
-                    self.last_step.alpha_primal = alpha;
-                    self.last_step.alpha_dual = alpha_z;
-                    self.last_step.trials = trials;
-                    self.last_step.regularization = delta;
-                    self.last_step.curvature = fac.beta;
-                    self.last_step.restoration = true;
-                    self.last_step.soc = false;
+                    let step = TakenStep { alpha, alpha_dual: lengths.dual, trials };
+                    self.take_restoration_step(st, d, trial, step);
                     self.eval_derivatives()?;
                     return Ok(true);
                 }
@@ -373,6 +468,42 @@ where
             }
             alpha *= ls.alpha_red;
         }
+    }
+
+    /// Makes an accepted trial point the iterate: the primal variables and slacks of `trial`,
+    /// the multipliers moved along `d` (`λ` by the primal step, the bound multipliers by the
+    /// dual one) and safeguarded, and the step's record for the log.
+    fn take_restoration_step(
+        &mut self,
+        st: &mut State,
+        d: &RestorationDirection,
+        trial: RestorationTrial,
+        step: TakenStep,
+    ) {
+        let TakenStep { alpha, alpha_dual: alpha_z, trials } = step;
+        self.x = trial.x;
+        st.p = trial.p;
+        st.nn = trial.nn;
+        for i in 0..self.m {
+            st.lam[i] += alpha * d.dlam[i];
+        }
+        for i in 0..self.n {
+            st.zl[i] += alpha_z * d.dzl[i];
+            st.zu[i] += alpha_z * d.dzu[i];
+        }
+        for k in 0..st.rows.len() {
+            st.zp[k] += alpha_z * d.dzp[k];
+            st.zn[k] += alpha_z * d.dzn[k];
+        }
+        self.safeguard_restoration(st);
+        self.last_step.step_norm = amax(&d.dx);
+        self.last_step.alpha_primal = alpha;
+        self.last_step.alpha_dual = alpha_z;
+        self.last_step.trials = trials;
+        self.last_step.regularization = d.delta;
+        self.last_step.curvature = d.beta;
+        self.last_step.restoration = true;
+        self.last_step.soc = false;
     }
 
     /// IPOPT's safeguard of the bound multipliers, for the restoration variables.

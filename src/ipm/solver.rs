@@ -310,6 +310,7 @@ where
     P: Nlp + ?Sized,
     B: KktBackend<P>,
 {
+    /// Long: checks the declarations, then fills the run state's fields in dependency order.
     fn new(
         nlp: &'a mut P,
         backend: &'a mut B,

@@ -41,86 +41,9 @@ impl Model {
         description: Option<LoopDescription>,
         options: ModelOptions,
     ) -> Result<Model, ModelError> {
-        // Locked joints must be movable joints of the tree.
-        for (name, &value) in &options.locked {
-            match tree.joint_index(name) {
-                None => {
-                    return Err(ModelError::UnknownJoint {
-                        name: name.clone(),
-                        model: tree.name.clone(),
-                        hint: " (asked to lock it)".into(),
-                    })
-                }
-                Some(j) if tree.joints[j].kind == TreeJointKind::Fixed => {
-                    return Err(ModelError::InvalidOption {
-                        reason: format!("cannot lock joint `{name}`: it is a fixed joint"),
-                    })
-                }
-                Some(_) if !value.is_finite() => {
-                    return Err(ModelError::NonFinite { what: format!("locked value of `{name}`") })
-                }
-                Some(_) => {}
-            }
-        }
-        // Walk the tree depth-first; each link gets (body joint, placement in the body frame).
-        let mut link_body: Vec<(Option<usize>, Se3)> =
-            vec![(None, Se3::identity()); tree.links.len()];
-        let mut joints: Vec<Joint> = Vec::new();
-        for tj in tree.depth_first_joints() {
-            let t = &tree.joints[tj];
-            let (body, x_parent) = link_body[t.parent];
-            let locked = options.locked.get(&t.name).copied();
-            let movable = match (t.kind, locked) {
-                (TreeJointKind::Fixed, _) | (_, Some(_)) => None,
-                (TreeJointKind::Revolute { axis }, None) => Some((JointKind::Revolute, axis)),
-                (TreeJointKind::Prismatic { axis }, None) => Some((JointKind::Prismatic, axis)),
-            };
-            match movable {
-                Some((kind, axis)) => {
-                    joints.push(Joint {
-                        name: t.name.clone(),
-                        kind,
-                        axis,
-                        parent: body,
-                        placement: x_parent * t.origin,
-                        limits: t.limits,
-                        frame: t.child, // frames are created in link order below
-                    });
-                    link_body[t.child] = (Some(joints.len() - 1), Se3::identity());
-                }
-                None => {
-                    let value = locked.unwrap_or(0.0);
-                    let motion = match t.kind {
-                        TreeJointKind::Fixed => Se3::identity(),
-                        TreeJointKind::Revolute { axis } => Se3::from_axis_angle(&axis, value),
-                        TreeJointKind::Prismatic { axis } => Se3::from_translation(axis * value),
-                    };
-                    link_body[t.child] = (body, x_parent * t.origin * motion);
-                }
-            }
-        }
-        let frames: Vec<Frame> = tree
-            .links
-            .iter()
-            .zip(&link_body)
-            .map(|(l, &(parent, placement))| Frame { name: l.name.clone(), parent, placement })
-            .collect();
-        // Body inertias: every link adds its inertia to the body carrying it.
-        let mut inertias = vec![Inertia::zero(); joints.len()];
-        for (l, &(body, x)) in tree.links.iter().zip(&link_body) {
-            if let Some(b) = body {
-                inertias[b] += l.inertia.transformed(&x);
-            }
-        }
-        for p in &options.payloads {
-            let f = frames.iter().position(|f| f.name == p.frame).ok_or_else(|| {
-                ModelError::UnknownFrame { name: p.frame.clone(), model: tree.name.clone() }
-            })?;
-            let y = p.spatial_inertia()?;
-            if let Some(b) = frames[f].parent {
-                inertias[b] += y.transformed(&frames[f].placement);
-            }
-        }
+        check_locks(&tree, &options.locked)?;
+        let Bodies { joints, frames, link_body } = Bodies::of(&tree, &options.locked);
+        let inertias = body_inertias(&tree, &frames, &link_body, joints.len(), &options.payloads)?;
         let gravity = Vector3::from(options.gravity);
         if gravity.iter().any(|g| !g.is_finite()) {
             return Err(ModelError::NonFinite { what: "gravity".into() });
@@ -349,4 +272,118 @@ impl Model {
         options.payloads.extend_from_slice(payloads);
         Model::build(self.tree.clone(), self.description.clone(), options)
     }
+}
+
+/// Each locked joint (name → value, rad or m) must be a movable joint of the tree, with a
+/// finite value.
+fn check_locks(tree: &KinematicTree, locked: &BTreeMap<String, f64>) -> Result<(), ModelError> {
+    for (name, &value) in locked {
+        match tree.joint_index(name) {
+            None => {
+                return Err(ModelError::UnknownJoint {
+                    name: name.clone(),
+                    model: tree.name.clone(),
+                    hint: " (asked to lock it)".into(),
+                })
+            }
+            Some(j) if tree.joints[j].kind == TreeJointKind::Fixed => {
+                return Err(ModelError::InvalidOption {
+                    reason: format!("cannot lock joint `{name}`: it is a fixed joint"),
+                })
+            }
+            Some(_) if !value.is_finite() => {
+                return Err(ModelError::NonFinite { what: format!("locked value of `{name}`") })
+            }
+            Some(_) => {}
+        }
+    }
+    Ok(())
+}
+
+/// Where each link sits: the tree walked depth-first, movable unlocked joints become the
+/// model's joints (bodies), fixed and locked ones are folded into placements.
+struct Bodies {
+    joints: Vec<Joint>,
+    /// One frame per link.
+    frames: Vec<Frame>,
+    /// Per link: the joint of the body carrying it (`None`: the base) and its placement in
+    /// that body's frame.
+    link_body: Vec<(Option<usize>, Se3)>,
+}
+
+impl Bodies {
+    fn of(tree: &KinematicTree, locked: &BTreeMap<String, f64>) -> Self {
+        // Walk the tree depth-first; each link gets (body joint, placement in the body frame).
+        let mut link_body: Vec<(Option<usize>, Se3)> =
+            vec![(None, Se3::identity()); tree.links.len()];
+        let mut joints: Vec<Joint> = Vec::new();
+        for tj in tree.depth_first_joints() {
+            let t = &tree.joints[tj];
+            let (body, x_parent) = link_body[t.parent];
+            let locked = locked.get(&t.name).copied();
+            let movable = match (t.kind, locked) {
+                (TreeJointKind::Fixed, _) | (_, Some(_)) => None,
+                (TreeJointKind::Revolute { axis }, None) => Some((JointKind::Revolute, axis)),
+                (TreeJointKind::Prismatic { axis }, None) => Some((JointKind::Prismatic, axis)),
+            };
+            match movable {
+                Some((kind, axis)) => {
+                    joints.push(Joint {
+                        name: t.name.clone(),
+                        kind,
+                        axis,
+                        parent: body,
+                        placement: x_parent * t.origin,
+                        limits: t.limits,
+                        frame: t.child, // frames are created in link order below
+                    });
+                    link_body[t.child] = (Some(joints.len() - 1), Se3::identity());
+                }
+                None => {
+                    let value = locked.unwrap_or(0.0);
+                    let motion = match t.kind {
+                        TreeJointKind::Fixed => Se3::identity(),
+                        TreeJointKind::Revolute { axis } => Se3::from_axis_angle(&axis, value),
+                        TreeJointKind::Prismatic { axis } => Se3::from_translation(axis * value),
+                    };
+                    link_body[t.child] = (body, x_parent * t.origin * motion);
+                }
+            }
+        }
+        let frames: Vec<Frame> = tree
+            .links
+            .iter()
+            .zip(&link_body)
+            .map(|(l, &(parent, placement))| Frame { name: l.name.clone(), parent, placement })
+            .collect();
+        Self { joints, frames, link_body }
+    }
+}
+
+/// The spatial inertia of each of the `n_bodies` bodies: its links' and the payloads' (each at
+/// its frame), in the body frame.
+fn body_inertias(
+    tree: &KinematicTree,
+    frames: &[Frame],
+    link_body: &[(Option<usize>, Se3)],
+    n_bodies: usize,
+    payloads: &[Payload],
+) -> Result<Vec<Inertia>, ModelError> {
+    // Body inertias: every link adds its inertia to the body carrying it.
+    let mut inertias = vec![Inertia::zero(); n_bodies];
+    for (l, &(body, x)) in tree.links.iter().zip(link_body) {
+        if let Some(b) = body {
+            inertias[b] += l.inertia.transformed(&x);
+        }
+    }
+    for p in payloads {
+        let f = frames.iter().position(|f| f.name == p.frame).ok_or_else(|| {
+            ModelError::UnknownFrame { name: p.frame.clone(), model: tree.name.clone() }
+        })?;
+        let y = p.spatial_inertia()?;
+        if let Some(b) = frames[f].parent {
+            inertias[b] += y.transformed(&frames[f].placement);
+        }
+    }
+    Ok(inertias)
 }

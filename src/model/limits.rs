@@ -196,136 +196,178 @@ impl LimitsFile {
     /// actuated joints, motors are actuated joints, tree joints are independent, and every
     /// number is finite and positive where it must be. `source` names the file in errors.
     pub fn resolve(&self, model: &Model, source: &str) -> Result<ActuatorLimits, ModelError> {
-        let err = |reason: String| ModelError::LimitsFile { file: source.into(), reason };
+        let src = Source(source);
         let mut out = ActuatorLimits::default();
-        let positive = |what: &str, x: f64| {
-            if x.is_finite() && x > 0.0 {
-                Ok(())
-            } else {
-                Err(err(format!("{what} must be a positive number, found {x}")))
-            }
-        };
         for g in &self.linear {
-            positive("linear actuator force", g.force)?;
-            positive("linear actuator speed", g.speed)?;
-            if !(g.stroke[0].is_finite()
-                && g.stroke[1].is_finite()
-                && g.stroke[0] < g.stroke[1]
-                && g.offset.is_finite())
-            {
-                return Err(err(format!("bad stroke {:?} or offset {}", g.stroke, g.offset)));
-            }
-            for name in &g.joints {
-                let j = model.joint_index(name)?;
-                if model.joints()[j].kind != super::JointKind::Prismatic {
-                    return Err(err(format!("linear actuator `{name}` is not a prismatic joint")));
-                }
-                if !model.active_joints().contains(&j) {
-                    return Err(err(format!("linear actuator `{name}` is not an active joint")));
-                }
-                if !in_closed_loop(model, j) {
-                    let loops = match model.loop_description() {
-                        Some(d) => format!("the loop file `{}`", d.source),
-                        None => "the model (no loop file given)".to_string(),
-                    };
-                    return Err(err(format!(
-                        "linear actuator `{name}` is in no closed loop of {loops}: a linear \
-                         actuator drives a joint through a loop, and without one it would be a \
-                         free slide; is the loop file empty, truncated or missing its \
-                         submechanism?"
-                    )));
-                }
-                out.actuators.push(ActuatorLimit {
-                    joint: j,
-                    linear: true,
-                    offset: g.offset,
-                    position: g.stroke,
-                    effort: g.force,
-                    speed: g.speed,
-                });
-            }
+            out.actuators.extend(g.resolve(model, src)?);
         }
         for g in &self.motor {
-            positive("motor effort", g.effort)?;
-            for name in &g.joints {
-                let j = model.joint_index(name)?;
-                if !model.active_joints().contains(&j) {
-                    return Err(err(format!("motor `{name}` is not an active joint")));
-                }
-                let lim = model.joints()[j].limits;
-                let speed = g.speed.unwrap_or(lim.velocity);
-                positive(&format!("speed of motor `{name}`"), speed)?;
-                out.actuators.push(ActuatorLimit {
-                    joint: j,
-                    linear: false,
-                    offset: 0.0,
-                    position: [lim.lower, lim.upper],
-                    effort: g.effort,
-                    speed,
-                });
-            }
+            out.actuators.extend(g.resolve(model, src)?);
         }
         for g in &self.tree {
-            let range = match (g.range, g.range_deg) {
-                (Some(r), None) => Some(r),
-                (None, Some(d)) => Some([d[0].to_radians(), d[1].to_radians()]),
-                (None, None) => None,
-                (Some(_), Some(_)) => {
-                    return Err(err("give `range` or `range_deg`, not both".into()))
-                }
-            };
-            let speed = match (g.speed, g.speed_deg) {
-                (Some(s), None) => s,
-                (None, Some(d)) => [d[0].to_radians(), d[1].to_radians()],
-                _ => {
-                    return Err(err(format!(
-                        "tree group {:?}: give exactly one of `speed` (rad/s) or `speed_deg`",
-                        g.joints
-                    )))
-                }
-            };
-            positive("tree torque (lower)", g.torque[0])?;
-            positive("tree speed (lower)", speed[0])?;
-            positive("tree torque (upper)", g.torque[1])?;
-            positive("tree speed (upper)", speed[1])?;
-            if g.torque[1] < g.torque[0] || speed[1] < speed[0] {
-                return Err(err(format!("tree group {:?}: upper below lower", g.joints)));
-            }
-            if let Some(r) = range {
-                if !(r[0].is_finite() && r[1].is_finite() && r[0] < r[1]) {
-                    return Err(err(format!(
-                        "tree group {:?}: range [{}, {}] rad must be two finite numbers, lower \
-                         below upper",
-                        g.joints, r[0], r[1]
-                    )));
-                }
-            }
-            for name in &g.joints {
-                let j = model.joint_index(name)?;
-                if !model.independent_joints().contains(&j) {
-                    return Err(err(format!(
-                        "tree limits name `{name}`, not an independent joint"
-                    )));
-                }
-                let urdf = model.joints()[j].limits;
-                if let Some(r) = range.filter(|r| r[1] < urdf.lower || r[0] > urdf.upper) {
-                    return Err(err(format!(
-                        "tree range [{}, {}] rad of `{name}` does not overlap its URDF limits \
-                         [{}, {}] rad",
-                        r[0], r[1], urdf.lower, urdf.upper
-                    )));
-                }
-                out.tree.push(TreeJointLimit { joint: j, range, torque: g.torque, speed });
-            }
+            out.tree.extend(g.resolve(model, src)?);
         }
         let mut seen = std::collections::HashSet::new();
         for a in &out.actuators {
             if !seen.insert(a.joint) {
-                return Err(err(format!(
-                    "joint `{}` is listed twice",
-                    model.joints()[a.joint].name
+                return Err(
+                    src.err(format!("joint `{}` is listed twice", model.joints()[a.joint].name))
+                );
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// The name of a limits file, for its errors.
+#[derive(Clone, Copy)]
+struct Source<'a>(&'a str);
+
+impl Source<'_> {
+    fn err(self, reason: String) -> ModelError {
+        ModelError::LimitsFile { file: self.0.into(), reason }
+    }
+
+    /// `x` must be finite and > 0.
+    fn positive(self, what: &str, x: f64) -> Result<(), ModelError> {
+        if x.is_finite() && x > 0.0 {
+            Ok(())
+        } else {
+            Err(self.err(format!("{what} must be a positive number, found {x}")))
+        }
+    }
+}
+
+impl LinearGroup {
+    /// The group's actuators: prismatic active joints of a closed loop, with a positive force
+    /// and speed and a finite stroke.
+    fn resolve(&self, model: &Model, src: Source) -> Result<Vec<ActuatorLimit>, ModelError> {
+        src.positive("linear actuator force", self.force)?;
+        src.positive("linear actuator speed", self.speed)?;
+        let [lo, hi] = self.stroke;
+        if !(lo.is_finite() && hi.is_finite() && lo < hi && self.offset.is_finite()) {
+            return Err(src.err(format!("bad stroke {:?} or offset {}", self.stroke, self.offset)));
+        }
+        let mut out = Vec::with_capacity(self.joints.len());
+        for name in &self.joints {
+            let j = model.joint_index(name)?;
+            if model.joints()[j].kind != super::JointKind::Prismatic {
+                return Err(src.err(format!("linear actuator `{name}` is not a prismatic joint")));
+            }
+            if !model.active_joints().contains(&j) {
+                return Err(src.err(format!("linear actuator `{name}` is not an active joint")));
+            }
+            if !in_closed_loop(model, j) {
+                let loops = match model.loop_description() {
+                    Some(d) => format!("the loop file `{}`", d.source),
+                    None => "the model (no loop file given)".to_string(),
+                };
+                return Err(src.err(format!(
+                    "linear actuator `{name}` is in no closed loop of {loops}: a linear \
+                     actuator drives a joint through a loop, and without one it would be a \
+                     free slide; is the loop file empty, truncated or missing its \
+                     submechanism?"
                 )));
             }
+            out.push(ActuatorLimit {
+                joint: j,
+                linear: true,
+                offset: self.offset,
+                position: self.stroke,
+                effort: self.force,
+                speed: self.speed,
+            });
+        }
+        Ok(out)
+    }
+}
+
+impl MotorGroup {
+    /// The group's motors: active joints with a positive effort and speed (the URDF's velocity
+    /// limit unless given); their position range is the URDF's.
+    fn resolve(&self, model: &Model, src: Source) -> Result<Vec<ActuatorLimit>, ModelError> {
+        src.positive("motor effort", self.effort)?;
+        let mut out = Vec::with_capacity(self.joints.len());
+        for name in &self.joints {
+            let j = model.joint_index(name)?;
+            if !model.active_joints().contains(&j) {
+                return Err(src.err(format!("motor `{name}` is not an active joint")));
+            }
+            let lim = model.joints()[j].limits;
+            let speed = self.speed.unwrap_or(lim.velocity);
+            src.positive(&format!("speed of motor `{name}`"), speed)?;
+            out.push(ActuatorLimit {
+                joint: j,
+                linear: false,
+                offset: 0.0,
+                position: [lim.lower, lim.upper],
+                effort: self.effort,
+                speed,
+            });
+        }
+        Ok(out)
+    }
+}
+
+impl TreeGroup {
+    /// The group's range (rad) and speed capacity (rad/s), each given in exactly one unit, and
+    /// checked: positive capacities, upper not below lower, a finite increasing range.
+    fn range_and_speed(&self, src: Source) -> Result<(Option<[f64; 2]>, [f64; 2]), ModelError> {
+        let range = match (self.range, self.range_deg) {
+            (Some(r), None) => Some(r),
+            (None, Some(d)) => Some([d[0].to_radians(), d[1].to_radians()]),
+            (None, None) => None,
+            (Some(_), Some(_)) => {
+                return Err(src.err("give `range` or `range_deg`, not both".into()))
+            }
+        };
+        let speed = match (self.speed, self.speed_deg) {
+            (Some(s), None) => s,
+            (None, Some(d)) => [d[0].to_radians(), d[1].to_radians()],
+            _ => {
+                return Err(src.err(format!(
+                    "tree group {:?}: give exactly one of `speed` (rad/s) or `speed_deg`",
+                    self.joints
+                )))
+            }
+        };
+        src.positive("tree torque (lower)", self.torque[0])?;
+        src.positive("tree speed (lower)", speed[0])?;
+        src.positive("tree torque (upper)", self.torque[1])?;
+        src.positive("tree speed (upper)", speed[1])?;
+        if self.torque[1] < self.torque[0] || speed[1] < speed[0] {
+            return Err(src.err(format!("tree group {:?}: upper below lower", self.joints)));
+        }
+        if let Some(r) = range {
+            if !(r[0].is_finite() && r[1].is_finite() && r[0] < r[1]) {
+                return Err(src.err(format!(
+                    "tree group {:?}: range [{}, {}] rad must be two finite numbers, lower \
+                     below upper",
+                    self.joints, r[0], r[1]
+                )));
+            }
+        }
+        Ok((range, speed))
+    }
+
+    /// The group's joints: independent joints whose URDF limits overlap the range.
+    fn resolve(&self, model: &Model, src: Source) -> Result<Vec<TreeJointLimit>, ModelError> {
+        let (range, speed) = self.range_and_speed(src)?;
+        let mut out = Vec::with_capacity(self.joints.len());
+        for name in &self.joints {
+            let j = model.joint_index(name)?;
+            if !model.independent_joints().contains(&j) {
+                return Err(src.err(format!("tree limits name `{name}`, not an independent joint")));
+            }
+            let urdf = model.joints()[j].limits;
+            if let Some(r) = range.filter(|r| r[1] < urdf.lower || r[0] > urdf.upper) {
+                return Err(src.err(format!(
+                    "tree range [{}, {}] rad of `{name}` does not overlap its URDF limits \
+                     [{}, {}] rad",
+                    r[0], r[1], urdf.lower, urdf.upper
+                )));
+            }
+            out.push(TreeJointLimit { joint: j, range, torque: self.torque, speed });
         }
         Ok(out)
     }

@@ -89,83 +89,93 @@ fn tree_from_robot(robot: &urdf_rs::Robot, source: &str) -> Result<KinematicTree
                 reason: format!("joint `{}` has a non-finite origin", j.name),
             });
         }
-        let axis = || -> Result<Vector3<f64>, ModelError> {
-            let a = Vector3::from(j.axis.xyz.0);
-            let n = a.norm();
-            if !(n.is_finite() && n > 0.0) {
-                return Err(ModelError::Urdf {
-                    file: source.into(),
-                    reason: format!("joint `{}` has axis {:?}, not a nonzero vector", j.name, a),
-                });
-            }
-            Ok(a / n)
-        };
-        let mut limits = JointLimits::default();
-        let kind = match j.joint_type {
-            urdf_rs::JointType::Fixed => TreeJointKind::Fixed,
-            urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic => {
-                let l = &j.limit;
-                let numbers = [("lower", l.lower), ("upper", l.upper)]
-                    .into_iter()
-                    .chain([("velocity", l.velocity), ("effort", l.effort)]);
-                for (what, x) in numbers {
-                    if !x.is_finite() {
-                        return Err(ModelError::Urdf {
-                            file: source.into(),
-                            reason: format!(
-                                "joint `{}` has limit {what} = {x}, not a finite number",
-                                j.name
-                            ),
-                        });
-                    }
-                }
-                if l.lower < l.upper {
-                    limits.lower = l.lower;
-                    limits.upper = l.upper;
-                } else if l.lower > l.upper {
-                    return Err(ModelError::Urdf {
-                        file: source.into(),
-                        reason: format!(
-                            "joint `{}` has lower limit {} above its upper limit {}",
-                            j.name, l.lower, l.upper
-                        ),
-                    });
-                }
-                if l.velocity > 0.0 {
-                    limits.velocity = l.velocity;
-                }
-                if l.effort > 0.0 {
-                    limits.effort = l.effort;
-                }
-                if j.joint_type == urdf_rs::JointType::Revolute {
-                    TreeJointKind::Revolute { axis: axis()? }
-                } else {
-                    TreeJointKind::Prismatic { axis: axis()? }
-                }
-            }
-            urdf_rs::JointType::Continuous => {
-                if j.limit.velocity > 0.0 {
-                    limits.velocity = j.limit.velocity;
-                }
-                if j.limit.effort > 0.0 {
-                    limits.effort = j.limit.effort;
-                }
-                TreeJointKind::Revolute { axis: axis()? }
-            }
-            ref other => {
-                return Err(ModelError::Unsupported {
-                    file: source.into(),
-                    reason: format!(
-                        "joint `{}` has type {other:?}; supported: revolute, continuous, \
-                         prismatic, fixed",
-                        j.name
-                    ),
-                })
-            }
-        };
+        let (kind, limits) = joint_kind(j, source)?;
         joints.push(TreeJoint { name: j.name.clone(), kind, parent, child, origin, limits });
     }
     KinematicTree::new(robot.name.clone(), source.into(), links, joints)
+}
+
+/// The kind (with its unit axis) and limits of a URDF joint: finite limits, lower not above
+/// upper (equal limits mean none), positive velocity and effort limits (else none).
+fn joint_kind(
+    j: &urdf_rs::Joint,
+    source: &str,
+) -> Result<(TreeJointKind, JointLimits), ModelError> {
+    let axis = || -> Result<Vector3<f64>, ModelError> {
+        let a = Vector3::from(j.axis.xyz.0);
+        let n = a.norm();
+        if !(n.is_finite() && n > 0.0) {
+            return Err(ModelError::Urdf {
+                file: source.into(),
+                reason: format!("joint `{}` has axis {:?}, not a nonzero vector", j.name, a),
+            });
+        }
+        Ok(a / n)
+    };
+    let mut limits = JointLimits::default();
+    let kind = match j.joint_type {
+        urdf_rs::JointType::Fixed => TreeJointKind::Fixed,
+        urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic => {
+            let l = &j.limit;
+            let numbers = [("lower", l.lower), ("upper", l.upper)]
+                .into_iter()
+                .chain([("velocity", l.velocity), ("effort", l.effort)]);
+            for (what, x) in numbers {
+                if !x.is_finite() {
+                    return Err(ModelError::Urdf {
+                        file: source.into(),
+                        reason: format!(
+                            "joint `{}` has limit {what} = {x}, not a finite number",
+                            j.name
+                        ),
+                    });
+                }
+            }
+            if l.lower < l.upper {
+                limits.lower = l.lower;
+                limits.upper = l.upper;
+            } else if l.lower > l.upper {
+                return Err(ModelError::Urdf {
+                    file: source.into(),
+                    reason: format!(
+                        "joint `{}` has lower limit {} above its upper limit {}",
+                        j.name, l.lower, l.upper
+                    ),
+                });
+            }
+            if l.velocity > 0.0 {
+                limits.velocity = l.velocity;
+            }
+            if l.effort > 0.0 {
+                limits.effort = l.effort;
+            }
+            if j.joint_type == urdf_rs::JointType::Revolute {
+                TreeJointKind::Revolute { axis: axis()? }
+            } else {
+                TreeJointKind::Prismatic { axis: axis()? }
+            }
+        }
+        urdf_rs::JointType::Continuous => {
+            if j.limit.velocity > 0.0 {
+                limits.velocity = j.limit.velocity;
+            }
+            if j.limit.effort > 0.0 {
+                limits.effort = j.limit.effort;
+            }
+            TreeJointKind::Revolute { axis: axis()? }
+        }
+        ref other => {
+            return Err(ModelError::Unsupported {
+                file: source.into(),
+                reason: format!(
+                    "joint `{}` has type {other:?}; supported: revolute, continuous, \
+                     prismatic, fixed",
+                    j.name
+                ),
+            })
+        }
+    };
+    Ok((kind, limits))
 }
 
 fn link_inertia(l: &urdf_rs::Link, source: &str) -> Result<Inertia, ModelError> {

@@ -615,6 +615,8 @@ fn knot_spaces(blocks: &[StageBlocks], k: usize) -> Result<Spaces, EliminationEr
 }
 
 /// The matrix part of knot k's elimination.
+///
+/// Long: one knot's elimination formulas (module documentation) in order, each feeding the next.
 fn knot_elimination(
     l: &Layout,
     blocks: &[StageBlocks],

@@ -112,11 +112,62 @@ impl ExactHessianPlan {
         k: usize,
         out: &mut [f64],
     ) -> Result<(), crate::Error> {
-        let model = &problem.model;
-        let nv = layout.nv;
-        let nc = layout.nc;
-        let q = &x[layout.q(k)..layout.q(k) + nv];
-        let v = &x[layout.v(k)..layout.v(k) + nv];
+        let point = KnotPoint::of(layout, x, lambda_mult, k);
+        let blocks = KnotBlocks::central_differences(&problem.model, data, &point)?;
+        if self.project {
+            write_projected(&blocks, layout, k, point.running, out);
+        } else {
+            self.write_structural(&blocks, point.running, out);
+        }
+        Ok(())
+    }
+
+    /// Writes the blocks' entries on the structural pattern (the order of [`Self::new`]),
+    /// the diagonal blocks symmetrised.
+    fn write_structural(&self, h: &KnotBlocks, running: bool, out: &mut [f64]) {
+        let mut e = 0;
+        let mut put = |x: f64| {
+            out[e] = x;
+            e += 1;
+        };
+        for &(i, j) in &self.qq {
+            put(0.5 * (h.qq[(i, j)] + h.qq[(j, i)]));
+        }
+        for &(i, j) in &self.anc {
+            put(h.vq[(i, j)]);
+        }
+        for &(i, j) in &self.anc_lower {
+            put(0.5 * (h.vv[(i, j)] + h.vv[(j, i)]));
+        }
+        if running {
+            for &(i, j) in &self.anc {
+                put(h.aq[(i, j)]);
+            }
+            for &(r, j) in &self.jc {
+                put(h.lq[(r, j)]);
+            }
+        }
+    }
+}
+
+/// Knot k's variables and multipliers, as the gradient of its Lagrangian needs them.
+struct KnotPoint<'a> {
+    q: &'a [f64],
+    v: &'a [f64],
+    /// Accelerations and loop forces (zero at the last knot, which has neither).
+    a: Vec<f64>,
+    lam: Vec<f64>,
+    /// Multipliers of the dynamics rows (running knots only).
+    nu: Option<DVector<f64>>,
+    /// Multipliers of the loop-closure rows.
+    mu: DVector<f64>,
+    /// k < N.
+    running: bool,
+}
+
+impl<'a> KnotPoint<'a> {
+    fn of(layout: &Layout, x: &'a [f64], lambda_mult: &[f64], k: usize) -> Self {
+        let (nv, nc) = (layout.nv, layout.nc);
         let running = k < layout.n;
         let nu = running.then(|| {
             DVector::from_column_slice(&lambda_mult[layout.dyn_row(k)..layout.dyn_row(k) + nv])
@@ -131,111 +182,144 @@ impl ExactHessianPlan {
         } else {
             (vec![0.0; nv], vec![0.0; nc])
         };
-        // Gradient blocks (g_q, g_v, g_a, g_λ) at (q, v).
-        let mut grad = |qq: &[f64], vv: &[f64]| -> Result<GradBlocks, crate::Error> {
-            let mut gq = DVector::zeros(nv);
-            let mut gv = DVector::zeros(nv);
-            let mut ga = DVector::zeros(nv);
-            let mut gl = DVector::zeros(nc);
-            if let Some(nu) = &nu {
-                compute_rnea_derivatives(model, data, qq, vv, &a)?;
-                gq += data.dtau_dq.tr_mul(nu);
-                gv += data.dtau_dv.tr_mul(nu);
-                ga += &data.mass_matrix * nu;
-                if nc > 0 {
-                    compute_loop_jacobian_transpose_derivative(model, data, qq, &lam)?;
-                    gq -= &data.djtl_dq * nu;
-                }
-            }
-            if nc > 0 {
-                compute_loop_jacobian(model, data, qq)?;
-                gq += data.loop_jacobian.tr_mul(&mu);
-                if let Some(nu) = &nu {
-                    gl -= &data.loop_jacobian * nu;
-                }
-            }
-            Ok((gq, gv, ga, gl))
+        Self {
+            q: &x[layout.q(k)..layout.q(k) + nv],
+            v: &x[layout.v(k)..layout.v(k) + nv],
+            a,
+            lam,
+            nu,
+            mu,
+            running,
+        }
+    }
+
+    /// The Lagrangian's gradient blocks at `(q, v)` (the knot's `a`, `λ` and multipliers).
+    fn gradient(
+        &self,
+        model: &crate::model::Model,
+        data: &mut Data,
+        q: &[f64],
+        v: &[f64],
+    ) -> Result<GradBlocks, crate::Error> {
+        let nv = self.q.len();
+        let nc = self.mu.len();
+        let mut g = GradBlocks {
+            q: DVector::zeros(nv),
+            v: DVector::zeros(nv),
+            a: DVector::zeros(nv),
+            lambda: DVector::zeros(nc),
         };
-        let mut hqq = DMatrix::zeros(nv, nv);
-        let mut hvq = DMatrix::zeros(nv, nv);
-        let mut hvv = DMatrix::zeros(nv, nv);
-        let mut haq = DMatrix::zeros(nv, nv);
-        let mut hlq = DMatrix::zeros(nc, nv);
+        if let Some(nu) = &self.nu {
+            compute_rnea_derivatives(model, data, q, v, &self.a)?;
+            g.q += data.dtau_dq.tr_mul(nu);
+            g.v += data.dtau_dv.tr_mul(nu);
+            g.a += &data.mass_matrix * nu;
+            if nc > 0 {
+                compute_loop_jacobian_transpose_derivative(model, data, q, &self.lam)?;
+                g.q -= &data.djtl_dq * nu;
+            }
+        }
+        if nc > 0 {
+            compute_loop_jacobian(model, data, q)?;
+            g.q += data.loop_jacobian.tr_mul(&self.mu);
+            if let Some(nu) = &self.nu {
+                g.lambda -= &data.loop_jacobian * nu;
+            }
+        }
+        Ok(g)
+    }
+}
+
+/// Gradient blocks (g_q, g_v, g_a, g_λ) of the Lagrangian at one knot.
+struct GradBlocks {
+    q: DVector<f64>,
+    v: DVector<f64>,
+    a: DVector<f64>,
+    lambda: DVector<f64>,
+}
+
+/// The nonzero Hessian blocks of one knot's Lagrangian (dense, not yet symmetrised): (q,q),
+/// (v,q), (v,v), (a,q), (λ,q).
+struct KnotBlocks {
+    qq: DMatrix<f64>,
+    vq: DMatrix<f64>,
+    vv: DMatrix<f64>,
+    aq: DMatrix<f64>,
+    lq: DMatrix<f64>,
+}
+
+impl KnotBlocks {
+    /// Central differences of the gradient along every q_j (step `1e-6 max(1, |q_j|)`) and,
+    /// at running knots, every v_j.
+    fn central_differences(
+        model: &crate::model::Model,
+        data: &mut Data,
+        pt: &KnotPoint,
+    ) -> Result<Self, crate::Error> {
+        let (q, v) = (pt.q, pt.v);
+        let nv = q.len();
+        let nc = pt.mu.len();
+        let mut h = KnotBlocks {
+            qq: DMatrix::zeros(nv, nv),
+            vq: DMatrix::zeros(nv, nv),
+            vv: DMatrix::zeros(nv, nv),
+            aq: DMatrix::zeros(nv, nv),
+            lq: DMatrix::zeros(nc, nv),
+        };
         let mut qp = q.to_vec();
         let mut vp = v.to_vec();
         for j in 0..nv {
-            let h = 1e-6 * q[j].abs().max(1.0);
-            qp[j] = q[j] + h;
-            let p = grad(&qp, v)?;
-            qp[j] = q[j] - h;
-            let m = grad(&qp, v)?;
+            let step = 1e-6 * q[j].abs().max(1.0);
+            qp[j] = q[j] + step;
+            let p = pt.gradient(model, data, &qp, v)?;
+            qp[j] = q[j] - step;
+            let m = pt.gradient(model, data, &qp, v)?;
             qp[j] = q[j];
-            hqq.set_column(j, &((p.0 - m.0) / (2.0 * h)));
-            hvq.set_column(j, &((p.1 - m.1) / (2.0 * h)));
-            haq.set_column(j, &((p.2 - m.2) / (2.0 * h)));
-            hlq.set_column(j, &((p.3 - m.3) / (2.0 * h)));
-            if nu.is_some() {
-                let h = 1e-6 * v[j].abs().max(1.0);
-                vp[j] = v[j] + h;
-                let p = grad(q, &vp)?;
-                vp[j] = v[j] - h;
-                let m = grad(q, &vp)?;
+            h.qq.set_column(j, &((p.q - m.q) / (2.0 * step)));
+            h.vq.set_column(j, &((p.v - m.v) / (2.0 * step)));
+            h.aq.set_column(j, &((p.a - m.a) / (2.0 * step)));
+            h.lq.set_column(j, &((p.lambda - m.lambda) / (2.0 * step)));
+            if pt.nu.is_some() {
+                let step = 1e-6 * v[j].abs().max(1.0);
+                vp[j] = v[j] + step;
+                let p = pt.gradient(model, data, q, &vp)?;
+                vp[j] = v[j] - step;
+                let m = pt.gradient(model, data, q, &vp)?;
                 vp[j] = v[j];
-                hvv.set_column(j, &((p.1 - m.1) / (2.0 * h)));
+                h.vv.set_column(j, &((p.v - m.v) / (2.0 * step)));
             }
         }
-        if self.project {
-            // Dense block over (q, v, a, λ), symmetrised and projected onto the PSD cone.
-            let n = if running { 3 * nv + nc } else { 2 * nv };
-            let mut b = DMatrix::zeros(n, n);
-            b.view_mut((0, 0), (nv, nv)).copy_from(&(0.5 * (&hqq + hqq.transpose())));
-            b.view_mut((nv, 0), (nv, nv)).copy_from(&hvq);
-            b.view_mut((0, nv), (nv, nv)).copy_from(&hvq.transpose());
-            b.view_mut((nv, nv), (nv, nv)).copy_from(&(0.5 * (&hvv + hvv.transpose())));
-            if running {
-                b.view_mut((2 * nv, 0), (nv, nv)).copy_from(&haq);
-                b.view_mut((0, 2 * nv), (nv, nv)).copy_from(&haq.transpose());
-                b.view_mut((3 * nv, 0), (nc, nv)).copy_from(&hlq);
-                b.view_mut((0, 3 * nv), (nv, nc)).copy_from(&hlq.transpose());
-            }
-            let eig = b.symmetric_eigen();
-            let vals = eig.eigenvalues.map(|x| x.max(0.0));
-            let bp =
-                &eig.eigenvectors * DMatrix::from_diagonal(&vals) * eig.eigenvectors.transpose();
-            let vars = knot_vars(layout, k);
-            // Map local index -> position in `vars` order (q, v, a, λ).
-            let mut e = 0;
-            for x in 0..vars.len() {
-                for y in 0..=x {
-                    out[e] = bp[(x, y)];
-                    e += 1;
-                }
-            }
-            return Ok(());
-        }
-        let mut e = 0;
-        let mut put = |x: f64| {
-            out[e] = x;
+        Ok(h)
+    }
+}
+
+/// Writes knot k's dense block over (q, v, a, λ), symmetrised and projected onto the PSD cone,
+/// as the lower triangle in [`knot_vars`] order.
+fn write_projected(h: &KnotBlocks, layout: &Layout, k: usize, running: bool, out: &mut [f64]) {
+    let (nv, nc) = (layout.nv, layout.nc);
+    let n = if running { 3 * nv + nc } else { 2 * nv };
+    let mut b = DMatrix::zeros(n, n);
+    b.view_mut((0, 0), (nv, nv)).copy_from(&(0.5 * (&h.qq + h.qq.transpose())));
+    b.view_mut((nv, 0), (nv, nv)).copy_from(&h.vq);
+    b.view_mut((0, nv), (nv, nv)).copy_from(&h.vq.transpose());
+    b.view_mut((nv, nv), (nv, nv)).copy_from(&(0.5 * (&h.vv + h.vv.transpose())));
+    if running {
+        b.view_mut((2 * nv, 0), (nv, nv)).copy_from(&h.aq);
+        b.view_mut((0, 2 * nv), (nv, nv)).copy_from(&h.aq.transpose());
+        b.view_mut((3 * nv, 0), (nc, nv)).copy_from(&h.lq);
+        b.view_mut((0, 3 * nv), (nv, nc)).copy_from(&h.lq.transpose());
+    }
+    let eig = b.symmetric_eigen();
+    let vals = eig.eigenvalues.map(|x| x.max(0.0));
+    let bp = &eig.eigenvectors * DMatrix::from_diagonal(&vals) * eig.eigenvectors.transpose();
+    let vars = knot_vars(layout, k);
+    // Local index -> position in `vars` order (q, v, a, λ).
+    let mut e = 0;
+    for x in 0..vars.len() {
+        for y in 0..=x {
+            out[e] = bp[(x, y)];
             e += 1;
-        };
-        for &(i, j) in &self.qq {
-            put(0.5 * (hqq[(i, j)] + hqq[(j, i)]));
         }
-        for &(i, j) in &self.anc {
-            put(hvq[(i, j)]);
-        }
-        for &(i, j) in &self.anc_lower {
-            put(0.5 * (hvv[(i, j)] + hvv[(j, i)]));
-        }
-        if running {
-            for &(i, j) in &self.anc {
-                put(haq[(i, j)]);
-            }
-            for &(r, j) in &self.jc {
-                put(hlq[(r, j)]);
-            }
-        }
-        Ok(())
     }
 }
 
@@ -249,6 +333,3 @@ fn knot_vars(layout: &Layout, k: usize) -> Vec<usize> {
     }
     v
 }
-
-/// Gradient blocks (g_q, g_v, g_a, g_λ) of the Lagrangian at one knot.
-type GradBlocks = (DVector<f64>, DVector<f64>, DVector<f64>, DVector<f64>);

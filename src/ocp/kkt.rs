@@ -434,11 +434,7 @@ impl StructuredKkt {
 
     /// The group-local entries of a global vector at knot k.
     fn group_values(&self, v: &[f64], k: usize) -> Vec<f64> {
-        let mut out = vec![0.0; group_size(&self.l, k)];
-        for (local, global) in knot_variables(&self.l, k) {
-            out[local] = v[global];
-        }
-        out
+        local_values(&self.l, v, k)
     }
 }
 
@@ -662,8 +658,6 @@ impl KktBackend<EulerTranscription> for StructuredKkt {
         let elim = &red.elim;
         let offsets =
             elim.offsets(&l, &self.blocks).map_err(|e| KktError::Jacobian(e.to_string()))?;
-        let problem = nlp.problem();
-        let (lambda, sigma) = (&self.lambda, self.sigma_f);
         let blended: Vec<KnotCurvature>;
         let curvature = if fact.beta == 1.0 {
             &self.curvature
@@ -676,35 +670,107 @@ impl KktBackend<EulerTranscription> for StructuredKkt {
                 .collect();
             &blended
         };
-        let nz = elim.nz;
-        let nx = elim.nx;
-        // H p_k (q-direction p_k) per knot.
-        let hp: Vec<Option<KnotGradient>> = self
-            .datas
+        let cx = SolveContext {
+            problem: nlp.problem(),
+            l: &l,
+            elim,
+            offsets: &offsets,
+            curvature,
+            lambda: &self.lambda,
+            sigma: self.sigma_f,
+        };
+        let hp = cx.curvature_times_p(&mut self.datas)?;
+        let rhs = cx.stage_rhs(&hp, rx, &fact.diag);
+        let (xs, us, pi) = fact.factor.solve(&rhs.gx, &rhs.gu, &rhs.cs);
+        let steps = cx.knot_steps(&xs, &us);
+        dx.fill(0.0);
+        for (k, gk) in steps.groups.iter().enumerate() {
+            for (local, global) in knot_variables(&l, k) {
+                dx[global] = gk[local];
+            }
+        }
+        let w = cx.stationarity_residual(&mut self.datas, &steps, &hp, rx, &fact.diag, dx)?;
+        equality_multipliers(&l, &self.blocks, elim, &pi, &w, dlam)
+            .map_err(|e| KktError::Jacobian(e.to_string()))?;
+        self.timing.solve += t.elapsed().as_secs_f64();
+        Ok(())
+    }
+}
+
+/// What the steps of one KKT solve share: the problem, the elimination in use with the offsets
+/// of this right-hand side, the curvature (blended by the factorization's `β`) and the
+/// multipliers it was computed with.
+struct SolveContext<'a> {
+    problem: &'a super::problem::LiftProblem,
+    l: &'a Layout,
+    elim: &'a Elimination,
+    offsets: &'a [KnotOffset],
+    curvature: &'a [KnotCurvature],
+    lambda: &'a [f64],
+    sigma: f64,
+}
+
+/// The right-hand side of the stage LQ: per knot the reduced gradients in the stage state and
+/// input (k < N), and the dynamics constants (k < N).
+struct StageRhs {
+    gx: Vec<DVector<f64>>,
+    gu: Vec<DVector<f64>>,
+    cs: Vec<DVector<f64>>,
+}
+
+/// The primal step per knot: in stage coordinates `ξ_k = (x_k, u_k)` and in the knot's variable
+/// group, `Γ_k ξ_k + γ0_k`.
+struct KnotSteps {
+    xis: Vec<DVector<f64>>,
+    groups: Vec<DVector<f64>>,
+}
+
+impl SolveContext<'_> {
+    fn multipliers(&self, k: usize) -> KnotMultipliers<'_> {
+        KnotMultipliers::of(self.l, self.lambda, self.sigma, k)
+    }
+
+    /// `H p_k` per knot along the q-direction `p_k` of the offsets (`None` without curvature).
+    fn curvature_times_p(&self, datas: &mut [Data]) -> Result<Vec<Option<KnotGradient>>, KktError> {
+        datas
             .par_iter_mut()
             .enumerate()
             .map(|(k, data)| {
-                let Some(c) = curvature.get(k) else { return Ok(None) };
-                let m = KnotMultipliers::of(&l, lambda, sigma, k);
-                let p = offsets[k].p.as_slice();
-                Self::hessian_times(problem, &l, data, c, &m, k, [p, &[], &[], &[]])
+                let Some(c) = self.curvature.get(k) else { return Ok(None) };
+                let m = self.multipliers(k);
+                let p = self.offsets[k].p.as_slice();
+                StructuredKkt::hessian_times(
+                    self.problem,
+                    self.l,
+                    data,
+                    c,
+                    &m,
+                    k,
+                    [p, &[], &[], &[]],
+                )
             })
-            .collect::<Result<_, KktError>>()?;
-        // Reduced gradients and dynamics constants.
-        let grads: Vec<(DVector<f64>, DVector<f64>, DVector<f64>)> = (0..=l.n)
+            .collect()
+    }
+
+    /// The reduced gradients `Γᵀ (r_x + Σ γ0) (+ the curvature's Γᵀ H γ0)` split into stage state
+    /// and input, and the dynamics constants.
+    fn stage_rhs(&self, hp: &[Option<KnotGradient>], rx: &[f64], diag: &[f64]) -> StageRhs {
+        let (l, elim) = (self.l, self.elim);
+        let (nz, nx) = (elim.nz, elim.nx);
+        let parts: Vec<(DVector<f64>, DVector<f64>, DVector<f64>)> = (0..=l.n)
             .into_par_iter()
             .map(|k| {
                 let e = &elim.knots[k];
-                let off = &offsets[k];
-                let r = self.group_values(rx, k);
-                let s = self.group_values(&fact.diag, k);
+                let off = &self.offsets[k];
+                let r = local_values(l, rx, k);
+                let s = local_values(l, diag, k);
                 let mut w = DVector::from_iterator(
                     r.len(),
                     (0..r.len()).map(|i| r[i] + s[i] * off.gamma0[i]),
                 );
                 let mut g = e.gamma.tr_mul(&w);
-                if let Some(c) = curvature.get(k) {
-                    add_curvature_gradient(&l, e, c, hp[k].as_ref(), off, k, nz, &mut g, &mut w);
+                if let Some(c) = self.curvature.get(k) {
+                    add_curvature_gradient(l, e, c, hp[k].as_ref(), off, k, nz, &mut g, &mut w);
                 }
                 let nxi = g.len();
                 let gx = g.rows(0, nx).into_owned();
@@ -714,11 +780,17 @@ impl KktBackend<EulerTranscription> for StructuredKkt {
                 (gx, gu, cvec)
             })
             .collect();
-        let gx: Vec<DVector<f64>> = grads.iter().map(|g| g.0.clone()).collect();
-        let gu: Vec<DVector<f64>> = grads.iter().take(l.n).map(|g| g.1.clone()).collect();
-        let cs: Vec<DVector<f64>> = grads.iter().take(l.n).map(|g| g.2.clone()).collect();
-        let (xs, us, pi) = fact.factor.solve(&gx, &gu, &cs);
-        // Primal steps.
+        StageRhs {
+            gx: parts.iter().map(|g| g.0.clone()).collect(),
+            gu: parts.iter().take(l.n).map(|g| g.1.clone()).collect(),
+            cs: parts.iter().take(l.n).map(|g| g.2.clone()).collect(),
+        }
+    }
+
+    /// The knot steps from the LQ solution's states `xs` and inputs `us`.
+    fn knot_steps(&self, xs: &[DVector<f64>], us: &[DVector<f64>]) -> KnotSteps {
+        let (l, elim) = (self.l, self.elim);
+        let nx = elim.nx;
         let xis: Vec<DVector<f64>> = (0..=l.n)
             .map(|k| {
                 if k < l.n {
@@ -731,48 +803,61 @@ impl KktBackend<EulerTranscription> for StructuredKkt {
                 }
             })
             .collect();
-        let groups: Vec<DVector<f64>> =
-            (0..=l.n).map(|k| &elim.knots[k].gamma * &xis[k] + &offsets[k].gamma0).collect();
-        dx.fill(0.0);
-        for (k, gk) in groups.iter().enumerate() {
-            for (local, global) in knot_variables(&l, k) {
-                dx[global] = gk[local];
-            }
-        }
-        // Stationarity residual w = (H + Σ + δD) dx + r_x for the multipliers.
-        let hdx: Vec<Vec<f64>> = self
-            .datas
+        let groups =
+            (0..=l.n).map(|k| &elim.knots[k].gamma * &xis[k] + &self.offsets[k].gamma0).collect();
+        KnotSteps { xis, groups }
+    }
+
+    /// The stationarity residual `w = (H + Σ + δD) dx + r_x` (global order), from which the
+    /// equality multipliers follow.
+    fn stationarity_residual(
+        &self,
+        datas: &mut [Data],
+        steps: &KnotSteps,
+        hp: &[Option<KnotGradient>],
+        rx: &[f64],
+        diag: &[f64],
+        dx: &[f64],
+    ) -> Result<Vec<f64>, KktError> {
+        let (l, elim) = (self.l, self.elim);
+        let hdx: Vec<Vec<f64>> = datas
             .par_iter_mut()
             .enumerate()
             .map(|(k, data)| {
-                let Some(c) = curvature.get(k) else { return Ok(vec![0.0; group_size(&l, k)]) };
-                let m = KnotMultipliers::of(&l, lambda, sigma, k);
+                let Some(c) = self.curvature.get(k) else { return Ok(vec![0.0; group_size(l, k)]) };
+                let m = self.multipliers(k);
                 hessian_times_step(
-                    problem,
-                    &l,
+                    self.problem,
+                    l,
                     data,
                     c,
                     &m,
                     k,
-                    &groups[k],
-                    &xis[k],
+                    &steps.groups[k],
+                    &steps.xis[k],
                     &elim.knots[k],
                     hp[k].as_ref(),
-                    nz,
+                    elim.nz,
                 )
             })
             .collect::<Result<_, KktError>>()?;
         let mut w = vec![0.0; rx.len()];
         for (k, hk) in hdx.iter().enumerate() {
-            for (local, global) in knot_variables(&l, k) {
-                w[global] = rx[global] + fact.diag[global] * dx[global] + hk[local];
+            for (local, global) in knot_variables(l, k) {
+                w[global] = rx[global] + diag[global] * dx[global] + hk[local];
             }
         }
-        equality_multipliers(&l, &self.blocks, elim, &pi, &w, dlam)
-            .map_err(|e| KktError::Jacobian(e.to_string()))?;
-        self.timing.solve += t.elapsed().as_secs_f64();
-        Ok(())
+        Ok(w)
     }
+}
+
+/// The group-local entries of a global vector at knot k.
+fn local_values(l: &Layout, v: &[f64], k: usize) -> Vec<f64> {
+    let mut out = vec![0.0; group_size(l, k)];
+    for (local, global) in knot_variables(l, k) {
+        out[local] = v[global];
+    }
+    out
 }
 
 /// Adds the curvature's contribution `Γᵀ H γ0` to a reduced gradient `g` (from `H Z`, `H_vv`,

@@ -258,6 +258,102 @@ fn default_target_tolerance() -> f64 {
     DEFAULT_TARGET_TOLERANCE
 }
 
+/// The largest residual of each constraint family over the plan: `dynamics` (inverse dynamics
+/// with the efforts and loop forces, N or N m), `integration` (the semi-implicit Euler steps, m,
+/// rad, m/s or rad/s) and `loop` (the loop closures, m).
+fn constraint_violation(
+    problem: &LiftProblem,
+    traj: &Trajectory,
+    data: &mut crate::model::Data,
+) -> Result<BTreeMap<String, f64>, Error> {
+    let model = &problem.model;
+    let dt = problem.dt;
+    let (mut dyn_max, mut int_max) = (0.0f64, 0.0f64);
+    for k in 0..problem.intervals {
+        let tau = rnea(model, data, &traj.q[k], &traj.v[k], &traj.a[k])?.clone();
+        let mut r = tau;
+        for (a, &j) in model.active_joints().iter().enumerate() {
+            r[j] -= traj.u[k][a];
+        }
+        if model.n_loop_rows() > 0 {
+            crate::algorithms::compute_loop_jacobian(model, data, &traj.q[k])?;
+            r -= data.loop_jacobian.tr_mul(&DVector::from_column_slice(&traj.lambda[k]));
+        }
+        dyn_max = dyn_max.max(r.amax());
+        for i in 0..model.nv() {
+            let rv = traj.v[k + 1][i] - traj.v[k][i] - dt * traj.a[k][i];
+            let rq = traj.q[k + 1][i] - traj.q[k][i] - dt * traj.v[k + 1][i];
+            int_max = int_max.max(rv.abs()).max(rq.abs());
+        }
+    }
+    let loop_max = traj.loop_residual.iter().copied().fold(0.0, f64::max);
+    let mut out = BTreeMap::new();
+    out.insert("dynamics".to_string(), dyn_max);
+    out.insert("integration".to_string(), int_max);
+    out.insert("loop".to_string(), loop_max);
+    Ok(out)
+}
+
+/// Each tracked frame's distance from its target at the last knot (m).
+fn tracking_error(
+    problem: &LiftProblem,
+    traj: &Trajectory,
+    data: &mut crate::model::Data,
+) -> Result<BTreeMap<String, f64>, Error> {
+    let model = &problem.model;
+    forward_kinematics(model, data, &traj.q[problem.intervals])?;
+    Ok(problem
+        .frames
+        .iter()
+        .map(|f| {
+            (f.name.clone(), (frame_placement(model, data, f.frame).translation - f.target).norm())
+        })
+        .collect())
+}
+
+/// The usage of actuator `a` (active joint `j`) over the plan against the problem's bounds.
+fn actuator_usage(problem: &LiftProblem, traj: &Trajectory, a: usize, j: usize) -> ActuatorUsage {
+    let model = &problem.model;
+    let b = &problem.bounds;
+    let active_at = |vals: &[f64], lim: f64| -> Vec<usize> {
+        vals.iter()
+            .enumerate()
+            .filter(|(_, x)| x.abs() >= lim * (1.0 - 1e-6))
+            .map(|(k, _)| k)
+            .collect()
+    };
+    let us: Vec<f64> = traj.u.iter().map(|r| r[a]).collect();
+    let vs: Vec<f64> = traj.v.iter().map(|r| r[j]).collect();
+    let ulim = b.u_upper[a].min(-b.u_lower[a]);
+    let vlim = b.v_upper[j].min(-b.v_lower[j]);
+    let max_effort = us.iter().map(|x| x.abs()).fold(0.0, f64::max);
+    let max_speed = vs.iter().map(|x| x.abs()).fold(0.0, f64::max);
+    let offset = problem
+        .actuator_limits
+        .as_ref()
+        .and_then(|l| l.actuator(problem.full_model().joint_index(&model.joints()[j].name).ok()?))
+        .filter(|l| l.linear && problem.variant == VariantKind::Full)
+        .map_or(0.0, |l| l.offset);
+    let qs: Vec<f64> = traj.q.iter().map(|r| r[j] + offset).collect();
+    let position_range = [
+        qs.iter().copied().fold(f64::INFINITY, f64::min),
+        qs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    ];
+    let position_limits = (b.q_lower[j].is_finite() || b.q_upper[j].is_finite())
+        .then(|| [b.q_lower[j] + offset, b.q_upper[j] + offset]);
+    ActuatorUsage {
+        name: model.joints()[j].name.clone(),
+        max_effort,
+        effort_ratio: ulim.is_finite().then(|| max_effort / ulim),
+        effort_active_knots: if ulim.is_finite() { active_at(&us, ulim) } else { vec![] },
+        max_speed,
+        speed_ratio: vlim.is_finite().then(|| max_speed / vlim),
+        speed_active_knots: if vlim.is_finite() { active_at(&vs, vlim) } else { vec![] },
+        position_range,
+        position_limits,
+    }
+}
+
 impl Summary {
     /// Evaluates a trajectory's checks. `status`, `iterations`, `wall_time_s` and `solver` come
     /// from the solver.
@@ -269,87 +365,17 @@ impl Summary {
         wall_time_s: f64,
         solver: SolverStats,
     ) -> Result<Self, Error> {
-        let model = &problem.model;
-        let mut data = model.create_data();
-        let dt = problem.dt;
-        let (mut dyn_max, mut int_max) = (0.0f64, 0.0f64);
-        for k in 0..problem.intervals {
-            let tau = rnea(model, &mut data, &traj.q[k], &traj.v[k], &traj.a[k])?.clone();
-            let mut r = tau;
-            for (a, &j) in model.active_joints().iter().enumerate() {
-                r[j] -= traj.u[k][a];
-            }
-            if model.n_loop_rows() > 0 {
-                crate::algorithms::compute_loop_jacobian(model, &mut data, &traj.q[k])?;
-                r -= data.loop_jacobian.tr_mul(&DVector::from_column_slice(&traj.lambda[k]));
-            }
-            dyn_max = dyn_max.max(r.amax());
-            for i in 0..model.nv() {
-                let rv = traj.v[k + 1][i] - traj.v[k][i] - dt * traj.a[k][i];
-                let rq = traj.q[k + 1][i] - traj.q[k][i] - dt * traj.v[k + 1][i];
-                int_max = int_max.max(rv.abs()).max(rq.abs());
-            }
-        }
-        let loop_max = traj.loop_residual.iter().copied().fold(0.0, f64::max);
-        let mut constraint_violation = BTreeMap::new();
-        constraint_violation.insert("dynamics".to_string(), dyn_max);
-        constraint_violation.insert("integration".to_string(), int_max);
-        constraint_violation.insert("loop".to_string(), loop_max);
-        let last = &traj.q[problem.intervals];
-        forward_kinematics(model, &mut data, last)?;
-        let tracking_error = problem
-            .frames
+        let mut data = problem.model.create_data();
+        let constraint_violation = constraint_violation(problem, traj, &mut data)?;
+        let loop_max = constraint_violation["loop"];
+        let tracking_error = tracking_error(problem, traj, &mut data)?;
+        let actuators = problem
+            .model
+            .active_joints()
             .iter()
-            .map(|f| {
-                (
-                    f.name.clone(),
-                    (frame_placement(model, &data, f.frame).translation - f.target).norm(),
-                )
-            })
+            .enumerate()
+            .map(|(a, &j)| actuator_usage(problem, traj, a, j))
             .collect();
-        let b = &problem.bounds;
-        let active_at = |vals: &[f64], lim: f64| -> Vec<usize> {
-            vals.iter()
-                .enumerate()
-                .filter(|(_, x)| x.abs() >= lim * (1.0 - 1e-6))
-                .map(|(k, _)| k)
-                .collect()
-        };
-        let mut actuators = Vec::new();
-        for (a, &j) in model.active_joints().iter().enumerate() {
-            let us: Vec<f64> = traj.u.iter().map(|r| r[a]).collect();
-            let vs: Vec<f64> = traj.v.iter().map(|r| r[j]).collect();
-            let ulim = b.u_upper[a].min(-b.u_lower[a]);
-            let vlim = b.v_upper[j].min(-b.v_lower[j]);
-            let max_effort = us.iter().map(|x| x.abs()).fold(0.0, f64::max);
-            let max_speed = vs.iter().map(|x| x.abs()).fold(0.0, f64::max);
-            let offset = problem
-                .actuator_limits
-                .as_ref()
-                .and_then(|l| {
-                    l.actuator(problem.full_model().joint_index(&model.joints()[j].name).ok()?)
-                })
-                .filter(|l| l.linear && problem.variant == VariantKind::Full)
-                .map_or(0.0, |l| l.offset);
-            let qs: Vec<f64> = traj.q.iter().map(|r| r[j] + offset).collect();
-            let position_range = [
-                qs.iter().copied().fold(f64::INFINITY, f64::min),
-                qs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-            ];
-            let position_limits = (b.q_lower[j].is_finite() || b.q_upper[j].is_finite())
-                .then(|| [b.q_lower[j] + offset, b.q_upper[j] + offset]);
-            actuators.push(ActuatorUsage {
-                name: model.joints()[j].name.clone(),
-                max_effort,
-                effort_ratio: ulim.is_finite().then(|| max_effort / ulim),
-                effort_active_knots: if ulim.is_finite() { active_at(&us, ulim) } else { vec![] },
-                max_speed,
-                speed_ratio: vlim.is_finite().then(|| max_speed / vlim),
-                speed_active_knots: if vlim.is_finite() { active_at(&vs, vlim) } else { vec![] },
-                position_range,
-                position_limits,
-            });
-        }
         Ok(Summary {
             problem: problem.name.clone(),
             variant: traj.variant.clone(),

@@ -165,23 +165,17 @@ impl ClarabelQp {
     }
 }
 
-impl QpSolver for ClarabelQp {
-    #[allow(clippy::needless_range_loop)]
-    fn setup(qp: &SparseQp, settings: &QpSettings) -> Result<Self, QpError> {
-        qp.check()?;
-        settings.validate().map_err(|f| QpError::Backend {
-            backend: "clarabel",
-            detail: format!("bad setting {f}"),
-        })?;
-        let t0 = Instant::now();
-        let n = qp.n();
-        let m = qp.m();
-        let row_kinds: Vec<BoundKind> =
-            qp.l.iter().zip(&qp.u).map(|(&a, &b)| BoundKind::of(a, b)).collect();
-        let var_kinds: Vec<BoundKind> =
-            qp.lb.iter().zip(&qp.ub).map(|(&a, &b)| BoundKind::of(a, b)).collect();
+/// The cone rows of a QP in Clarabel's order: the zero cone (equality rows, then fixed
+/// variables), then the nonnegative cone (finite upper sides of rows, then of variables; then
+/// finite lower sides, likewise).
+struct ConeRows {
+    rows: Vec<RowSource>,
+    n_zero: usize,
+    n_nonneg: usize,
+}
 
-        // Cone rows in order: zero cone, then nonnegative upper, then nonnegative lower.
+impl ConeRows {
+    fn of(row_kinds: &[BoundKind], var_kinds: &[BoundKind]) -> Self {
         let mut rows = Vec::new();
         for (i, k) in row_kinds.iter().enumerate() {
             if *k == BoundKind::Equal {
@@ -215,53 +209,81 @@ impl QpSolver for ClarabelQp {
             }
         }
         let n_nonneg = rows.len() - n_zero;
-        let mc = rows.len();
+        Self { rows, n_zero, n_nonneg }
+    }
+}
 
-        // Target rows of each source row / variable (up to two each).
-        let mut row_targets: Vec<[(usize, f64); 2]> = vec![[(usize::MAX, 0.0); 2]; m];
-        let mut var_targets: Vec<[(usize, f64); 2]> = vec![[(usize::MAX, 0.0); 2]; n];
-        for (r, src) in rows.iter().enumerate() {
-            let (slot, sign) = match *src {
-                RowSource::Row { i, upper } => {
-                    (&mut row_targets[i], if upper { 1.0 } else { -1.0 })
-                }
-                RowSource::Var { j, upper } => {
-                    (&mut var_targets[j], if upper { 1.0 } else { -1.0 })
-                }
-            };
-            let k = usize::from(slot[0].0 != usize::MAX);
-            slot[k] = (r, sign);
-        }
-        let mut ti = Vec::new();
-        let mut tj = Vec::new();
-        let mut tsrc = Vec::new();
-        let mut tsign = Vec::new();
-        for j in 0..n {
-            for p in qp.A.colptr[j]..qp.A.colptr[j + 1] {
-                for &(r, s) in &row_targets[qp.A.rowval[p]] {
-                    if r != usize::MAX {
-                        ti.push(r);
-                        tj.push(j);
-                        tsrc.push(p);
-                        tsign.push(s);
-                    }
-                }
-            }
-            for &(r, s) in &var_targets[j] {
+/// The pattern of `A_c` (the cone rows `rows` over the QP's variables: each source row of `A`
+/// or variable bound, with its sign) and the map from each of its entries to its source entry
+/// of `A` (`usize::MAX` for a variable bound's 1).
+#[allow(clippy::needless_range_loop)]
+fn stacked_constraints(
+    qp: &SparseQp,
+    rows: &[RowSource],
+) -> Result<(CscMatrix, StackedMap), QpError> {
+    let (n, m) = (qp.n(), qp.m());
+    // Target rows of each source row / variable (up to two each).
+    let mut row_targets: Vec<[(usize, f64); 2]> = vec![[(usize::MAX, 0.0); 2]; m];
+    let mut var_targets: Vec<[(usize, f64); 2]> = vec![[(usize::MAX, 0.0); 2]; n];
+    for (r, src) in rows.iter().enumerate() {
+        let (slot, sign) = match *src {
+            RowSource::Row { i, upper } => (&mut row_targets[i], if upper { 1.0 } else { -1.0 }),
+            RowSource::Var { j, upper } => (&mut var_targets[j], if upper { 1.0 } else { -1.0 }),
+        };
+        let k = usize::from(slot[0].0 != usize::MAX);
+        slot[k] = (r, sign);
+    }
+    let mut ti = Vec::new();
+    let mut tj = Vec::new();
+    let mut tsrc = Vec::new();
+    let mut tsign = Vec::new();
+    for j in 0..n {
+        for p in qp.A.colptr[j]..qp.A.colptr[j + 1] {
+            for &(r, s) in &row_targets[qp.A.rowval[p]] {
                 if r != usize::MAX {
                     ti.push(r);
                     tj.push(j);
-                    tsrc.push(usize::MAX);
+                    tsrc.push(p);
                     tsign.push(s);
                 }
             }
         }
-        let (ac, map) = CscMatrix::from_triplets(mc, n, &ti, &tj)?;
-        let mut a_map = StackedMap { src: vec![usize::MAX; ac.nnz()], sign: vec![0.0; ac.nnz()] };
-        for (k, &slot) in map.iter().enumerate() {
-            a_map.src[slot] = tsrc[k];
-            a_map.sign[slot] = tsign[k];
+        for &(r, s) in &var_targets[j] {
+            if r != usize::MAX {
+                ti.push(r);
+                tj.push(j);
+                tsrc.push(usize::MAX);
+                tsign.push(s);
+            }
         }
+    }
+    let (ac, map) = CscMatrix::from_triplets(rows.len(), n, &ti, &tj)?;
+    let mut a_map = StackedMap { src: vec![usize::MAX; ac.nnz()], sign: vec![0.0; ac.nnz()] };
+    for (k, &slot) in map.iter().enumerate() {
+        a_map.src[slot] = tsrc[k];
+        a_map.sign[slot] = tsign[k];
+    }
+    Ok((ac, a_map))
+}
+
+impl QpSolver for ClarabelQp {
+    fn setup(qp: &SparseQp, settings: &QpSettings) -> Result<Self, QpError> {
+        qp.check()?;
+        settings.validate().map_err(|f| QpError::Backend {
+            backend: "clarabel",
+            detail: format!("bad setting {f}"),
+        })?;
+        let t0 = Instant::now();
+        let n = qp.n();
+        let m = qp.m();
+        let row_kinds: Vec<BoundKind> =
+            qp.l.iter().zip(&qp.u).map(|(&a, &b)| BoundKind::of(a, b)).collect();
+        let var_kinds: Vec<BoundKind> =
+            qp.lb.iter().zip(&qp.ub).map(|(&a, &b)| BoundKind::of(a, b)).collect();
+
+        let ConeRows { rows, n_zero, n_nonneg } = ConeRows::of(&row_kinds, &var_kinds);
+        let mc = rows.len();
+        let (ac, a_map) = stacked_constraints(qp, &rows)?;
         let mut a_vals = a_map.sign.clone();
         a_map.apply(&qp.A.nzval, &mut a_vals);
         let ac = CscMatrix { nzval: a_vals.clone(), ..ac };

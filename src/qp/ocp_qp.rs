@@ -121,6 +121,8 @@ impl OcpQp {
     /// The same QP as a [`SparseQp`] in the variables `[u_0, x_1, u_1, x_2, ..., x_N]`
     /// (x_0 eliminated), for cross-checks with a general QP solver. General rows come first in
     /// the constraint rows of each stage, then the dynamics.
+    ///
+    /// Long: one pass over the stages writes cost, bounds and rows into shared triplet lists.
     pub fn to_sparse(&self) -> SparseQp {
         let n_stages = self.horizon();
         // Variable offsets.

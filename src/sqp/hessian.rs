@@ -228,6 +228,8 @@ impl QpHessian {
     /// `δ <= delta_max` makes the test pass. Afterwards [`QpHessian::rho`] says whether the
     /// augmented term was used (then the caller must add `−ρ J_Aᵀ t_A` to `q`, and
     /// `−ρ t_j` for active bounds).
+    ///
+    /// Long: one loop of the shift schedule whose steps share the factorization state.
     pub(crate) fn convexify(
         &mut self,
         p: &mut CscMatrix,

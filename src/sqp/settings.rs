@@ -2,14 +2,14 @@
 //!
 //! The entry point here is [`SqpSettings`]; its [`Default`] is the documented default and
 //! [`SqpSettings::validate`] runs when a solver is built. In a TOML problem file the settings are a
-//! partial `[sqp]` table (unknown keys are errors), for example
+//! partial `[solver]` table (unknown keys are errors), for example
 //!
 //! ```toml
-//! [sqp]
+//! [solver]
 //! backend = "osqp"
 //! max_iter = 100
 //! hessian = "bfgs"
-//! [sqp.line_search]
+//! [solver.line_search]
 //! second_order_correction = false
 //! ```
 
@@ -393,6 +393,8 @@ fn in_open_unit(field: &'static str, v: f64) -> Result<(), SettingsError> {
 
 impl SqpSettings {
     /// Checks every field; the error names the first bad one.
+    ///
+    /// Long by design: one independent check per field, in field order.
     pub fn validate(&self) -> Result<(), SettingsError> {
         for (f, v) in [
             ("tol_primal", self.tol_primal),

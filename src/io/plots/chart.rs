@@ -264,6 +264,8 @@ fn y_range(p: &Panel) -> ((f64, f64), Vec<f64>) {
 }
 
 /// One panel in the box `(ox, oy, pw, ph)`.
+///
+/// Long: one panel's SVG elements in paint order (frame, grid, ticks, bands, series, legend).
 fn panel(s: &mut String, p: &Panel, frame: (f64, f64, f64, f64), x_label: &str, clip: usize) {
     let (ox, oy, pw, ph) = frame;
     let (l, r, t, b) = MARGIN;

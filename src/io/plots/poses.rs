@@ -361,6 +361,7 @@ fn axes(s: &mut String, f: &PanelFrame, view: View, with_label: bool) {
     }
 }
 
+/// Long: one pose's SVG elements in paint order (hulls, segments, closures, payloads, targets).
 fn draw_pose(
     s: &mut String,
     f: &PanelFrame,
