@@ -22,7 +22,7 @@
 use faer::{Accum, Mat, Par};
 use hybrid_trajopt::io::problem_file::ProblemFile;
 use hybrid_trajopt::mpc::{run_closed_loop, Mpc, MpcSettings, RtiTiming};
-use hybrid_trajopt::ocp::guess::static_efforts;
+use hybrid_trajopt::ocp::static_efforts;
 use hybrid_trajopt::ocp::{solve_problem, LiftProblem, SolveOptions, Trajectory};
 use hybrid_trajopt::qp::{reset_riccati_counters, riccati_counters};
 use hybrid_trajopt::sim::{payload_scaled_model, Plant, PlantSettings, Push};

@@ -29,6 +29,7 @@ fn main() -> Result<(), Error> {
     let model = full.with_locked_joints(&head.map(|n| (n, 0.0)).collect())?;
     let limits_path = root.join("problems/rh5v2_limits.toml");
     let limits = LimitsFile::from_file(&limits_path)?;
+    let joint_limits = rh5.join("joint_limits.yml");
     let start = [
         ("ALShoulder1", -0.5),
         ("ARShoulder1", -0.5),
@@ -44,7 +45,10 @@ fn main() -> Result<(), Error> {
             Payload::point_mass("GRBase_Link", 7.5, [0.0, 0.0, 0.10]),
         ])
         .actuator_limits(limits, &limits_path.display().to_string())
-        .joint_position_limits(read_joint_position_limits(rh5.join("joint_limits.yml"))?)
+        .joint_position_limits(
+            read_joint_position_limits(&joint_limits)?,
+            &joint_limits.display().to_string(),
+        )
         .horizon(HorizonSection::new(1.2, 120))
         .cost(CostSection {
             frame: vec![

@@ -38,7 +38,7 @@ pub enum Error {
     Sqp(#[from] crate::sqp::SqpError),
     /// A warm start does not fit its own name lists.
     #[error(transparent)]
-    WarmStart(#[from] crate::ocp::guess::WarmStartError),
+    WarmStart(#[from] crate::ocp::WarmStartError),
     /// A problem that cannot start (singular mass matrix, actuators far too weak).
     #[error(transparent)]
     Start(#[from] Box<crate::ocp::checks::StartError>),

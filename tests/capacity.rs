@@ -11,7 +11,7 @@ use hybrid_trajopt::io::problem_file::ProblemFile;
 use hybrid_trajopt::study::{
     capacity, CapacityOptions, CapacityVariant, Class, MassRange, Reason, Resolution, Verdict,
 };
-use hybrid_trajopt::SolveStatus;
+use hybrid_trajopt::{LiftProblem, ProblemOptions, SolveStatus};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -66,12 +66,13 @@ fn direct_tree_solve(mass: f64, tag: &str) -> (Value, bool, String) {
 #[test]
 fn arm_tree_upper_capacity_is_confirmed_by_direct_solves() {
     let file = ProblemFile::from_file(arm()).unwrap();
+    let base = LiftProblem::builder_from_file(&file, &ProblemOptions::default()).unwrap();
     let options = CapacityOptions {
         variants: vec![CapacityVariant::TreeUpper],
         mass_range: MassRange { from: 0.0, to: Some(40.0) },
         ..CapacityOptions::default()
     };
-    let report = capacity(&file, &options).unwrap();
+    let report = capacity(&base, &options).unwrap();
     let v = &report.variants[0];
     assert_eq!(v.resolution, Resolution::Resolved, "{:#?}", v.solves);
     let (below, above) = (v.capacity_kg.unwrap(), v.upper_kg.unwrap());
@@ -143,12 +144,13 @@ fn arm_tree_upper_capacity_is_confirmed_by_direct_solves() {
 #[test]
 fn unconverged_solves_are_unknown_not_infeasible() {
     let file = ProblemFile::from_file(arm()).unwrap();
+    let base = LiftProblem::builder_from_file(&file, &ProblemOptions::default()).unwrap();
     let options = CapacityOptions {
         variants: vec![CapacityVariant::Full],
         max_iter: 3,
         ..CapacityOptions::default()
     };
-    let report = capacity(&file, &options).unwrap();
+    let report = capacity(&base, &options).unwrap();
     let v = &report.variants[0];
     assert!(!v.solves.is_empty());
     for r in &v.solves {

@@ -16,7 +16,7 @@
 
 use hybrid_trajopt::io::problem_file::ProblemFile;
 use hybrid_trajopt::ipm::IpmSettings;
-use hybrid_trajopt::ocp::guess::check_warm_start;
+use hybrid_trajopt::ocp::check_warm_start;
 use hybrid_trajopt::ocp::{
     problem_settings, solve_problem, LiftProblem, NlpSolver, SolveOptions, Trajectory,
 };

@@ -9,7 +9,7 @@
 
 use hybrid_trajopt::io::problem_file::ProblemFile;
 use hybrid_trajopt::nlp::Nlp;
-use hybrid_trajopt::ocp::guess::{default_guess, static_efforts};
+use hybrid_trajopt::ocp::{default_guess, static_efforts};
 use hybrid_trajopt::ocp::{
     solve_problem, EulerTranscription, InfeasibilityVerdict, LiftProblem, LimitKind, NlpSolver,
     SolveOptions, SolverStats, Summary, Trajectory,

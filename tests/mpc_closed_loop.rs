@@ -13,7 +13,7 @@
 use hybrid_trajopt::io::problem_file::ProblemFile;
 use hybrid_trajopt::io::problem_file::ProblemOptions;
 use hybrid_trajopt::mpc::{run_closed_loop, run_open_loop, Mpc, MpcSettings, Reference, Run};
-use hybrid_trajopt::ocp::guess::static_efforts;
+use hybrid_trajopt::ocp::static_efforts;
 use hybrid_trajopt::ocp::{solve_problem, LiftProblem, SolveOptions};
 use hybrid_trajopt::sim::{payload_scaled_model, Plant, PlantSettings, Push};
 use nalgebra::Vector3;

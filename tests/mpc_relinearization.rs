@@ -8,7 +8,7 @@
 
 use hybrid_trajopt::io::problem_file::{ProblemFile, ProblemOptions};
 use hybrid_trajopt::mpc::{MpcSettings, RtiQp};
-use hybrid_trajopt::ocp::guess::static_efforts;
+use hybrid_trajopt::ocp::static_efforts;
 use hybrid_trajopt::ocp::{EulerTranscription, Layout, LiftProblem, Relinearization};
 
 fn load(file: &str) -> LiftProblem {

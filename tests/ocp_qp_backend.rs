@@ -3,7 +3,7 @@
 
 use hybrid_trajopt::io::problem_file::ProblemFile;
 use hybrid_trajopt::nlp::Nlp;
-use hybrid_trajopt::ocp::reduction::OcpQpSolver;
+use hybrid_trajopt::ocp::OcpQpSolver;
 use hybrid_trajopt::ocp::{EulerTranscription, Layout, LiftProblem};
 use hybrid_trajopt::qp::{ClarabelQp, CscMatrix, QpSettings, QpSolver, SparseQp};
 use hybrid_trajopt::sqp::GaussNewtonPlan;

@@ -6,7 +6,7 @@
 
 use hybrid_trajopt::io::problem_file::ProblemFile;
 use hybrid_trajopt::ocp::continuation::{plan, HOLD_FRACTION};
-use hybrid_trajopt::ocp::guess::static_efforts;
+use hybrid_trajopt::ocp::static_efforts;
 use hybrid_trajopt::ocp::{solve_problem, LiftProblem, SolveOptions, SolveStatus};
 use hybrid_trajopt::ProblemOptions;
 

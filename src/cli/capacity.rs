@@ -11,6 +11,7 @@ use hybrid_trajopt::io::problem_file::ProblemOptions;
 use hybrid_trajopt::study::{
     capacity_with_progress, CapacityOptions, CapacitySolver, CapacityVariant, WarmIpm,
 };
+use hybrid_trajopt::{LiftProblem, LiftProblemBuilder};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -94,14 +95,7 @@ pub struct CapacityCommand {
 impl CapacityCommand {
     /// The study's options from the command line, checked.
     fn options(&self) -> Result<CapacityOptions> {
-        let mut o = CapacityOptions {
-            problem: ProblemOptions {
-                model_dir: Some(self.model_dir.clone().unwrap_or_else(default_model_dir)),
-                intervals: self.intervals,
-                ..ProblemOptions::default()
-            },
-            ..CapacityOptions::default()
-        };
+        let mut o = CapacityOptions::default();
         if let Some(list) = &self.variants {
             o.variants = list
                 .split(',')
@@ -152,16 +146,37 @@ impl CapacityCommand {
         Ok(o)
     }
 
+    /// The problem of `file` with the model directory and interval overrides, checked once as
+    /// the first variant of the study (so that a mistake in the file is reported naming it).
+    fn base(&self, file: &ProblemFile, options: &CapacityOptions) -> Result<LiftProblemBuilder> {
+        let problem_options = ProblemOptions {
+            model_dir: Some(self.model_dir.clone().unwrap_or_else(default_model_dir)),
+            intervals: self.intervals,
+            ..ProblemOptions::default()
+        };
+        if let Some(first) = options.variants.first() {
+            let (kind, set) = first.kind();
+            let check = ProblemOptions {
+                variant: Some(kind),
+                tree_limits: Some(set),
+                ..problem_options.clone()
+            };
+            LiftProblem::from_file(file, &check)?;
+        }
+        Ok(LiftProblem::builder_from_file(file, &problem_options)?)
+    }
+
     /// Runs the study, prints a progress line per solve and the table, and writes the report.
     pub fn run(self) -> Result<ExitCode> {
         let file = ProblemFile::from_file(&self.problem)?;
         let options = self.options()?;
+        let base = self.base(&file, &options)?;
         let dir = self.out.clone().unwrap_or_else(|| default_dir(&file.name, "capacity"));
         // Checked before the study; written only once every file is (a failed or killed run
         // leaves none).
         let out = OutputDir::prepare(&dir)?;
         let quiet = self.quiet;
-        let report = capacity_with_progress(&file, &options, &|r| {
+        let report = capacity_with_progress(&base, &options, &|r| {
             if !quiet {
                 eprintln!("{}", progress_line(r));
             }

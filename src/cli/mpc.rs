@@ -7,8 +7,8 @@ use clap::Args;
 use hybrid_trajopt::io::mpc_report::{write_mpc_outputs, MpcReport, PlantDescription};
 use hybrid_trajopt::io::output::{default_dir, OutputDir};
 use hybrid_trajopt::io::problem_file::VariantKind;
-use hybrid_trajopt::mpc::{run_closed_loop, run_open_loop, Mpc, MpcSettings, Reference};
-use hybrid_trajopt::ocp::guess::static_efforts;
+use hybrid_trajopt::mpc::{run_closed_loop, run_open_loop, Mpc, Reference};
+use hybrid_trajopt::ocp::static_efforts;
 use hybrid_trajopt::ocp::{solve_problem, LiftProblem, Trajectory};
 use hybrid_trajopt::sim::{payload_scaled_model, Plant, PlantSettings, Push};
 use nalgebra::Vector3;
@@ -132,7 +132,7 @@ impl MpcCommand {
         if problem.variant() != VariantKind::Full {
             bail!("sqp-solve mpc runs on the full closed-loop model (variant `full`)");
         }
-        let mut settings = MpcSettings::from_table(file.mpc.as_ref(), "[mpc] table")?;
+        let mut settings = file.mpc_settings()?;
         if let Some(n) = self.horizon {
             settings.horizon = n;
         }

@@ -7,7 +7,7 @@ use clap::ValueEnum;
 use hybrid_trajopt::io::problem_file::{ProblemFile, ProblemOptions, VariantKind};
 use hybrid_trajopt::ipm::IpmSettings;
 use hybrid_trajopt::model::TreeLimitSet;
-use hybrid_trajopt::ocp::guess::check_warm_start;
+use hybrid_trajopt::ocp::check_warm_start;
 use hybrid_trajopt::ocp::{LiftProblem, NlpSolver, OcpHessian, SolveOptions, Trajectory};
 use hybrid_trajopt::qp::QpBackend;
 use std::path::PathBuf;
@@ -123,33 +123,20 @@ impl From<SolverArg> for NlpSolver {
 
 impl SolveArgs {
     /// The interior-point settings: defaults, `--max-iter`, `--print-level`, then every
-    /// `--ipm KEY=VALUE` (a TOML fragment; unknown keys are errors).
+    /// The interior-point settings: [`IpmSettings::default`], the `--ipm KEY=VALUE` overrides
+    /// ([`ipm_overrides`]), then `--max-iter` and `--print-level`.
     fn ipm_settings(&self) -> Result<IpmSettings> {
-        let mut table = toml::Table::new();
+        let mut settings = match self.ipm_options.as_slice() {
+            [] => IpmSettings::default(),
+            items => ipm_overrides(items)?,
+        };
         if let Some(m) = self.max_iter {
-            table.insert("max_iter".into(), toml::Value::Integer(m as i64));
+            settings.max_iter = m;
         }
         if let Some(p) = self.print_level {
-            table.insert("print_level".into(), toml::Value::Integer(i64::from(p)));
+            settings.print_level = p;
         }
-        let mut text = toml::to_string(&table)?;
-        let mut sections: std::collections::BTreeMap<String, Vec<String>> = Default::default();
-        for item in &self.ipm_options {
-            let Some((key, value)) = item.split_once('=') else {
-                bail!("--ipm expects KEY=VALUE, got `{item}`");
-            };
-            match key.trim().rsplit_once('.') {
-                Some((section, k)) => sections
-                    .entry(section.to_string())
-                    .or_default()
-                    .push(format!("{k} = {}", value.trim())),
-                None => text = format!("{} = {}\n{text}", key.trim(), value.trim()),
-            }
-        }
-        for (section, lines) in sections {
-            text += &format!("\n[{section}]\n{}\n", lines.join("\n"));
-        }
-        toml::from_str(&text).with_context(|| format!("--ipm options: cannot read `{text}`"))
+        Ok(settings)
     }
 
     /// The problem options given on the command line (variant, limit set, model directory,
@@ -173,9 +160,7 @@ impl SolveArgs {
     pub fn file(&self) -> Result<ProblemFile> {
         let file = ProblemFile::from_file(&self.problem)?;
         Ok(match self.payload_mass {
-            Some(m) => {
-                hybrid_trajopt::study::with_payload_mass(&file, m).context("--payload-mass")?
-            }
+            Some(m) => file.with_payload_mass(m).context("--payload-mass")?,
             None => file,
         })
     }
@@ -251,5 +236,72 @@ impl SolveArgs {
             bail!("--target-tolerance: expected a distance >= 0 in m, got {t}");
         }
         Ok(t)
+    }
+}
+
+/// `--ipm KEY=VALUE` items over [`IpmSettings::default`]: KEY is a field (`mu_init`) or a
+/// section's field (`line_search.max_soc`), VALUE a TOML value (`1e-2`, `'"monotone"'`); an
+/// unknown key or a value of the wrong type is an error naming it.
+fn ipm_overrides(items: &[String]) -> Result<IpmSettings> {
+    let mut table = toml::Table::new();
+    for item in items {
+        let Some((key, value)) = item.split_once('=') else {
+            bail!("--ipm expects KEY=VALUE, got `{item}`");
+        };
+        let value: toml::Value =
+            value.trim().parse().with_context(|| format!("--ipm {item}: not a TOML value"))?;
+        let (section, field) = match key.trim().rsplit_once('.') {
+            Some((section, field)) => (Some(section), field),
+            None => (None, key.trim()),
+        };
+        let into = match section {
+            None => &mut table,
+            Some(section) => {
+                match table.entry(section).or_insert_with(|| toml::Value::Table(toml::Table::new()))
+                {
+                    toml::Value::Table(t) => t,
+                    _ => bail!("--ipm {item}: `{section}` is a setting, not a section"),
+                }
+            }
+        };
+        into.insert(field.to_string(), value);
+    }
+    toml::Value::Table(table)
+        .try_into()
+        .with_context(|| format!("--ipm options: cannot read `{}`", items.join(" ")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hybrid_trajopt::ipm::MuStrategy;
+
+    fn items(list: &[&str]) -> Vec<String> {
+        list.iter().map(|s| s.to_string()).collect()
+    }
+
+    /// Overrides of fields and of sections' fields land in the struct; the rest keep their
+    /// defaults; unknown keys, bad values and a missing `=` are errors naming them.
+    #[test]
+    fn ipm_overrides_set_fields_over_the_defaults() {
+        let s = ipm_overrides(&items(&[
+            "mu_init = 0.5",
+            "mu_strategy='monotone'",
+            "line_search.max_soc=2",
+        ]))
+        .unwrap();
+        let mut expected = IpmSettings::default();
+        expected.mu_init = 0.5;
+        expected.mu_strategy = MuStrategy::Monotone;
+        expected.line_search.max_soc = 2;
+        assert_eq!(s, expected);
+        let e = format!("{:#}", ipm_overrides(&items(&["mu_inti=0.5"])).unwrap_err());
+        assert!(e.contains("mu_inti"), "{e}");
+        let e = format!("{:#}", ipm_overrides(&items(&["line_search.max_sco=2"])).unwrap_err());
+        assert!(e.contains("max_sco"), "{e}");
+        let e = format!("{:#}", ipm_overrides(&items(&["mu_init"])).unwrap_err());
+        assert!(e.contains("KEY=VALUE"), "{e}");
+        let e = format!("{:#}", ipm_overrides(&items(&["mu_init=fast"])).unwrap_err());
+        assert!(e.contains("mu_init=fast"), "{e}");
     }
 }

@@ -12,16 +12,15 @@
 
 use super::IoError;
 pub use crate::model::glob_match;
-use crate::model::{
-    check_joint_position_limits, read_joint_position_limits, LimitsFile, Model, ModelOptions,
-    Payload,
-};
+use crate::model::{read_joint_position_limits, LimitsFile, Model, ModelOptions, Payload};
+use crate::mpc::MpcSettings;
 use crate::ocp::{validate, LiftProblem, LiftProblemBuilder, Origin, ProblemError};
 pub use crate::ocp::{
     ControlCost, CostSection, FrameCost, HorizonSection, LimitsSection, PostureCost, StartSection,
     TranscriptionKind, VariantKind, VariantSection, VelocityCost,
 };
 use crate::sqp::SqpSettings;
+use crate::study::{check_payload_mass, StudyError};
 use crate::Error;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -178,6 +177,33 @@ impl ProblemFile {
         self.settings().map(|_| ())
     }
 
+    /// This file with every payload's mass set to `mass` (kg); an error if it has none.
+    pub fn with_payload_mass(&self, mass: f64) -> Result<ProblemFile, StudyError> {
+        check_payload_mass(mass)?;
+        if self.model.payloads.is_empty() {
+            return Err(StudyError::NoPayloads { problem: self.path.display().to_string() });
+        }
+        let mut f = self.clone();
+        for p in &mut f.model.payloads {
+            p.mass = mass;
+        }
+        Ok(f)
+    }
+
+    /// The `[mpc]` table over [`MpcSettings::default`], checked ([`MpcSettings::validate`]);
+    /// a table that does not deserialize is an error naming the file.
+    pub fn mpc_settings(&self) -> Result<MpcSettings, Error> {
+        let settings: MpcSettings = match &self.mpc {
+            None => MpcSettings::default(),
+            Some(t) => t
+                .clone()
+                .try_into()
+                .map_err(|e: toml::de::Error| self.format_error(format!("[mpc] table: {e}")))?,
+        };
+        settings.validate()?;
+        Ok(settings)
+    }
+
     /// The `[solver]` table deserialized over [`SqpSettings::default`] (unknown keys are errors).
     pub fn settings(&self) -> Result<SqpSettings, ProblemError> {
         match &self.solver {
@@ -258,8 +284,9 @@ pub struct ResolvedModel {
     pub model: Model,
     /// The actuator limits file and its path, if any.
     pub limits: Option<(LimitsFile, String)>,
-    /// Position limits of independent joints (rad), if a file gives them.
-    pub joint_position_limits: Option<BTreeMap<String, [f64; 2]>>,
+    /// Position limits of independent joints (rad) and their file's path, if a file gives them
+    /// (checked against the model by [`LiftProblemBuilder::build`]).
+    pub joint_position_limits: Option<(BTreeMap<String, [f64; 2]>, String)>,
 }
 
 /// Builds the model of `[model]`: paths resolved, lock patterns expanded over the URDF's
@@ -301,9 +328,7 @@ pub fn resolve_model(file: &ProblemFile, model_dir: Option<&Path>) -> Result<Res
     let joint_position_limits = match &m.joint_position_limits {
         Some(l) => {
             let path = file.resolve_path(l, model_dir)?;
-            let limits = read_joint_position_limits(&path)?;
-            check_joint_position_limits(&limits, &model, &path.display().to_string())?;
-            Some(limits)
+            Some((read_joint_position_limits(&path)?, path.display().to_string()))
         }
         None => None,
     };
@@ -340,8 +365,8 @@ impl LiftProblem {
         if let Some((limits, source)) = resolved.limits {
             b = b.actuator_limits(limits, &source);
         }
-        if let Some(p) = resolved.joint_position_limits {
-            b = b.joint_position_limits(p);
+        if let Some((limits, source)) = resolved.joint_position_limits {
+            b = b.joint_position_limits(limits, &source);
         }
         b.variant = VariantSection {
             kind: options.variant.unwrap_or(file.variant.kind),
@@ -362,6 +387,32 @@ impl LiftProblem {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ocp::builder::tests::arm_builder;
+    use crate::ocp::ModelSource;
+
+    /// Independent reference: `problems/hybrid_arm_lift.toml` resolved by the file path gives
+    /// the same numbers as the same problem written in code.
+    #[test]
+    fn the_builder_and_the_file_give_the_same_problem() {
+        let built = arm_builder().build().unwrap();
+        let root = env!("CARGO_MANIFEST_DIR");
+        let file = ProblemFile::from_file(format!("{root}/problems/hybrid_arm_lift.toml")).unwrap();
+        let file = LiftProblem::from_file(&file, &ProblemOptions::default()).unwrap();
+        assert_eq!(built.name(), file.name());
+        assert_eq!(built.q0(), file.q0());
+        assert_eq!(built.v0(), file.v0());
+        assert_eq!(built.bounds(), file.bounds());
+        assert_eq!(built.frames(), file.frames());
+        assert_eq!(built.control_scale(), file.control_scale());
+        assert_eq!(built.posture_factor(), file.posture_factor());
+        assert_eq!(built.posture_reference(), file.posture_reference());
+        assert_eq!(built.dt(), file.dt());
+        // The file's problem also records where it came from.
+        let origin = Origin { problem_file: file.source().problem_file.clone(), model_dir: None };
+        assert_eq!(&ModelSource { problem_file: None, ..file.source().clone() }, built.source());
+        assert!(origin.problem_file.is_some_and(|p| p.ends_with("hybrid_arm_lift.toml")));
+        assert_eq!(built.model().inertias(), file.model().inertias());
+    }
 
     #[test]
     fn only_the_model_directory_expands() {

@@ -3,7 +3,7 @@
 //!
 //! The entry point here is [`Ipm`]: `Ipm::new(settings)?.solve(&mut nlp, &mut backend)` returns
 //! an [`IpmResult`] whose [`IpmStatus`] says how the solve ended. [`DenseKkt`] is a backend for
-//! small problems; the lift OCP has its own structured backend (`crate::ocp::StructuredKkt`),
+//! small problems; the lift OCP (a layer above) has its own structured backend (`StructuredKkt`),
 //! which solves each KKT system by the exact stage reduction and a Riccati recursion.
 //!
 //! # Algorithm (IPOPT's, Wächter and Biegler 2006, with the differences stated)

@@ -52,7 +52,7 @@ pub struct Frame {
 /// A robot model: an immutable kinematic tree of 1-dof joints with body inertias, named frames,
 /// loop-closure constraints and submechanisms. Build one with [`Model::from_urdf`] or
 /// [`Model::from_files`], create its workspace with [`Model::create_data`], and evaluate it with
-/// the free functions of [`crate::algorithms`].
+/// the free functions of the algorithms layer (above this one).
 ///
 /// The base frame is the URDF root link's frame (fixed base). Joint order is depth-first over the
 /// URDF tree, children in the order their joints appear in the file; every vector indexed by joint

@@ -4,7 +4,8 @@ use super::Model;
 use crate::spatial::{Force, Inertia, Motion, Se3};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector6};
 
-/// Every buffer the algorithms of [`crate::algorithms`] write, sized for one [`Model`].
+/// Every buffer the kinematics and dynamics algorithms (the layer above) write, sized for one
+/// [`Model`].
 ///
 /// Create it once with [`Model::create_data`] and reuse it: no algorithm allocates. Fields are
 /// documented with the algorithm that fills them; "local" means expressed in the joint's frame,

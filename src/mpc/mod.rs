@@ -36,7 +36,7 @@
 //! ([`crate::algorithms::project_onto_loops`]); update the disturbance estimate; shift the
 //! previous solution one tick earlier (the last interval repeated); linearize the horizon's
 //! transcription ([`crate::ocp::EulerTranscription`], Gauss-Newton Hessian) at that point and
-//! solve the QP with the structured Riccati interior point ([`crate::ocp::reduction`]) within
+//! solve the QP with the structured Riccati interior point ([`crate::ocp::OcpQpSolver`]) within
 //! [`MpcSettings::qp_iterations`] iterations; take the full step. The command is the first
 //! interval's efforts (within the actuator limits by construction, clamped against round-off).
 //! The first tick runs [`MpcSettings::initial_iterations`] iterations from the plan (the robot

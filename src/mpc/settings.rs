@@ -1,4 +1,5 @@
-//! Settings of the receding-horizon controller: the `[mpc]` table of a problem file.
+//! Settings of the receding-horizon controller: the `[mpc]` table of a problem file (read by
+//! `ProblemFile::mpc_settings` in the file layer).
 
 use crate::model::ModelError;
 use serde::{Deserialize, Serialize};
@@ -95,18 +96,6 @@ impl Default for MpcSettings {
 }
 
 impl MpcSettings {
-    /// The `[mpc]` table of a problem file over the defaults; `what` names the table in errors.
-    pub fn from_table(table: Option<&toml::Table>, what: &str) -> Result<Self, crate::Error> {
-        let settings: Self = match table {
-            None => Self::default(),
-            Some(t) => t.clone().try_into().map_err(|e: toml::de::Error| {
-                crate::io::IoError::Format { path: what.to_string(), reason: e.to_string() }
-            })?,
-        };
-        settings.validate()?;
-        Ok(settings)
-    }
-
     /// Checks every field; the error names it.
     pub fn validate(&self) -> Result<(), ModelError> {
         let bad = |field: &str, why: &str| {
@@ -166,20 +155,23 @@ impl MpcSettings {
 mod tests {
     use super::*;
 
+    /// The `[mpc]` table as `ProblemFile::mpc_settings` reads it: deserialized, then checked.
+    fn read(text: &str) -> Result<MpcSettings, String> {
+        let s: MpcSettings = toml::from_str(text).map_err(|e| e.to_string())?;
+        s.validate().map_err(|e| e.to_string())?;
+        Ok(s)
+    }
+
     /// A partial table keeps the other defaults; a typo and a bad value are errors naming them.
     #[test]
     fn table_overrides_defaults_and_rejects_typos() {
-        let t: toml::Table = toml::from_str("horizon = 30\nframe = 5.0").unwrap();
-        let s = MpcSettings::from_table(Some(&t), "[mpc]").unwrap();
+        let s = read("horizon = 30\nframe = 5.0").unwrap();
         assert_eq!((s.horizon, s.frame, s.rate), (30, 5.0, 100.0));
-        let t: toml::Table = toml::from_str("horizn = 30").unwrap();
-        let e = MpcSettings::from_table(Some(&t), "[mpc]").unwrap_err().to_string();
+        let e = read("horizn = 30").unwrap_err();
         assert!(e.contains("horizn"), "{e}");
-        let t: toml::Table = toml::from_str("observer_gain = 2.0").unwrap();
-        let e = MpcSettings::from_table(Some(&t), "[mpc]").unwrap_err().to_string();
+        let e = read("observer_gain = 2.0").unwrap_err();
         assert!(e.contains("observer_gain"), "{e}");
-        let t: toml::Table = toml::from_str("horizon = 5\ndelay = 6").unwrap();
-        let e = MpcSettings::from_table(Some(&t), "[mpc]").unwrap_err().to_string();
+        let e = read("horizon = 5\ndelay = 6").unwrap_err();
         assert!(e.contains("delay"), "{e}");
     }
 }

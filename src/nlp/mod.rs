@@ -24,7 +24,7 @@
 //! - Least-squares residuals (optional): if `f(x) = ½ Σₖ wₖ rₖ(x)² + (terms without curvature)`,
 //!   the problem may give the residual Jacobian instead ([`Nlp::least_squares_pattern`] /
 //!   [`Nlp::least_squares_values`]) and the solver forms `σ Jᵣᵀ W Jᵣ` itself
-//!   ([`crate::sqp::GaussNewtonPlan`]).
+//!   (the SQP layer's `GaussNewtonPlan`).
 //! - No second derivatives at all: the solver uses damped BFGS (dense; small problems only).
 //!
 //! # Multipliers
@@ -272,7 +272,7 @@ pub trait Nlp {
     /// written into `scales` (length n); `false` (the default) means none (all 1). The solver
     /// hands its QP subproblems to the backend in the variables `d_j / D_j`, so that
     /// directions whose curvature is small only because of the variables' units are not
-    /// swamped by the backend's regularization (see [`crate::sqp`]).
+    /// swamped by the backend's regularization (see the SQP solver's module docs).
     fn variable_scales(&self, _scales: &mut [f64]) -> bool {
         false
     }

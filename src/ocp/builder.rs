@@ -6,7 +6,7 @@
 //! The entry point here is [`super::LiftProblem::builder`].
 //!
 //! `build` runs, in order: [`LiftProblemBuilder::validate`] (the sections alone), the full model
-//! with the payloads and its actuator limits, the variant's model, `start_state` (assembled),
+//! with the payloads, its joint position limits (names of movable joints) and actuator limits, the variant's model, `start_state` (assembled),
 //! `resolve_costs` (names and patterns against the model), the bounds (`bounds::make_bounds`)
 //! and `check_start` (the fixed start within its bounds).
 
@@ -17,7 +17,10 @@ use super::sections::{
     VariantSection,
 };
 use crate::algorithms::{assemble, compute_actuation_map, AssemblySettings};
-use crate::model::{glob_match, JointKind, LimitsFile, Model, ModelError, Payload, TreeLimitSet};
+use crate::model::{
+    check_joint_position_limits, glob_match, JointKind, LimitsFile, Model, ModelError, Payload,
+    TreeLimitSet,
+};
 use crate::sqp::SqpSettings;
 use crate::Error;
 use nalgebra::{DVector, Vector3};
@@ -54,8 +57,9 @@ pub struct LiftProblemBuilder {
     /// Actuator limits and tree limit sets (names, resolved against the model at build), and the
     /// name of their source for messages. Default: none (no actuator bounds).
     limits_file: Option<(LimitsFile, String)>,
-    /// Position limits of independent joints by name (rad), replacing the URDF's. Default: none.
-    pub joint_position_limits: Option<BTreeMap<String, [f64; 2]>>,
+    /// Position limits of independent joints by name (rad), replacing the URDF's, and the name
+    /// of their source for messages. Default: none.
+    joint_position_limits: Option<(BTreeMap<String, [f64; 2]>, String)>,
     /// Full model or tree abstraction.
     pub variant: VariantSection,
     /// Duration and intervals.
@@ -124,10 +128,16 @@ impl LiftProblemBuilder {
         self
     }
 
-    /// Position limits of independent joints by name (rad), replacing the URDF's.
+    /// Position limits of independent joints by name (rad), replacing the URDF's; `source`
+    /// names them in messages. [`Self::build`] checks that each names a movable joint of the
+    /// model's URDF ([`check_joint_position_limits`]).
     #[must_use]
-    pub fn joint_position_limits(mut self, limits: BTreeMap<String, [f64; 2]>) -> Self {
-        self.joint_position_limits = Some(limits);
+    pub fn joint_position_limits(
+        mut self,
+        limits: BTreeMap<String, [f64; 2]>,
+        source: &str,
+    ) -> Self {
+        self.joint_position_limits = Some((limits, source.to_string()));
         self
     }
 
@@ -276,6 +286,9 @@ impl LiftProblemBuilder {
             }
         }
         let full = &self.model;
+        if let Some((limits, source)) = &self.joint_position_limits {
+            check_joint_position_limits(limits, full, source)?;
+        }
         let actuator_limits = match &self.limits_file {
             Some((file, source)) => Some(file.resolve(full, source)?),
             None => None,
@@ -294,7 +307,7 @@ impl LiftProblemBuilder {
             &model,
             full,
             actuator_limits.as_ref(),
-            self.joint_position_limits.as_ref(),
+            self.joint_position_limits.as_ref().map(|(limits, _)| limits),
         )?;
         let limits_source = self.limits_file.as_ref().map(|(_, source)| source.as_str());
         check_start(&model, &q0, &v0, &bounds, limits_source)?;
@@ -585,9 +598,8 @@ impl ModelSource {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
-    use crate::io::problem_file::{ProblemFile, ProblemOptions};
     use crate::model::ModelOptions;
     use crate::ocp::{ControlCost, PostureCost, VelocityCost};
 
@@ -602,8 +614,9 @@ mod tests {
         .unwrap()
     }
 
-    /// `problems/hybrid_arm_lift.toml`, written in code.
-    fn arm_builder() -> LiftProblemBuilder {
+    /// `problems/hybrid_arm_lift.toml`, written in code (the file layer's tests compare the
+    /// two).
+    pub(crate) fn arm_builder() -> LiftProblemBuilder {
         let limits_path = format!("{ROOT}/problems/hybrid_arm_limits.toml");
         LiftProblem::builder(arm_model())
             .name("hybrid_arm_lift")
@@ -612,7 +625,6 @@ mod tests {
             .horizon(HorizonSection::new(1.0, 50))
             .start_position("shoulder_pitch", -0.4)
             .start_position("elbow", -0.5)
-            .frame_cost(FrameCost::new("hand", [0.50, 0.23, 0.45], 10.0, 1e5))
             .cost(CostSection {
                 control: ControlCost { weight: 1e-4, linear_scale: 0.05, ..Default::default() },
                 posture: PostureCost {
@@ -623,43 +635,18 @@ mod tests {
                 velocity: VelocityCost { running: 1.0, terminal: 1.0 },
                 ..CostSection::default()
             })
-    }
-
-    fn arm_file() -> LiftProblem {
-        let file = ProblemFile::from_file(format!("{ROOT}/problems/hybrid_arm_lift.toml")).unwrap();
-        LiftProblem::from_file(&file, &ProblemOptions::default()).unwrap()
-    }
-
-    /// Independent reference: the same numbers resolved by the file path.
-    #[test]
-    fn the_builder_and_the_file_give_the_same_problem() {
-        // `cost(..)` replaced the frame term: put it back.
-        let built = arm_builder()
             .frame_cost(FrameCost::new("hand", [0.50, 0.23, 0.45], 10.0, 1e5))
-            .build()
-            .unwrap();
-        let file = arm_file();
-        assert_eq!(built.name(), file.name());
-        assert_eq!(built.q0(), file.q0());
-        assert_eq!(built.v0(), file.v0());
-        assert_eq!(built.bounds(), file.bounds());
-        assert_eq!(built.frames(), file.frames());
-        assert_eq!(built.control_scale(), file.control_scale());
-        assert_eq!(built.posture_factor(), file.posture_factor());
-        assert_eq!(built.posture_reference(), file.posture_reference());
-        assert_eq!(built.dt(), file.dt());
-        // The file's problem also records where it came from.
-        let origin = Origin { problem_file: file.source().problem_file.clone(), model_dir: None };
-        assert_eq!(&ModelSource { problem_file: None, ..file.source().clone() }, built.source());
-        assert!(origin.problem_file.is_some_and(|p| p.ends_with("hybrid_arm_lift.toml")));
-        assert_eq!(built.model().inertias(), file.model().inertias());
+    }
+
+    fn arm_problem() -> LiftProblem {
+        arm_builder().build().unwrap()
     }
 
     /// A payload change rebuilds the inertias: the model's total mass grows by exactly the added
     /// mass, on the full model and on the tree abstraction; start and bounds do not move.
     #[test]
     fn with_payload_updates_the_inertias_of_both_models() {
-        let p = arm_file();
+        let p = arm_problem();
         let total = |m: &Model| m.inertias().iter().map(|i| i.mass).sum::<f64>();
         let heavier = p.with_payload("hand", 5.0).unwrap();
         assert!((total(heavier.model()) - total(p.model()) - 2.0).abs() < 1e-12);
@@ -679,9 +666,25 @@ mod tests {
         assert!(e.contains("`hnd`"), "{e}");
     }
 
+    /// The file path's check of joint position limits runs on a built problem too: a name that
+    /// is not a movable joint of the URDF is an error naming the source and the joint.
+    #[test]
+    fn joint_position_limits_must_name_movable_joints() {
+        let limits = |name: &str| [(name.to_string(), [-1.0, 1.0])].into();
+        let e = arm_builder()
+            .joint_position_limits(limits("elbw"), "my_limits.toml")
+            .build()
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("my_limits.toml") && e.contains("`elbw`"), "{e}");
+        assert!(e.contains("not a movable joint"), "{e}");
+        let built = arm_builder().joint_position_limits(limits("elbow"), "my_limits.toml").build();
+        assert!(built.is_ok(), "{:?}", built.err());
+    }
+
     #[test]
     fn variants_are_checked_like_the_file() {
-        let p = arm_file();
+        let p = arm_problem();
         assert_eq!(p.with_intervals(20).unwrap().dt(), 0.05);
         let e = p.with_intervals(0).unwrap_err().to_string();
         assert!(e.contains("[horizon] intervals must be >= 1"), "{e}");

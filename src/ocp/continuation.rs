@@ -3,7 +3,7 @@
 //!
 //! The entry point here is [`plan`], which [`super::solve_problem`] calls when it starts from the
 //! default guess. The default guess holds the start still with the gravity-compensating efforts
-//! ([`super::guess::static_efforts`]); when they exceed an effort limit (heavy payloads on RH5:
+//! ([`super::static_efforts`]); when they exceed an effort limit (heavy payloads on RH5:
 //! the elbows and the torso from about 20 kg per hand) the guess is far from any plan within the
 //! limits, and the Gauss-Newton steps from it diverge (issue 12: 20 kg per hand ended
 //! `qp_failed` after 32 iterations, 25 kg after 27). The static efforts are affine in the payload

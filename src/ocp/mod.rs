@@ -4,7 +4,8 @@
 //! horizon, start, frame targets, costs, limits, variant; payloads on the builder), checked and
 //! resolved by [`LiftProblemBuilder::build`]. [`solve_problem`] then transcribes it
 //! ([`EulerTranscription`], the sparse NLP) and solves it with [`crate::sqp`]. A TOML problem file
-//! is read into the same sections by [`crate::io::problem_file`] (`LiftProblem::from_file`).
+//! is read into the same sections by the file layer above (`io::problem_file`,
+//! `LiftProblem::from_file`).
 //! Study variants of a built problem: [`LiftProblem::with_payload`],
 //! [`LiftProblem::with_target`], [`LiftProblem::with_intervals`], [`LiftProblem::with_variant`];
 //! [`compare_variants`] solves the full model against the tree abstraction.
@@ -31,15 +32,15 @@ pub mod checks;
 pub mod compare;
 pub mod continuation;
 pub(crate) mod elimination;
-pub mod exact_hessian;
-pub mod guess;
+pub(crate) mod exact_hessian;
+pub(crate) mod guess;
 pub mod hessian;
 pub mod infeasibility;
 pub mod kkt;
 mod lagrangian;
 pub mod layout;
 pub mod problem;
-pub mod reduction;
+pub(crate) mod reduction;
 pub mod relinearization;
 pub mod sections;
 pub mod size;
@@ -56,10 +57,12 @@ pub use compare::{
     actuator_plan, compare_variants, compare_variants_with_plans, variant_label, ActuatorPlan,
     Comparison, ComparisonPlans, ComparisonRow,
 };
+pub use guess::{check_warm_start, default_guess, static_efforts, WarmStartError};
 pub use infeasibility::{InfeasibilityVerdict, LimitKind, SaturatedLimit, UnmetConstraint};
 pub use kkt::{KktTiming, StructuredKkt};
 pub use layout::Layout;
 pub use problem::{Bounds, FrameTarget, LiftProblem, ModelSource, ProblemError};
+pub use reduction::OcpQpSolver;
 pub use relinearization::Relinearization;
 pub use sections::{
     ControlCost, CostSection, FrameCost, HorizonSection, LimitsSection, PostureCost, StartSection,

@@ -2,7 +2,7 @@
 //!
 //! The entry point here is [`LiftProblem::builder`] (typed sections in code, checked by
 //! [`super::LiftProblemBuilder::build`]); a TOML problem file goes through the same builder
-//! (`LiftProblem::from_file` in [`crate::io::problem_file`]). A built problem is read through its
+//! (`LiftProblem::from_file` in the file layer, `io::problem_file`). A built problem is read through its
 //! accessors, and study variants are cheap, checked copies: [`LiftProblem::with_payload`],
 //! [`LiftProblem::with_target`], [`LiftProblem::with_intervals`], [`LiftProblem::with_variant`].
 

@@ -10,7 +10,7 @@
 //! inexact Jacobian, whose fixed point satisfies the constraints exactly. The derivative work,
 //! the loop null spaces and the elimination of all but a few knots are then done once per
 //! knot and reused ([`crate::ocp::EulerTranscription::shift_knots`],
-//! [`crate::ocp::reduction::OcpQpSolver::shift`]).
+//! [`crate::ocp::OcpQpSolver::shift`]).
 
 /// The knots `0..=N` whose derivatives a real-time iteration computes anew, in two parts: the
 /// dynamics rows of stage k (knot k's inverse-dynamics derivatives, k < N) and the loop rows of

@@ -1,7 +1,8 @@
 //! QP backend settings.
 //!
 //! The entry point here is [`QpSettings`]; each backend reads its own sub-table
-//! ([`ClarabelOptions`], [`OsqpOptions`]).
+//! ([`ClarabelOptions`], [`OsqpOptions`]): in a problem file, `[solver.qp]` with
+//! `[solver.qp.clarabel]` and `[solver.qp.osqp]`.
 
 use serde::{Deserialize, Serialize};
 

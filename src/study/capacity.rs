@@ -44,12 +44,11 @@ use super::capacity_records::{
 };
 use super::capacity_search::{Attempt, Bracket, Next, Phase, Search, SearchSettings};
 use super::StudyError;
-use crate::io::problem_file::{ProblemFile, ProblemOptions};
 use crate::ipm::{IpmSettings, WarmDuals};
 use crate::ocp::compare::{evaluate, ComparisonRow};
 use crate::ocp::{
-    problem_settings, solve_problem, LiftProblem, NlpSolver, OcpResult, SolveOptions, SolveStatus,
-    Summary, Trajectory,
+    problem_settings, solve_problem, LiftProblem, LiftProblemBuilder, NlpSolver, OcpResult,
+    SolveOptions, SolveStatus, Summary, Trajectory,
 };
 use crate::sqp::SqpSettings;
 use crate::Error;
@@ -57,41 +56,56 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
-/// `file` with every payload's mass set to `mass` (kg).
-pub fn with_payload_mass(file: &ProblemFile, mass: f64) -> Result<ProblemFile, StudyError> {
-    if !(mass.is_finite() && mass >= 0.0) {
-        return Err(StudyError::InvalidOption {
+/// Checks a payload mass (kg) a study sets: finite and >= 0.
+pub fn check_payload_mass(mass: f64) -> Result<(), StudyError> {
+    if mass.is_finite() && mass >= 0.0 {
+        Ok(())
+    } else {
+        Err(StudyError::InvalidOption {
             option: "payload mass",
             reason: format!("must be a finite mass >= 0 kg, got {mass}"),
-        });
+        })
     }
-    if file.model.payloads.is_empty() {
-        return Err(StudyError::NoPayloads { problem: file.path.display().to_string() });
-    }
-    let mut f = file.clone();
-    for p in &mut f.model.payloads {
-        p.mass = mass;
-    }
-    Ok(f)
 }
 
-/// The capacity of every variant of `options` on the problem of `file`.
-pub fn capacity(file: &ProblemFile, options: &CapacityOptions) -> Result<CapacityReport, Error> {
-    capacity_with_progress(file, options, &|_| {})
+/// `base` with every payload's mass set to `mass` (kg); an error if it has no payloads.
+pub fn with_payload_mass(
+    base: &LiftProblemBuilder,
+    mass: f64,
+) -> Result<LiftProblemBuilder, StudyError> {
+    check_payload_mass(mass)?;
+    if base.current_payloads().is_empty() {
+        return Err(StudyError::NoPayloads { problem: base.name.clone() });
+    }
+    let mut payloads = base.current_payloads().to_vec();
+    for p in &mut payloads {
+        p.mass = mass;
+    }
+    Ok(base.clone().payloads(payloads))
+}
+
+/// The capacity of every variant of `options` on the problem of `base` (e.g. a problem file's,
+/// from `LiftProblem::builder_from_file`); its variant is replaced by each study variant's.
+pub fn capacity(
+    base: &LiftProblemBuilder,
+    options: &CapacityOptions,
+) -> Result<CapacityReport, Error> {
+    capacity_with_progress(base, options, &|_| {})
 }
 
 /// [`capacity`], calling `progress` after every solve (from the worker threads).
 pub fn capacity_with_progress(
-    file: &ProblemFile,
+    base: &LiftProblemBuilder,
     options: &CapacityOptions,
     progress: &(dyn Fn(&SolveRecord) + Sync),
 ) -> Result<CapacityReport, Error> {
     options.validate()?;
     let start = Instant::now();
-    let file_mass = file.model.payloads.iter().map(|p| p.mass).fold(0.0, f64::max);
-    // Fails on a file without payloads; every variant's problem is built once before any solve,
-    // so that bad input is reported at once.
-    let base = with_payload_mass(file, file_mass)?;
+    let payloads = base.current_payloads();
+    let file_mass = payloads.iter().map(|p| p.mass).fold(0.0, f64::max);
+    // Fails on a problem without payloads; every variant's problem is built once before any
+    // solve, so that bad input is reported at once.
+    let base = with_payload_mass(base, file_mass)?;
     let studies = options
         .variants
         .iter()
@@ -102,8 +116,8 @@ pub fn capacity_with_progress(
     let threads = cores.max(jobs);
     let variants = run_variants(&studies, jobs, threads, progress)?;
     Ok(CapacityReport {
-        problem: file.name.clone(),
-        payload_frames: file.model.payloads.iter().map(|p| p.frame.clone()).collect(),
+        problem: base.name.clone(),
+        payload_frames: payloads.iter().map(|p| p.frame.clone()).collect(),
         file_mass_kg: file_mass,
         mass_range: options.mass_range,
         tolerance_kg: options.tolerance,
@@ -176,12 +190,11 @@ fn run_variants(
     }
 }
 
-/// One variant's search: the problem file at the start mass, the solver settings and the
-/// search's parameters.
+/// One variant's search: the problem (every payload at the start mass, the variant's model), the
+/// solver settings and the search's parameters.
 struct VariantStudy {
-    file: ProblemFile,
+    base: LiftProblemBuilder,
     variant: CapacityVariant,
-    problem_options: ProblemOptions,
     settings: SqpSettings,
     ipm_settings: IpmSettings,
     warm_ipm: Option<WarmIpm>,
@@ -235,21 +248,17 @@ impl Gathered {
 
 impl VariantStudy {
     fn new(
-        file: &ProblemFile,
+        base: &LiftProblemBuilder,
         variant: CapacityVariant,
         options: &CapacityOptions,
         file_mass: f64,
     ) -> Result<Self, Error> {
         let (kind, set) = variant.kind();
-        let problem_options = ProblemOptions {
-            variant: Some(kind),
-            tree_limits: Some(set),
-            ..options.problem.clone()
-        };
+        let base = base.clone().variant(kind, set);
         let range = options.mass_range;
         let top = options.top();
         let start = file_mass.clamp(range.from, top);
-        let problem = LiftProblem::from_file(&with_payload_mass(file, start)?, &problem_options)?;
+        let problem = with_payload_mass(&base, start)?.build()?;
         let mut settings = match &options.settings {
             Some(s) => s.clone(),
             None => problem_settings(&problem)?,
@@ -267,9 +276,8 @@ impl VariantStudy {
         ipm_settings.validate().map_err(crate::ipm::IpmError::from)?;
         let step = options.step.unwrap_or((start / 3.0).max(4.0 * options.tolerance));
         Ok(Self {
-            file: file.clone(),
+            base,
             variant,
-            problem_options,
             settings,
             ipm_settings,
             warm_ipm: options.warm_ipm,
@@ -354,8 +362,7 @@ impl VariantStudy {
         number: usize,
         solver: &mut NlpSolver,
     ) -> Result<(CapacityPlan, Option<WarmDuals>), Error> {
-        let problem =
-            LiftProblem::from_file(&with_payload_mass(&self.file, mass)?, &self.problem_options)?;
+        let problem = with_payload_mass(&self.base, mass)?.build()?;
         let mut result = self.solve_with(&problem, warm, *solver)?;
         let mut first_attempt = None;
         if self.solver == CapacitySolver::Auto

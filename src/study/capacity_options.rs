@@ -3,11 +3,9 @@
 //! The entry point here is [`CapacityOptions`] (with [`CapacityOptions::validate`]).
 
 use super::StudyError;
-use crate::io::problem_file::ProblemOptions;
-use crate::io::problem_file::VariantKind;
 use crate::ipm::IpmSettings;
 use crate::model::TreeLimitSet;
-use crate::ocp::NlpSolver;
+use crate::ocp::{NlpSolver, VariantKind};
 use crate::sqp::SqpSettings;
 use serde::Serialize;
 
@@ -208,8 +206,6 @@ pub struct CapacityOptions {
     pub step_growth: f64,
     /// Top of an open mass range (kg). Default 1000.
     pub max_mass: f64,
-    /// Model directory and interval overrides of the problem file. Default: none.
-    pub problem: ProblemOptions,
     /// Solver settings of every solve (before the budgets above are applied); `None`: the
     /// problem file's `[solver]` table over the defaults. Default `None`.
     pub settings: Option<SqpSettings>,
@@ -232,7 +228,6 @@ impl Default for CapacityOptions {
             step: None,
             step_growth: 1.5,
             max_mass: 1000.0,
-            problem: ProblemOptions::default(),
             settings: None,
         }
     }

@@ -4,15 +4,17 @@
 //! closed-loop model, the tree abstraction with each limit set) can lift on a task, found by
 //! bracketing and bisection over warm-started solves ([`capacity_search`]).
 //!
-//! This layer uses [`crate::ocp`] (solve, evaluate in actuator space) and sits below
-//! [`crate::io`], which writes its reports.
+//! This layer uses [`crate::ocp`] (solve, evaluate in actuator space) and sits below the file
+//! layer (`io`), which reads problem files into builders and writes the reports.
 
 pub mod capacity;
 pub mod capacity_options;
 pub mod capacity_records;
 pub mod capacity_search;
 
-pub use capacity::{capacity, capacity_with_progress, judge, with_payload_mass};
+pub use capacity::{
+    capacity, capacity_with_progress, check_payload_mass, judge, with_payload_mass,
+};
 pub use capacity_options::{CapacityOptions, CapacitySolver, CapacityVariant, MassRange, WarmIpm};
 pub use capacity_records::{
     CapacityPlan, CapacityReport, FirstAttempt, Reason, Saturation, SolveRecord, VariantCapacity,
@@ -36,7 +38,7 @@ pub enum StudyError {
     /// The problem has no payload whose mass could be varied.
     #[error("problem `{problem}` has no payloads ([model] payloads): there is no mass to vary")]
     NoPayloads {
-        /// The problem file.
+        /// The problem (its file, or its name).
         problem: String,
     },
     /// The worker threads could not be started or failed.
