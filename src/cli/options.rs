@@ -290,9 +290,11 @@ mod tests {
             "line_search.max_soc=2",
         ]))
         .unwrap();
-        let mut expected = IpmSettings::default();
-        expected.mu_init = 0.5;
-        expected.mu_strategy = MuStrategy::Monotone;
+        let mut expected = IpmSettings {
+            mu_init: 0.5,
+            mu_strategy: MuStrategy::Monotone,
+            ..IpmSettings::default()
+        };
         expected.line_search.max_soc = 2;
         assert_eq!(s, expected);
         let e = format!("{:#}", ipm_overrides(&items(&["mu_inti=0.5"])).unwrap_err());

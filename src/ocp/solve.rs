@@ -22,7 +22,7 @@ pub struct SolveOptions {
     /// Print the SQP iteration log to stderr.
     pub log: bool,
     /// Solve the QP subproblems with the structure-exploiting backend (exact elimination to
-    /// minimal stage coordinates + Riccati interior point, [`super::reduction`]) instead of the
+    /// minimal stage coordinates + Riccati interior point, [`super::OcpQpSolver`]) instead of the
     /// settings' general sparse backend (`SqpSettings::backend`: Clarabel or OSQP, on the
     /// unreduced QP). Default true.
     pub structured_qp: bool,

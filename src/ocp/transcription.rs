@@ -82,7 +82,8 @@ fn failed(what: &'static str, e: crate::Error) -> EvalError {
 }
 
 impl EulerTranscription {
-    /// Transcribes `problem`, starting from `x0` (see [`super::guess`]) or from the default guess.
+    /// Transcribes `problem`, starting from `x0` (a warm start, see [`super::check_warm_start`])
+    /// or from the default guess.
     pub fn new(problem: LiftProblem, x0: Option<Vec<f64>>) -> Result<Self, crate::Error> {
         let model = &problem.model;
         let layout = Layout::new(model, problem.intervals);

@@ -48,7 +48,7 @@ pub(crate) struct Filter {
     pub(super) resets: u32,
 }
 
-/// SQP solver for an [`Nlp`]; see the [module documentation](crate::sqp).
+/// SQP solver for an [`Nlp`](crate::nlp::Nlp); see the [module documentation](crate::sqp).
 pub struct Solver {
     pub(crate) settings: SqpSettings,
     pub(crate) n: usize,
