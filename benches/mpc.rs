@@ -1,8 +1,8 @@
 //! `cargo bench --bench mpc`: the receding-horizon controller on issue 18's acceptance case, the
 //! RH5 15 kg lift (`problems/rh5_lift_15kg.toml`, model read from `../shared/models/rh5v2` or
 //! `$RH5V2_DIR`) in closed loop at 100 Hz against the plant simulator with 20 % more payload
-//! and a 30 N push on the left hand for 0.1 s, at horizons N = 20, 30 and 50
-//! (`MPC_BENCH_HORIZONS=20,30` changes the list).
+//! and a 30 N push on the left hand for 0.1 s, at horizons N = 10 (the default `[mpc]`
+//! horizon), 20, 30 and 50 (`MPC_BENCH_HORIZONS=20,30` changes the list).
 //!
 //! Per case, printed and written to `target/mpc_bench.json`: the controller's time per tick
 //! (median, p99, max; the first tick, which runs `[mpc] initial_iterations` real-time
@@ -66,8 +66,8 @@ fn plant(problem: &LiftProblem) -> Plant {
     p
 }
 
-fn case(problem: &LiftProblem, plan: &Trajectory, horizon: usize) -> serde_json::Value {
-    let settings = MpcSettings { horizon, ..MpcSettings::default() };
+fn case(problem: &LiftProblem, plan: &Trajectory, settings: MpcSettings) -> serde_json::Value {
+    let horizon = settings.horizon;
     let ticks =
         ((plan.t.last().copied().unwrap_or(0.0) + settings.hold) * settings.rate).round() as usize;
     let mut mpc = Mpc::new(problem, plan, settings.clone()).expect("controller builds");
@@ -127,13 +127,24 @@ fn case(problem: &LiftProblem, plan: &Trajectory, horizon: usize) -> serde_json:
         s.max_reference_error * 1e3,
         wall
     );
+    println!(
+        "N = {horizon:3}: processor time per tick median {:6.2} ms, p99 {:6.2} ms, max {:6.2} ms; \
+         wall p99 over every tick (the first included) {:6.2} ms",
+        s.cpu_time.median * 1e3,
+        s.cpu_time.p99 * 1e3,
+        s.cpu_time.max * 1e3,
+        s.solve_time_all.p99 * 1e3
+    );
     json!({
         "horizon": horizon,
         "rate_hz": settings.rate,
         "ticks": ticks,
         "tick_time_s": {"median": s.solve_time.median, "p99": s.solve_time.p99,
                         "max": s.solve_time.max, "mean": s.solve_time.mean,
-                        "first_tick": s.first_tick_time},
+                        "first_tick": s.first_tick_time,
+                        "p99_every_tick": s.solve_time_all.p99},
+        "tick_processor_time_s": {"median": s.cpu_time.median, "p99": s.cpu_time.p99,
+                                  "max": s.cpu_time.max, "mean": s.cpu_time.mean},
         "ipm_iterations_per_tick": {"median": s.qp_iterations.median, "p99": s.qp_iterations.p99,
                                     "max": s.qp_iterations.max, "mean": s.qp_iterations.mean},
         "ipm_iterations_total": ipm_iterations,
@@ -182,7 +193,7 @@ fn main() {
         .map(|s| {
             s.split(',').map(|n| n.trim().parse().expect("MPC_BENCH_HORIZONS: N,N,...")).collect()
         })
-        .unwrap_or_else(|| vec![20, 30, 50]);
+        .unwrap_or_else(|| vec![10, 20, 30, 50]);
     let load_before = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     let gemm_before = gemm_gflops(128, 50);
     println!("reference: dense 128 x 128 matrix product, one core: {gemm_before:.2} GFLOP/s");
@@ -196,8 +207,25 @@ fn main() {
         "offline plan (N = 120): {} SQP iterations, {plan_wall:.2} s",
         plan.summary.iterations
     );
-    let cases: Vec<serde_json::Value> =
-        horizons.iter().map(|&n| case(&problem, &plan.trajectory, n)).collect();
+    // Before and after in one run: the defaults before the relinearization and the looser
+    // tolerance (N = 20, every knot relinearized each tick, tolerance 1e-8), then the current
+    // defaults at each horizon.
+    let before = MpcSettings {
+        horizon: 20,
+        qp_tolerance: 1e-8,
+        relinearize: usize::MAX,
+        ..MpcSettings::default()
+    };
+    println!("previous defaults (N = 20, every knot relinearized, tolerance 1e-8):");
+    let mut cases = vec![case(&problem, &plan.trajectory, before)];
+    cases[0]["label"] = json!("previous defaults: N = 20, relinearize all, qp_tolerance 1e-8");
+    println!("current defaults:");
+    for &n in &horizons {
+        let mut c =
+            case(&problem, &plan.trajectory, MpcSettings { horizon: n, ..MpcSettings::default() });
+        c["label"] = json!("current defaults");
+        cases.push(c);
+    }
     let gemm_after = gemm_gflops(128, 50);
     let gemm = gemm_before.max(gemm_after);
     println!("reference again: {gemm_after:.2} GFLOP/s");
