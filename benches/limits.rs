@@ -1,6 +1,7 @@
 //! `cargo bench --bench limits`: the lifts at the actuator limits (issue 12), solved by the
-//! Gauss-Newton SQP, by the interior-point method (`--solver ipm`) and by IPOPT on the same
-//! transcription (`python_ref/solve_ipopt.py`), one after the other in one run; the rows go to
+//! default solver (`auto`: the SQP, the interior point when it stalls), the Gauss-Newton SQP
+//! alone, the interior-point method alone (`--solver ipm`) and IPOPT on the same transcription
+//! (`python_ref/solve_ipopt.py`), one after the other in one run; the rows go to
 //! `target/limits_bench.json`.
 //!
 //! Cases:
@@ -14,14 +15,17 @@
 //! Per case and solver: status, iterations, wall time of the solve, objective and the longest
 //! single linear solve (a QP for the SQP, a KKT factorization and solve for the IPM); for IPOPT
 //! its status, iterations and solve time (`summary.json`'s `wall_time_s`, without building the
-//! CasADi functions) and the ratio IPOPT / IPM of the wall times. RH5 runs read the model from
+//! CasADi functions) and the ratio IPOPT / default solver of the wall times (`> X` when IPOPT
+//! stopped at its wall-time limit: the ratio is then a lower bound). RH5 runs read the model from
 //! `../shared/models/rh5v2` (or `$RH5V2_DIR`).
 //!
 //! Environment (for the bench only): `LIMITS_BENCH_CASES` (comma-separated substrings of case
-//! names to run, default all), `LIMITS_BENCH_MAX_TIME` (wall-time limit per solve of ours, s,
+//! names to run, default all), `LIMITS_BENCH_SOLVERS` (comma-separated of `auto`, `sqp`,
+//! `ipm`, default all three), `LIMITS_BENCH_MAX_TIME` (wall-time limit per solve of ours, s,
 //! default 300), `LIMITS_BENCH_IPOPT` (`0`: skip IPOPT), `LIMITS_BENCH_IPOPT_MAX_TIME` (IPOPT's
-//! `max_wall_time`, default 600 s), `PYTHON` (default `/work/venv/bin/python` if present, else
-//! `python3`). IPOPT uses the exact Hessian on the arm and the tree, and on the full RH5 model a
+//! `max_wall_time`; default 20x the default solver's wall time on the case, within 60-600 s:
+//! enough to show a 5x ratio, else IPOPT's time is reported as "> limit"), `PYTHON` (default
+//! `/work/venv/bin/python` if present, else `python3`). IPOPT uses the exact Hessian on the arm and the tree, and on the full RH5 model a
 //! Gauss-Newton phase first (`--hessian gn-exact`: from the start the exact Hessian does not
 //! converge in 25 min there, README).
 
@@ -121,12 +125,9 @@ fn ours(case: &Case, solver: NlpSolver, max_time: f64) -> Value {
     )
     .expect("solve runs");
     let wall = t.elapsed().as_secs_f64();
-    let name = match solver {
-        NlpSolver::Sqp => "sqp",
-        NlpSolver::Ipm => "ipm",
-    };
     json!({
-        "solver": name,
+        "solver": solver.name(),
+        "runs": r.summary.solver.runs,
         "status": r.summary.status,
         "iterations": r.summary.iterations,
         "wall_s": wall,
@@ -195,8 +196,22 @@ fn main() {
         .map(|s| s.split(',').map(str::to_string).collect())
         .unwrap_or_default();
     let max_time = env_f64("LIMITS_BENCH_MAX_TIME", 300.0);
-    let ipopt_time = env_f64("LIMITS_BENCH_IPOPT_MAX_TIME", 600.0);
+    // IPOPT's wall-time limit per case: the variable's value, else 20x the default solver's
+    // wall time on the case, within [60, 600] s (enough to show the 5x of issue 12, or to report
+    // "> X s").
+    let ipopt_time_fixed =
+        std::env::var("LIMITS_BENCH_IPOPT_MAX_TIME").ok().and_then(|v| v.parse::<f64>().ok());
     let with_ipopt = std::env::var("LIMITS_BENCH_IPOPT").map_or(true, |v| v != "0");
+    let kinds: Vec<NlpSolver> = std::env::var("LIMITS_BENCH_SOLVERS")
+        .unwrap_or_else(|_| "auto,sqp,ipm".into())
+        .split(',')
+        .filter_map(|k| match k.trim() {
+            "auto" => Some(NlpSolver::Auto),
+            "sqp" => Some(NlpSolver::Sqp),
+            "ipm" => Some(NlpSolver::Ipm),
+            _ => None,
+        })
+        .collect();
     let mut rows = Vec::new();
     println!(
         "{:<24} {:<4} {:<18} {:>5} {:>9} {:>13} {:>9}",
@@ -207,7 +222,7 @@ fn main() {
             continue;
         }
         let mut solvers = Vec::new();
-        for solver in [NlpSolver::Sqp, NlpSolver::Ipm] {
+        for solver in kinds.iter().copied() {
             let r = ours(case, solver, max_time);
             println!(
                 "{:<24} {:<4} {:<18} {:>5} {:>9.3} {:>13.7e} {:>9.3}",
@@ -222,7 +237,16 @@ fn main() {
             solvers.push(r);
         }
         let ip = if with_ipopt {
-            let r = ipopt(case, &dir.join("ipopt").join(&case.name), ipopt_time);
+            let reference = kinds
+                .iter()
+                .position(|&k| k == NlpSolver::Auto)
+                .and_then(|i| solvers[i]["wall_s"].as_f64());
+            let ours = reference.unwrap_or_else(|| {
+                solvers.iter().filter_map(|r| r["wall_s"].as_f64()).fold(0.0f64, f64::max)
+            });
+            let limit = ipopt_time_fixed.unwrap_or((20.0 * ours).clamp(60.0, 600.0));
+            let mut r = ipopt(case, &dir.join("ipopt").join(&case.name), limit);
+            r["max_wall_time_s"] = json!(limit);
             println!(
                 "{:<24} {:<4} {:<18} {:>5} {:>9.3} {:>13.7e}",
                 case.name,
@@ -236,24 +260,28 @@ fn main() {
         } else {
             json!({ "status": "skipped" })
         };
-        let ipm_wall = solvers[1]["wall_s"].as_f64().unwrap_or(f64::NAN);
-        let ratio = ip["wall_s"].as_f64().map(|w| w / ipm_wall);
-        rows.push(json!({
-            "case": case.name,
-            "sqp": solvers[0],
-            "ipm": solvers[1],
-            "ipopt": ip,
-            "ipopt_over_ipm_wall": ratio,
-        }));
+        let mut row = json!({ "case": case.name, "ipopt": ip });
+        for (kind, r) in kinds.iter().zip(&solvers) {
+            let wall = r["wall_s"].as_f64().unwrap_or(f64::NAN);
+            row[kind.name()] = r.clone();
+            row[format!("ipopt_over_{}_wall", kind.name())] =
+                json!(ip["wall_s"].as_f64().map(|w| w / wall));
+        }
+        // IPOPT stopped by its wall-time limit: its time, and so the ratio, is a lower bound.
+        row["ipopt_time_limited"] = json!(
+            ip["status"] == "time_limit"
+                || ip["status"].as_str().is_some_and(|s| s.contains("time"))
+        );
+        rows.push(row);
         // Written after every case: a long run stopped early keeps the rows it has.
-        write_rows(&rows, max_time, ipopt_time);
+        write_rows(&rows, max_time);
     }
     println!("wrote {ROOT}/target/limits_bench.json");
 }
 
 /// Writes `target/limits_bench.json`.
-fn write_rows(rows: &[Value], max_time: f64, ipopt_time: f64) {
-    let out = json!({ "max_time_s": max_time, "ipopt_max_wall_time_s": ipopt_time, "cases": rows });
+fn write_rows(rows: &[Value], max_time: f64) {
+    let out = json!({ "max_time_s": max_time, "cases": rows });
     let path = format!("{ROOT}/target/limits_bench.json");
     if !matches!(serde_json::to_string_pretty(&out).map(|s| std::fs::write(&path, s)), Ok(Ok(()))) {
         eprintln!("cannot write {path}");

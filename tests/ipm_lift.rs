@@ -65,6 +65,31 @@ fn hybrid_arm_at_a_100_newton_elbow_limit_reaches_ipopts_optimum() {
     assert!(ipm.timing.longest_linear_solve > 0.0);
 }
 
+/// The default solver ([`NlpSolver::Auto`]) at the elbow limits where the Gauss-Newton SQP
+/// stalls (README: 150 N acceptable only after 207 iterations, 100 N not converged in 500):
+/// the stall watch stops the SQP early and the interior point ends `solved` at IPOPT's optimum
+/// (exact Hessian, `python_ref/solve_ipopt.py`: 1.0354851 in 38 iterations at 150 N, 3.9216310
+/// in 73 at 100 N), in at most IPOPT's iterations counting every run (payload continuation,
+/// SQP, interior point); `summary.json`'s `solver.runs` says which ran.
+#[test]
+fn the_default_solver_hands_a_stalled_sqp_to_the_interior_point() {
+    for (force, ipopt, ipopt_iterations) in [(150.0, 1.0354851, 38), (100.0, 3.9216310, 73)] {
+        let r = solve_problem(arm(Some(force)), SolveOptions::default()).unwrap();
+        let s = &r.summary;
+        assert_eq!(s.status, SolveStatus::Solved, "{force} N");
+        let f = s.objective;
+        assert!((f - ipopt).abs() <= 1e-6 * ipopt + 5e-8, "{force} N: {f} vs IPOPT {ipopt}");
+        let runs: Vec<(&str, SolveStatus)> =
+            s.solver.runs.iter().map(|r| (r.solver.as_str(), r.status)).collect();
+        assert_eq!(runs, [("sqp", SolveStatus::UserStop), ("ipm", SolveStatus::Solved)]);
+        assert!(s.solver.runs[0].handed_over.as_deref().is_some_and(|w| w.contains("stalled")));
+        let light = s.solver.continuation.as_ref().map_or(0, |c| c.light_iterations);
+        let own: usize = s.solver.runs.iter().map(|r| r.iterations).sum();
+        assert_eq!(s.iterations, light + own);
+        assert!(s.iterations <= ipopt_iterations, "{force} N: {} iterations", s.iterations);
+    }
+}
+
 /// Both solvers: `--max-time 3` on a case that needs longer (IPM: the 15 kg lift; SQP: 30 kg
 /// per hand, with its payload continuation) ends `time_limit` (exit code 2) within 3.5 s.
 #[test]

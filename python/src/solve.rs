@@ -55,7 +55,7 @@ fn warm_start_trajectory(w: &Bound<'_, PyAny>) -> PyResult<Trajectory> {
 /// Solves a lift problem. Releases the GIL while solving, so threads can solve in parallel.
 #[pyfunction]
 #[pyo3(signature = (
-    problem, *, solver="sqp", max_iter=None, max_time=None, warm_start=None, log=false,
+    problem, *, solver="auto", max_iter=None, max_time=None, warm_start=None, log=false,
     settings=None
 ))]
 #[allow(clippy::too_many_arguments)]
@@ -72,7 +72,12 @@ pub fn solve(
     let nlp_solver = match solver {
         "sqp" => NlpSolver::Sqp,
         "ipm" => NlpSolver::Ipm,
-        _ => return Err(value_error(format!("solver: expected `sqp` or `ipm`, got `{solver}`"))),
+        "auto" => NlpSolver::Auto,
+        _ => {
+            return Err(value_error(format!(
+                "solver: expected `auto`, `sqp` or `ipm`, got `{solver}`"
+            )))
+        }
     };
     let p = problem.get();
     // Settings over the file's [solver] table: the table edited, the problem resolved again (so

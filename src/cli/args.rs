@@ -85,7 +85,9 @@ pub struct SolveArgs {
     /// Give every payload of the problem this mass (kg) instead of the file's.
     #[arg(long)]
     pub payload_mass: Option<f64>,
-    /// NLP solver: `sqp` (Gauss-Newton SQP) or `ipm` (interior point with the exact Hessian).
+    /// NLP solver: `auto` (default: the Gauss-Newton SQP, and the interior point from its best
+    /// iterate when the SQP stalls or fails), `sqp` or `ipm` (interior point with the exact
+    /// Hessian).
     #[arg(long, value_enum)]
     pub solver: Option<SolverArg>,
     /// Wall-time limit of the solve in seconds; the best iterate and all outputs are written

@@ -68,9 +68,9 @@ pub struct CapacityCommand {
     /// Iteration limit of every solve, either solver (default 150).
     #[arg(long)]
     max_iter: Option<usize>,
-    /// NLP solver: `sqp`, `ipm`, or `auto` (default: the SQP until one of its solves does not
-    /// converge, then the interior-point solver for that mass, from the same start, and for the
-    /// variant's later solves).
+    /// NLP solver: `sqp`, `ipm`, or `auto` (default: the SQP until one of its solves stalls or
+    /// does not converge, then the interior-point solver for that mass, from the SQP's best
+    /// iterate, and for the variant's later solves).
     #[arg(long, value_enum)]
     solver: Option<CapacitySolverArg>,
     /// Interior-point solves warm-started from an interior-point solution also take its

@@ -110,6 +110,8 @@ pub enum SolverArg {
     Sqp,
     /// Interior point with the exact Hessian and the structured KKT backend.
     Ipm,
+    /// The SQP, and the interior point when the SQP stalls or fails (the default).
+    Auto,
 }
 
 impl From<SolverArg> for NlpSolver {
@@ -117,6 +119,7 @@ impl From<SolverArg> for NlpSolver {
         match v {
             SolverArg::Sqp => Self::Sqp,
             SolverArg::Ipm => Self::Ipm,
+            SolverArg::Auto => Self::Auto,
         }
     }
 }
@@ -213,6 +216,7 @@ impl SolveArgs {
             max_memory: self.max_memory_bytes()?,
             target_tolerance: self.target_tolerance()?,
             solver: self.solver.map_or(NlpSolver::default(), Into::into),
+            stall: Default::default(),
             ipm_settings: Some(self.ipm_settings()?),
             max_time: self.max_time,
             payload_continuation: !self.no_continuation,

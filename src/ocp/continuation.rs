@@ -73,6 +73,9 @@ pub struct ContinuationRecord {
     pub light_wall_time_s: f64,
     /// Its longest single linear solve (s).
     pub light_longest_linear_solve_s: f64,
+    /// Its solver runs ([`super::auto::SolverRun`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub light_runs: Vec<super::auto::SolverRun>,
 }
 
 /// Largest hold effort over its limit, and the actuator (its joint's name) where it is.

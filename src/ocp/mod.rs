@@ -26,6 +26,7 @@
 //! joint-space limits. The objective is `Σ_k dt ℓ(x_k, u_k) + ℓ_N(x_N)`, every term
 //! `weight · ½ ‖r‖²` (frame tracking, control, posture, velocity regularization).
 
+pub mod auto;
 mod bounds;
 pub mod builder;
 pub mod checks;
@@ -52,6 +53,7 @@ pub mod transcription;
 pub mod units;
 pub mod validate;
 
+pub use auto::{HandoverStart, SolverRun, StallSettings};
 pub use builder::{LiftProblemBuilder, Origin};
 pub use compare::{
     actuator_plan, compare_variants, compare_variants_with_plans, variant_label, ActuatorPlan,

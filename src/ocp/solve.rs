@@ -2,6 +2,7 @@
 //!
 //! The entry point here is [`solve_problem`].
 
+use super::auto::{handover, HandoverStart, SolverRun, StallSettings, StallWatch};
 use super::guess;
 use super::infeasibility::verdict_for;
 use super::problem::LiftProblem;
@@ -34,8 +35,11 @@ pub struct SolveOptions {
     /// A tracked frame that ends farther than this from its target gets a "target not reached"
     /// warning in the summary (m). Default [`super::DEFAULT_TARGET_TOLERANCE`] (5 mm).
     pub target_tolerance: f64,
-    /// Which NLP solver. Default [`NlpSolver::Sqp`].
+    /// Which NLP solver. Default [`NlpSolver::Auto`].
     pub solver: NlpSolver,
+    /// When [`NlpSolver::Auto`] leaves the SQP for the interior point ([`super::auto`]).
+    /// Default [`StallSettings::default`].
+    pub stall: StallSettings,
     /// Interior-point settings (solver `ipm`); default [`IpmSettings::default`].
     pub ipm_settings: Option<IpmSettings>,
     /// Wall-time limit in seconds for either solver (overrides the settings' `max_time`);
@@ -57,11 +61,27 @@ pub struct SolveOptions {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum NlpSolver {
     /// SQP with Gauss-Newton Hessian and structured QPs ([`crate::sqp`]).
-    #[default]
     Sqp,
     /// Interior point with the exact Hessian and the structured KKT backend ([`crate::ipm`],
     /// [`super::kkt`]).
     Ipm,
+    /// The SQP, and the interior point from the SQP's best iterate when the SQP stalls or fails
+    /// ([`super::auto`]). The default: the SQP is faster wherever it converges, the interior
+    /// point converges where the limits bind on most of the horizon (README, "Where the
+    /// Gauss-Newton SQP is weak").
+    #[default]
+    Auto,
+}
+
+impl NlpSolver {
+    /// `sqp`, `ipm` or `auto`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Sqp => "sqp",
+            Self::Ipm => "ipm",
+            Self::Auto => "auto",
+        }
+    }
 }
 
 /// The QP Hessian of the lift OCP.
@@ -88,6 +108,7 @@ impl Default for SolveOptions {
             max_memory: super::size::DEFAULT_MAX_MEMORY,
             target_tolerance: super::DEFAULT_TARGET_TOLERANCE,
             solver: NlpSolver::default(),
+            stall: StallSettings::default(),
             ipm_settings: None,
             max_time: None,
             payload_continuation: true,
@@ -156,6 +177,7 @@ fn solve_with_continuation(
         max_memory: options.max_memory,
         target_tolerance: options.target_tolerance,
         solver: options.solver,
+        stall: options.stall.clone(),
         ipm_settings: options.ipm_settings.clone(),
         max_time: options.max_time,
         payload_continuation: false,
@@ -206,6 +228,7 @@ fn solve_with_continuation(
         light_iterations: light.summary.iterations,
         light_wall_time_s: spent,
         light_longest_linear_solve_s: light_longest,
+        light_runs: light.summary.solver.runs.clone(),
     });
     Ok(result)
 }
@@ -224,14 +247,86 @@ fn solve_direct(problem: LiftProblem, options: SolveOptions) -> Result<OcpResult
     };
     let nlp = EulerTranscription::new(problem, x0)?;
     match options.solver {
-        NlpSolver::Sqp => solve_sqp(nlp, options),
-        NlpSolver::Ipm => solve_ipm(nlp, options),
+        NlpSolver::Sqp => solve_sqp(nlp, &options, None),
+        NlpSolver::Ipm => solve_ipm(nlp, &options, None),
+        NlpSolver::Auto => solve_auto(nlp, &options),
     }
 }
 
-/// The SQP path of [`solve_problem`].
-fn solve_sqp(mut nlp: EulerTranscription, options: SolveOptions) -> Result<OcpResult, Error> {
-    let mut settings = options.settings.unwrap_or_else(|| nlp.problem().settings().clone());
+/// The automatic path of [`solve_problem`] ([`super::auto`]): the SQP under a
+/// [`StallWatch`]; if it stalls or fails ([`handover`]), the interior point from
+/// [`StallSettings::start`] with the time left. The result is the interior point's unless only the SQP converged;
+/// its iterations, wall time and longest linear solve cover both runs (`solver.runs`).
+fn solve_auto(nlp: EulerTranscription, options: &SolveOptions) -> Result<OcpResult, Error> {
+    let start = std::time::Instant::now();
+    let ipm_nlp = nlp.clone();
+    let sqp = solve_sqp(nlp, options, Some(options.stall.clone()))?;
+    if !handover(sqp.summary.status, options.stall.after_iteration_limit) {
+        return Ok(sqp);
+    }
+    let spent = start.elapsed().as_secs_f64();
+    let why = match sqp.summary.solver.runs.first().and_then(|r| r.handed_over.clone()) {
+        Some(w) => w,
+        None => format!("the SQP ended {}", sqp.summary.status),
+    };
+    if options.log {
+        eprintln!(
+            "solver auto: {why} after {} iterations ({spent:.2} s); the interior point takes \
+             over ({})",
+            sqp.summary.iterations,
+            options.stall.start.describe()
+        );
+    }
+    let mut ipm_settings = options.ipm_settings.clone().unwrap_or_default();
+    let (x0, warm_duals) = match options.stall.start {
+        HandoverStart::Guess => (None, options.warm_duals.clone()),
+        HandoverStart::BestIterate => (sqp.sqp.as_ref().map(|r| r.x.clone()), None),
+        HandoverStart::BestIterateWarm { mu_init, bound_push } => {
+            ipm_settings.mu_init = mu_init;
+            ipm_settings.bound_push = bound_push;
+            ipm_settings.bound_frac = bound_push;
+            let r = sqp.sqp.as_ref();
+            (
+                r.map(|r| r.x.clone()),
+                r.map(|r| WarmDuals { lambda: r.lambda.clone(), z: r.z.clone() }),
+            )
+        }
+    };
+    let ipm_options = SolveOptions {
+        max_time: options.max_time.map(|t| (t - spent).max(1e-9)),
+        settings: options.settings.clone(),
+        warm_start: None,
+        ipm_settings: Some(ipm_settings),
+        warm_duals,
+        stall: options.stall.clone(),
+        ..*options
+    };
+    let ipm = solve_ipm(ipm_nlp, &ipm_options, x0.as_deref())?;
+    let mut runs = sqp.summary.solver.runs.clone();
+    if let Some(r) = runs.first_mut() {
+        r.handed_over = Some(why);
+    }
+    runs.extend(ipm.summary.solver.runs.iter().cloned());
+    let longest =
+        sqp.summary.solver.longest_linear_solve_s.max(ipm.summary.solver.longest_linear_solve_s);
+    let iterations = sqp.summary.iterations + ipm.summary.iterations;
+    let keep_sqp = sqp.success() && !ipm.success();
+    let mut result = if keep_sqp { sqp } else { ipm };
+    let s = &mut result.summary;
+    s.iterations = iterations;
+    s.wall_time_s = start.elapsed().as_secs_f64();
+    s.solver.longest_linear_solve_s = longest;
+    s.solver.runs = runs;
+    Ok(result)
+}
+
+/// The SQP path of [`solve_problem`]; under a [`StallWatch`] with `stall`, if given.
+fn solve_sqp(
+    mut nlp: EulerTranscription,
+    options: &SolveOptions,
+    stall: Option<StallSettings>,
+) -> Result<OcpResult, Error> {
+    let mut settings = options.settings.clone().unwrap_or_else(|| nlp.problem().settings().clone());
     if options.log {
         settings.print_level = settings.print_level.max(1);
     }
@@ -240,7 +335,12 @@ fn solve_sqp(mut nlp: EulerTranscription, options: SolveOptions) -> Result<OcpRe
     }
     nlp.set_loop_curvature(options.hessian == OcpHessian::LoopCurvature);
     let start = std::time::Instant::now();
+    let watch = stall.map(|s| StallWatch::new(s, &settings));
+    let reason = watch.as_ref().map(StallWatch::reason_handle);
     let mut solver = Solver::new(&nlp, settings)?;
+    if let Some(mut w) = watch {
+        solver.set_progress_callback(Box::new(move |row| w.observe(row)));
+    }
     if options.structured_qp {
         let layout = nlp.layout().clone();
         solver.set_qp_factory(
@@ -271,13 +371,25 @@ fn solve_sqp(mut nlp: EulerTranscription, options: SolveOptions) -> Result<OcpRe
         options.log,
     )?;
     let problem = nlp.problem();
-    let message =
+    let stalled = reason.and_then(|r| r.lock().ok().and_then(|r| r.clone()));
+    let message = if let Some(why) = &stalled {
+        Some(why.clone())
+    } else {
         (sqp.status == crate::sqp::SqpStatus::QpFailed && options.structured_qp).then(|| {
             "a QP subproblem could not be solved; an infeasible one (inconsistent linearization) \
-         would need the elastic QP, which has no structured form and is solved only with \
-         --qp sparse (slow); the interior-point solver (--solver ipm) does not need it"
+             would need the elastic QP, which has no structured form and is solved only with \
+             --qp sparse (slow); the interior-point solver (--solver ipm) does not need it"
                 .to_string()
-        });
+        })
+    };
+    let run = SolverRun {
+        solver: "sqp".into(),
+        status,
+        iterations: sqp.iterations,
+        wall_time_s: wall,
+        longest_linear_solve_s: sqp.timing.longest_qp_solve,
+        handed_over: stalled,
+    };
     let stats = SolverStats {
         inf_pr: sqp.inf_pr,
         inf_du: sqp.inf_du,
@@ -287,6 +399,7 @@ fn solve_sqp(mut nlp: EulerTranscription, options: SolveOptions) -> Result<OcpRe
         message: join_messages(message, infeasibility.as_ref()),
         continuation: None,
         infeasibility,
+        runs: vec![run],
         detail: SolverDetail::Sqp {
             timing_s: sqp.timing,
             qp_solves: sqp.counts.qp_solves,
@@ -298,9 +411,14 @@ fn solve_sqp(mut nlp: EulerTranscription, options: SolveOptions) -> Result<OcpRe
     Ok(OcpResult { trajectory, summary, sqp: Some(sqp), ipm: None })
 }
 
-/// The interior-point path of [`solve_problem`].
-fn solve_ipm(mut nlp: EulerTranscription, options: SolveOptions) -> Result<OcpResult, Error> {
-    let mut settings = options.ipm_settings.unwrap_or_default();
+/// The interior-point path of [`solve_problem`], from `x0` if given (else the transcription's
+/// start).
+fn solve_ipm(
+    mut nlp: EulerTranscription,
+    options: &SolveOptions,
+    x0: Option<&[f64]>,
+) -> Result<OcpResult, Error> {
+    let mut settings = options.ipm_settings.clone().unwrap_or_default();
     if options.log {
         settings.print_level = settings.print_level.max(1);
     }
@@ -312,13 +430,19 @@ fn solve_ipm(mut nlp: EulerTranscription, options: SolveOptions) -> Result<OcpRe
     let mut kkt = super::kkt::StructuredKkt::new(&nlp)
         .map_err(|e| crate::ipm::IpmError::Start(e.to_string()))?;
     let mut ipm = Ipm::new(settings)?;
-    let r = match &options.warm_duals {
-        Some(d) => {
-            let mut x0 = vec![0.0; crate::nlp::Nlp::num_variables(&nlp)];
-            crate::nlp::Nlp::initial_point(&nlp, &mut x0);
-            ipm.solve_from_warm(&mut nlp, &mut kkt, &x0, Some(d))?
+    let r = match (&options.warm_duals, x0) {
+        (None, None) => ipm.solve(&mut nlp, &mut kkt)?,
+        (duals, x0) => {
+            let x = match x0 {
+                Some(x) => x.to_vec(),
+                None => {
+                    let mut x = vec![0.0; crate::nlp::Nlp::num_variables(&nlp)];
+                    crate::nlp::Nlp::initial_point(&nlp, &mut x);
+                    x
+                }
+            };
+            ipm.solve_from_warm(&mut nlp, &mut kkt, &x, duals.as_ref())?
         }
-        None => ipm.solve(&mut nlp, &mut kkt)?,
     };
     let wall = start.elapsed().as_secs_f64();
     let problem = nlp.problem();
@@ -337,6 +461,14 @@ fn solve_ipm(mut nlp: EulerTranscription, options: SolveOptions) -> Result<OcpRe
     let kt = kkt.timing();
     let per_iter = |t: f64| if r.iterations > 0 { t / r.iterations as f64 } else { 0.0 };
     let share = |t: f64| if r.timing.total > 0.0 { t / r.timing.total } else { 0.0 };
+    let run = SolverRun {
+        solver: "ipm".into(),
+        status,
+        iterations: r.iterations,
+        wall_time_s: wall,
+        longest_linear_solve_s: r.timing.longest_linear_solve,
+        handed_over: None,
+    };
     let stats = SolverStats {
         inf_pr: r.inf_pr,
         inf_du: r.inf_du,
@@ -350,6 +482,7 @@ fn solve_ipm(mut nlp: EulerTranscription, options: SolveOptions) -> Result<OcpRe
         },
         continuation: None,
         infeasibility,
+        runs: vec![run],
         detail: SolverDetail::Ipm {
             timing_s: IpmTimingSplit {
                 solver: r.timing,

@@ -128,6 +128,12 @@ pub struct SolverStats {
     /// limits at their bounds, by name ([`super::infeasibility`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub infeasibility: Option<super::infeasibility::InfeasibilityVerdict>,
+    /// Every NLP solver run of the solve, in order (one, or with [`super::NlpSolver::Auto`]
+    /// the SQP and then the interior point; the continuation's first stage has its own, in
+    /// `continuation.light_runs`). The counts above and the summary's iterations and wall
+    /// time include them all.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub runs: Vec<super::auto::SolverRun>,
     /// The solver and its own statistics (`solver`: `sqp` or `ipm`).
     #[serde(flatten)]
     pub detail: SolverDetail,
@@ -246,6 +252,7 @@ mod tests {
             message: None,
             continuation: None,
             infeasibility: None,
+            runs: Vec::new(),
             detail: SolverDetail::Sqp {
                 timing_s: Timing::default(),
                 qp_solves: 3,

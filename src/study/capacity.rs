@@ -23,8 +23,9 @@
 //! [`CapacityOptions::max_time`]), and the acceptable-tolerance stop of either solver is
 //! disabled (`acceptable_iter` above `max_iter`): a capacity solve either reaches `solved` or is
 //! unknown. The solver is [`CapacityOptions::solver`]: by default ([`CapacitySolver::Auto`]) the
-//! SQP until one of its solves does not converge, then the interior-point solver (that mass is
-//! solved again from the same start, and the variant's later solves use it). A warm start
+//! SQP ([`NlpSolver::Auto`]) until one of its solves stalls or does not converge, then the
+//! interior-point solver (that mass from the SQP's best iterate, [`crate::ocp::auto`], and the
+//! variant's later solves from their warm starts). A warm start
 //! carries the plan (states, accelerations, efforts, loop forces); the Gauss-Newton SQP's QP
 //! Hessian does not use constraint multipliers, and its first QP returns new ones. An
 //! interior-point solve can also start from the interior-point multipliers of the nearest solved
@@ -48,7 +49,7 @@ use crate::ipm::{IpmSettings, WarmDuals};
 use crate::ocp::compare::{evaluate, ComparisonRow};
 use crate::ocp::{
     problem_settings, solve_problem, LiftProblem, LiftProblemBuilder, NlpSolver, OcpResult,
-    SolveOptions, SolveStatus, Summary, Trajectory,
+    SolveOptions, SolveStatus, StallSettings, Summary, Trajectory,
 };
 use crate::sqp::SqpSettings;
 use crate::Error;
@@ -351,9 +352,9 @@ impl VariantStudy {
     }
 
     /// Solves the problem at `mass` from `warm` (the default guess when `None`) with `solver`
-    /// and judges it. With [`CapacitySolver::Auto`], an SQP solve that does not end `solved` is
-    /// repeated with the interior-point solver from the same start, and `solver` becomes the
-    /// interior-point solver for the variant's later solves.
+    /// and judges it. With [`CapacitySolver::Auto`] the solve is [`NlpSolver::Auto`] (the SQP,
+    /// the interior point from its best iterate when it stalls or fails); once the interior
+    /// point took over, `solver` becomes the interior point for the variant's later solves.
     fn solve_at(
         &self,
         mass: f64,
@@ -363,23 +364,24 @@ impl VariantStudy {
         solver: &mut NlpSolver,
     ) -> Result<(CapacityPlan, Option<WarmDuals>), Error> {
         let problem = with_payload_mass(&self.base, mass)?.build()?;
-        let mut result = self.solve_with(&problem, warm, *solver)?;
-        let mut first_attempt = None;
-        if self.solver == CapacitySolver::Auto
-            && *solver == NlpSolver::Sqp
-            && result.summary.status != SolveStatus::Solved
-        {
-            let s = &result.summary;
-            first_attempt = Some(FirstAttempt {
-                solver: solver_name(*solver).into(),
-                status: s.status.to_string(),
-                iterations: s.iterations,
-                time_s: s.wall_time_s,
-            });
+        let result = self.solve_with(&problem, warm, *solver)?;
+        let runs = &result.summary.solver.runs;
+        let first_attempt = match runs.as_slice() {
+            [first, _, ..] => Some(FirstAttempt {
+                solver: first.solver.clone(),
+                status: first.status.to_string(),
+                iterations: first.iterations,
+                time_s: first.wall_time_s,
+            }),
+            _ => None,
+        };
+        if *solver == NlpSolver::Auto && runs.last().is_some_and(|r| r.solver == "ipm") {
             *solver = NlpSolver::Ipm;
-            result = self.solve_with(&problem, warm, *solver)?;
         }
-        let used = *solver;
+        let used = match runs.last().map(|r| r.solver.as_str()) {
+            Some("ipm") => NlpSolver::Ipm,
+            _ => NlpSolver::Sqp,
+        };
         let row = evaluate(&problem, &result)?;
         let tree = self.variant != CapacityVariant::Full;
         let verdict = judge(&result.summary, &row, self.target_tolerance, tree);
@@ -396,12 +398,12 @@ impl VariantStudy {
             phase,
             mass_kg: mass,
             warm_start_from_kg: warm.map(|w| w.mass),
-            solver: solver_name(used).into(),
+            solver: used.name().into(),
             warm_multipliers: warm.is_some_and(|w| self.warm_duals(w, used).is_some()),
             first_attempt: first_attempt.clone(),
             status: s.status,
-            iterations: s.iterations,
-            time_s: s.wall_time_s + first_attempt.as_ref().map_or(0.0, |f| f.time_s),
+            iterations: s.iterations - first_attempt.as_ref().map_or(0, |f| f.iterations),
+            time_s: s.wall_time_s,
             objective: s.objective,
             tracking_error_m: s.tracking_error.clone(),
             max_tracking_error_m: row.target_error,
@@ -466,18 +468,12 @@ impl VariantStudy {
             solver,
             warm_start: warm.map(|w| w.trajectory.clone()),
             warm_duals: duals,
+            // The iteration budget is per solver run: an SQP at it hands over.
+            stall: StallSettings { after_iteration_limit: true, ..StallSettings::default() },
             target_tolerance: self.target_tolerance,
             ..SolveOptions::default()
         };
         solve_problem(problem.clone(), options)
-    }
-}
-
-/// `sqp` or `ipm`.
-fn solver_name(solver: NlpSolver) -> &'static str {
-    match solver {
-        NlpSolver::Sqp => "sqp",
-        NlpSolver::Ipm => "ipm",
     }
 }
 

@@ -68,9 +68,9 @@ pub enum CapacitySolver {
     Sqp,
     /// Every solve with the interior-point solver ([`NlpSolver::Ipm`]).
     Ipm,
-    /// The SQP until one of its solves does not converge; that mass is solved again with the
-    /// interior-point solver from the same start, and the variant's later solves use the
-    /// interior-point solver only. The default: the SQP is faster on light payloads, the
+    /// [`NlpSolver::Auto`] (the SQP, and the interior point from its best iterate when the SQP
+    /// stalls or fails) until the interior point took over once; the variant's later solves
+    /// use the interior-point solver only. The default: the SQP is faster on light payloads, the
     /// interior-point solver converges where every actuator of the full model is at its limit.
     #[default]
     Auto,
@@ -90,7 +90,8 @@ impl CapacitySolver {
     pub fn first(self) -> NlpSolver {
         match self {
             Self::Ipm => NlpSolver::Ipm,
-            Self::Sqp | Self::Auto => NlpSolver::Sqp,
+            Self::Sqp => NlpSolver::Sqp,
+            Self::Auto => NlpSolver::Auto,
         }
     }
 }

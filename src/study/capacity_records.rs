@@ -159,7 +159,7 @@ pub struct SolveRecord {
     pub bracket_upper_kg: Option<f64>,
 }
 
-/// A solve that did not converge and was repeated with another solver from the same start.
+/// A solve that did not converge and was handed to another solver ([`crate::ocp::auto`]).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct FirstAttempt {
     /// Its solver (`sqp`).

@@ -205,7 +205,7 @@ class Result:
 def solve(
     problem: Problem,
     *,
-    solver: str = "sqp",
+    solver: str = "auto",
     max_iter: Optional[int] = None,
     max_time: Optional[float] = None,
     warm_start: Union[Result, _Path, None] = None,
@@ -215,8 +215,9 @@ def solve(
     """Solves `problem` (the GIL is released meanwhile).
 
     Args:
-        solver: ``"sqp"`` (Gauss-Newton SQP) or ``"ipm"`` (interior point with the exact
-            Hessian; `settings` apply to the SQP only).
+        solver: ``"auto"`` (the Gauss-Newton SQP, and the interior point from its best
+            iterate when the SQP stalls or fails), ``"sqp"`` (Gauss-Newton SQP) or ``"ipm"`` (interior
+            point with the exact Hessian; `settings` apply to the SQP only).
         max_iter: iteration limit instead of the problem file's.
         max_time: wall-time limit (s); the status is then ``"time_limit"`` (either solver).
         warm_start: a previous Result or a trajectory.json path (matched by joint name,
