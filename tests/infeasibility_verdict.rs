@@ -81,6 +81,7 @@ fn the_verdict_names_the_unmet_joints_and_the_clipped_efforts() {
         message: None,
         continuation: None,
         infeasibility: None,
+        runs: Vec::new(),
         detail: hybrid_trajopt::ocp::SolverDetail::Sqp {
             timing_s: Default::default(),
             qp_solves: 0,
