@@ -86,7 +86,7 @@ pub enum HandoverStart {
 /// solve that stalls: its KKT error `E = max(inf_pr / tol_primal, inf_du / tol_dual)` (scaled,
 /// as the SQP measures it) has not fallen to [`StallSettings::factor`] of its best value within
 /// [`StallSettings::window`] iterations, or it reached [`StallSettings::max_iter`]. The reason
-/// is kept for the log and `summary.json` ([`StallWatch::reason`]).
+/// is kept for the log and `summary.json` ([`StallWatch::reason_handle`]).
 pub struct StallWatch {
     settings: StallSettings,
     tol_primal: f64,
