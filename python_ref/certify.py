@@ -34,7 +34,6 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 DEFAULT_TOL = {"loop": 1e-9, "dynamics": 1e-6, "integration": 1e-9, "limits": 1e-6, "tracking": 1e-3,
                "objective": 1e-6, "start": 1e-9}
@@ -320,7 +319,7 @@ def _problem_checks(vd, doc, pm, loops, problem_path, tol, model_dir, Q, V, U, N
     from ocp.problem import read_problem  # the TOML reader only (no model, no CasADi)
 
     p = read_problem(problem_path, model_dir, doc.get("variant"), None)
-    names, acts = doc["joint_names"], doc["actuator_names"]
+    names = doc["joint_names"]
     vd.add("horizon (N, dt)", abs(N - p.intervals) + abs(dt - p.dt) / p.dt, 1e-12, f"N {N} vs {p.intervals}, dt {dt} vs {p.dt}")
     # independent joints (full: from the loop file; tree: every joint)
     if doc.get("variant") == "tree" or not doc["model"].get("loops"):

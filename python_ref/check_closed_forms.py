@@ -25,9 +25,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import closed_forms as cf  # noqa: E402
-from pinutil import LoopModel  # noqa: E402
+import closed_forms as cf
+from pinutil import LoopModel
 
 ROOT = Path(__file__).resolve().parent.parent
 TOL = 1e-10

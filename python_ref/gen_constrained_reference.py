@@ -31,15 +31,13 @@ Example (from the repository root):
 
 import argparse
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from certify import PinModel, read_loops  # noqa: E402
-from gen_reference import parse_locked, parse_payload  # noqa: E402
+from certify import PinModel, read_loops
+from gen_reference import parse_locked, parse_payload
 
 
 def parse_start(spec):

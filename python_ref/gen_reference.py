@@ -24,14 +24,12 @@ import argparse
 import fnmatch
 import json
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from pinutil import add_point_mass  # noqa: E402
+from pinutil import add_point_mass
 
 
 def parse_locked(spec, names):

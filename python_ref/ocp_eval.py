@@ -20,12 +20,10 @@ import json
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from ocp.evaluate import TrajectoryError, align, evaluate, load_trajectory  # noqa: E402
-from ocp.problem import ProblemError, read_problem  # noqa: E402
-from ocp.setup import build_ocp  # noqa: E402
-from ocp.transcription import TERM_NAMES, Transcription  # noqa: E402
+from ocp.evaluate import TrajectoryError, align, evaluate, load_trajectory
+from ocp.problem import ProblemError, read_problem
+from ocp.setup import build_ocp
+from ocp.transcription import TERM_NAMES, Transcription
 
 _CACHE: dict = {}
 

@@ -27,20 +27,17 @@ import argparse
 import dataclasses
 import sys
 import time
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from ocp.derivatives import structured_derivatives  # noqa: E402
-from ocp.evaluate import TrajectoryError, evaluate, load_trajectory  # noqa: E402
-from ocp.output import write_outputs  # noqa: E402
-from ocp.problem import ProblemError, read_problem  # noqa: E402
-from ocp.setup import build_ocp  # noqa: E402
-from ocp.transcription import Transcription  # noqa: E402
-from ocp.warmstart import warm_start  # noqa: E402
+from ocp.derivatives import structured_derivatives
+from ocp.evaluate import TrajectoryError, evaluate, load_trajectory
+from ocp.output import write_outputs
+from ocp.problem import ProblemError, read_problem
+from ocp.setup import build_ocp
+from ocp.transcription import Transcription
+from ocp.warmstart import warm_start
 
 IPOPT_STATUS = {
     "Solve_Succeeded": "solved", "Solved_To_Acceptable_Level": "acceptable",

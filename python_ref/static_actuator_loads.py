@@ -13,11 +13,9 @@ Usage: python python_ref/static_actuator_loads.py --model hybrid_arm --payload 3
 """
 
 import argparse
-import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from pinutil import LoopModel, add_point_mass  # noqa: E402
+from pinutil import LoopModel, add_point_mass
 
 ROOT = Path(__file__).resolve().parent.parent
 HALF_PI = 1.5707963267948966

@@ -11,9 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from hybrid import (  # noqa: E402
+from hybrid import (
     Dynamics, LoopFileError, ModelError, Payload, UrdfError, build_model, load_loops,
 )
 

@@ -21,13 +21,11 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from ocp.derivatives import structured_derivatives  # noqa: E402
-from ocp.problem import read_problem  # noqa: E402
-from ocp.setup import build_ocp  # noqa: E402
-from ocp.transcription import Transcription  # noqa: E402
-from solve_ipopt import _scaled, variable_scale  # noqa: E402
+from ocp.derivatives import structured_derivatives
+from ocp.problem import read_problem
+from ocp.setup import build_ocp
+from ocp.transcription import Transcription
+from solve_ipopt import _scaled, variable_scale
 
 ROOT = Path(__file__).resolve().parent.parent
 TOL = 1e-10

@@ -25,11 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from assembly import assemble  # noqa: E402
-from hybrid import Dynamics, Payload, build_model, load_loops, parse_urdf  # noqa: E402
-from pin_reference import PinReference  # noqa: E402
+from assembly import assemble
+from hybrid import Dynamics, Payload, build_model, load_loops, parse_urdf
+from pin_reference import PinReference
 
 ROOT = Path(__file__).resolve().parent.parent
 TOL = 1e-10

@@ -16,7 +16,6 @@ The results equal CasADi's own derivatives of `Transcription.nlp` (python_ref/te
 from __future__ import annotations
 
 import casadi as ca
-import numpy as np
 
 from .transcription import Transcription
 

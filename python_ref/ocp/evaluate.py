@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import json
 
-import casadi as ca
 import numpy as np
 
 from .transcription import TERM_NAMES, Transcription

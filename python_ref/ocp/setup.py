@@ -14,18 +14,14 @@ G v_ind) and the inverse-statics guess for u and lambda.
 from __future__ import annotations
 
 import fnmatch
-import sys
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from assembly import assemble
+from hybrid import Dynamics, Payload, build_model, load_loops, parse_urdf
 
-from assembly import assemble  # noqa: E402
-from hybrid import Dynamics, Payload, build_model, load_loops, parse_urdf  # noqa: E402
-
-from .problem import Problem, ProblemError  # noqa: E402
+from .problem import Problem, ProblemError
 
 
 @dataclass
@@ -114,7 +110,6 @@ def _check_patterns(patterns: dict, names: list, where: str) -> None:
     for pat in patterns:
         if not any(_match(pat, n) for n in names):
             raise ProblemError(f"{where}: '{pat}' matches none of {names}")
-
 
 
 def _serial_tree_limit(problem, m, j: str) -> tuple[float, float]:
