@@ -1,9 +1,12 @@
 //! The interior-point solver on lift problems: the hybrid arm (its optimum against the SQP's,
 //! and with the elbow force limit lowered to 100 N, where the Gauss-Newton SQP does not
-//! converge, against IPOPT's optimum on the same transcription), and the wall-time limit of the
-//! command line (`--max-time`: status `time_limit`, outputs written, within the limit + 0.5 s).
+//! converge, against IPOPT's optimum on the same transcription), RH5 tree-lower (the default
+//! solver's hand-over of a linearly converging SQP, against the SQP alone), and the wall-time
+//! limit of the command line (`--max-time`: status `time_limit`, outputs written, within the
+//! limit + 0.5 s).
 
-use hybrid_trajopt::io::problem_file::ProblemFile;
+use hybrid_trajopt::io::problem_file::{ProblemFile, VariantKind};
+use hybrid_trajopt::model::TreeLimitSet;
 use hybrid_trajopt::ocp::{solve_problem, LiftProblem, NlpSolver, SolveOptions};
 use hybrid_trajopt::{ProblemOptions, SolveStatus};
 use std::process::Command;
@@ -67,10 +70,11 @@ fn hybrid_arm_at_a_100_newton_elbow_limit_reaches_ipopts_optimum() {
 
 /// The default solver ([`NlpSolver::Auto`]) at the elbow limits where the Gauss-Newton SQP
 /// stalls (README: 150 N acceptable only after 207 iterations, 100 N not converged in 500):
-/// the stall watch stops the SQP early and the interior point ends `solved` at IPOPT's optimum
-/// (exact Hessian, `python_ref/solve_ipopt.py`: 1.0354851 in 38 iterations at 150 N, 3.9216310
-/// in 73 at 100 N), in at most IPOPT's iterations counting every run (payload continuation,
-/// SQP, interior point); `summary.json`'s `solver.runs` says which ran.
+/// the stall watch stops the SQP early (stalled, or converging linearly) and the interior point
+/// ends `solved` at IPOPT's optimum (exact Hessian, `python_ref/solve_ipopt.py`: 1.0354851 in 38
+/// iterations at 150 N, 3.9216310 in 73 at 100 N), in at most IPOPT's iterations counting
+/// every run (direct attempt, payload continuation, SQP, interior point); `summary.json`'s
+/// `solver.runs` says which ran.
 #[test]
 fn the_default_solver_hands_a_stalled_sqp_to_the_interior_point() {
     for (force, ipopt, ipopt_iterations) in [(150.0, 1.0354851, 38), (100.0, 3.9216310, 73)] {
@@ -79,15 +83,49 @@ fn the_default_solver_hands_a_stalled_sqp_to_the_interior_point() {
         assert_eq!(s.status, SolveStatus::Solved, "{force} N");
         let f = s.objective;
         assert!((f - ipopt).abs() <= 1e-6 * ipopt + 5e-8, "{force} N: {f} vs IPOPT {ipopt}");
-        let runs: Vec<(&str, SolveStatus)> =
-            s.solver.runs.iter().map(|r| (r.solver.as_str(), r.status)).collect();
-        assert_eq!(runs, [("sqp", SolveStatus::UserStop), ("ipm", SolveStatus::Solved)]);
-        assert!(s.solver.runs[0].handed_over.as_deref().is_some_and(|w| w.contains("stalled")));
+        let (last, sqp) = s.solver.runs.split_last().unwrap();
+        assert_eq!((last.solver.as_str(), last.status), ("ipm", SolveStatus::Solved));
+        for run in sqp {
+            assert_eq!((run.solver.as_str(), run.status), ("sqp", SolveStatus::UserStop));
+            let why = run.handed_over.as_deref().unwrap_or("");
+            assert!(why.contains("stalled") || why.contains("linearly"), "{why}");
+        }
         let light = s.solver.continuation.as_ref().map_or(0, |c| c.light_iterations);
         let own: usize = s.solver.runs.iter().map(|r| r.iterations).sum();
         assert_eq!(s.iterations, light + own);
         assert!(s.iterations <= ipopt_iterations, "{force} N: {} iterations", s.iterations);
     }
+}
+
+/// RH5 tree with the lower limit set (ALElbow needs 1.79x its effort limit to hold the start,
+/// so a payload continuation is planned): the default solver solves it directly, hands the
+/// linearly converging SQP to the interior point, and reaches the optimum of the SQP alone
+/// without continuation (20 iterations, README) in fewer than 20 iterations in all.
+#[test]
+fn rh5_tree_lower_hands_a_linearly_converging_sqp_to_the_interior_point() {
+    let options = ProblemOptions {
+        variant: Some(VariantKind::Tree),
+        tree_limits: Some(TreeLimitSet::Lower),
+        model_dir: Some(format!("{ROOT}/../shared/models/rh5v2").into()),
+        intervals: None,
+    };
+    let file = ProblemFile::from_file(format!("{ROOT}/problems/rh5_lift_15kg.toml")).unwrap();
+    let problem = || LiftProblem::from_file(&file, &options).unwrap();
+    let auto = solve_problem(problem(), SolveOptions::default()).unwrap().summary;
+    let sqp =
+        SolveOptions { solver: NlpSolver::Sqp, payload_continuation: false, ..Default::default() };
+    let sqp = solve_problem(problem(), sqp).unwrap().summary;
+    assert_eq!(auto.status, SolveStatus::Solved);
+    assert_eq!(sqp.status, SolveStatus::Solved);
+    let rel = (auto.objective - sqp.objective).abs() / sqp.objective;
+    assert!(rel < 1e-7, "objectives {} vs {}", auto.objective, sqp.objective);
+    assert!(auto.solver.continuation.is_none());
+    let runs: Vec<(&str, SolveStatus)> =
+        auto.solver.runs.iter().map(|r| (r.solver.as_str(), r.status)).collect();
+    assert_eq!(runs, [("sqp", SolveStatus::UserStop), ("ipm", SolveStatus::Solved)]);
+    let why = auto.solver.runs[0].handed_over.as_deref().unwrap_or("");
+    assert!(why.contains("linearly"), "{why}");
+    assert!(auto.iterations < 20, "{} iterations", auto.iterations);
 }
 
 /// Both solvers: `--max-time 3` on a case that needs longer (IPM: the 15 kg lift; SQP: 30 kg

@@ -7,7 +7,7 @@
 use hybrid_trajopt::io::problem_file::ProblemFile;
 use hybrid_trajopt::ocp::continuation::{plan, HOLD_FRACTION};
 use hybrid_trajopt::ocp::static_efforts;
-use hybrid_trajopt::ocp::{solve_problem, LiftProblem, SolveOptions, SolveStatus};
+use hybrid_trajopt::ocp::{solve_problem, LiftProblem, SolveOptions, SolveStatus, StallSettings};
 use hybrid_trajopt::ProblemOptions;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
@@ -48,9 +48,15 @@ fn the_light_stage_holds_the_start_at_the_hold_fraction() {
     assert!((light - HOLD_FRACTION).abs() < 1e-9, "light stage ratio {light}");
 }
 
+/// The continuation first (`direct_first: false`), the direct solve, and the default (the
+/// direct attempt first, which succeeds on this lift: no continuation) reach the same optimum.
 #[test]
 fn a_heavy_arm_lift_with_continuation_reaches_the_direct_optimum() {
-    let with = solve_problem(arm(10.0), SolveOptions::default()).unwrap();
+    let stall = StallSettings { direct_first: false, ..Default::default() };
+    let with = solve_problem(arm(10.0), SolveOptions { stall, ..Default::default() }).unwrap();
+    let default = solve_problem(arm(10.0), SolveOptions::default()).unwrap().summary;
+    assert_eq!(default.status, SolveStatus::Solved);
+    assert!(default.solver.continuation.is_none());
     let direct = solve_problem(
         arm(10.0),
         SolveOptions { payload_continuation: false, ..Default::default() },
@@ -63,6 +69,8 @@ fn a_heavy_arm_lift_with_continuation_reaches_the_direct_optimum() {
     assert!(direct.summary.solver.continuation.is_none());
     let rel = (with.summary.objective - direct.summary.objective).abs() / direct.summary.objective;
     assert!(rel < 1e-7, "objectives {} vs {}", with.summary.objective, direct.summary.objective);
+    let rel = (default.objective - direct.summary.objective).abs() / direct.summary.objective;
+    assert!(rel < 1e-7, "objectives {} vs {}", default.objective, direct.summary.objective);
     // Iterations of both stages are counted.
     assert!(with.summary.iterations > c.light_iterations);
 }

@@ -2,8 +2,9 @@
 //! Gauss-Newton SQP first, the interior point when the SQP stalls or fails.
 //!
 //! The entry point here is [`StallWatch`], the SQP's progress callback that stops a solve which
-//! no longer makes progress; [`handover`] decides from the SQP's status whether the interior
-//! point takes over. [`super::solve_problem`] runs both and records every run ([`SolverRun`]).
+//! no longer makes progress, or converges only linearly ([`LinearRate`]); [`handover`] decides
+//! from the SQP's status whether the interior point takes over. [`super::solve_problem`] runs
+//! both and records every run ([`SolverRun`]).
 //!
 //! Why this order: where the actuator limits bind on a small part of the horizon (every RH5
 //! lift measured, the hybrid arm at its file's limits) the SQP converges in fewer iterations
@@ -12,7 +13,15 @@
 //! curvature and the SQP stalls (hundreds of iterations at a KKT error that no longer falls),
 //! while the interior point with the exact Hessian converges (README, "Where the Gauss-Newton
 //! SQP is weak"). The watch stops such an SQP after a few iterations without progress, so the
-//! hand-over costs little.
+//! hand-over costs little. Where the limits bind with large multipliers but the SQP still
+//! converges, it converges linearly (RH5 tree-lower: the KKT error falls by 0.2-0.4 per
+//! iteration, 20 iterations); the watch hands it to the interior point once the rate is
+//! measured in the local phase (RH5 tree-lower: 8 SQP + 6 interior-point iterations).
+//!
+//! With a payload continuation planned ([`super::continuation`]) the real payloads are tried
+//! directly first ([`StallSettings::direct_first`]): the hold-effort ratio does not tell which
+//! starts diverge (RH5 tree-lower needs 1.79x an effort limit and converges directly, RH5 full
+//! at 20 kg per hand 1.80x and diverges), the watch does, within about 5 iterations.
 
 use super::status::SolveStatus;
 use crate::sqp::{IterationStats, SqpSettings};
@@ -37,6 +46,62 @@ pub struct StallSettings {
     /// Where the interior point starts. Default [`HandoverStart::BestIterateWarm`] with
     /// `mu_init` `1e-4` and `bound_push` `1e-6`.
     pub start: HandoverStart,
+    /// Hand a linearly converging SQP over too ([`LinearRate`]); `None`: only a stall or a
+    /// failure. Default [`LinearRate::default`].
+    pub linear: Option<LinearRate>,
+    /// With a payload continuation planned ([`super::continuation`]), solve the real payloads
+    /// from the default guess first and run the continuation only if that SQP stalls or fails
+    /// (a linearly converging one goes to the interior point, as without continuation).
+    /// Default `true` (measured: RH5 tree-lower 20 SQP iterations directly, 11 + 27 with the
+    /// continuation first; README, "Where the Gauss-Newton SQP is weak").
+    pub direct_first: bool,
+}
+
+/// When a converging SQP goes to the interior point: over the last [`LinearRate::window`]
+/// iterations, all with full steps (`alpha = 1`) and each changing the objective by at most
+/// [`LinearRate::objective_change`] (relative to `max(1, |f|)`: the local phase, not the
+/// globalization), each iteration cut the KKT error `E` (over the tolerances, as in
+/// [`StallWatch`]) by a factor between [`LinearRate::rate`] and 1 (linear convergence, as the
+/// Gauss-Newton Hessian gives where the multipliers of binding limits are large; a
+/// superlinear one cuts it ever more), and at the window's mean rate `r` it would need more
+/// than [`LinearRate::remaining`] iterations to reach `E = 1` (`ln E / ln(1/r)`). The interior
+/// point with the exact Hessian converges superlinearly from such an iterate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LinearRate {
+    /// Iterations over which the rate is measured. Default 3.
+    pub window: usize,
+    /// Smallest factor per iteration that counts as linear. Default 0.1.
+    pub rate: f64,
+    /// Predicted remaining SQP iterations above which the SQP hands over. Default 5.
+    pub remaining: f64,
+    /// Largest relative change of the objective per iteration in the window. Default `1e-2`.
+    pub objective_change: f64,
+}
+
+impl Default for LinearRate {
+    fn default() -> Self {
+        Self { window: 3, rate: 0.1, remaining: 5.0, objective_change: 1e-2 }
+    }
+}
+
+/// Why [`StallWatch`] stopped the SQP.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StopKind {
+    /// The KKT error stopped falling ([`StallSettings::window`], [`StallSettings::factor`]).
+    Stalled,
+    /// The SQP converges linearly ([`LinearRate`]).
+    Linear,
+    /// [`StallSettings::max_iter`].
+    IterationCap,
+}
+
+/// A stop of [`StallWatch`]: its kind and the reason for the log.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Stop {
+    /// Which test stopped it.
+    pub kind: StopKind,
+    /// The reason, for the log and `summary.json`.
+    pub why: String,
 }
 
 impl Default for StallSettings {
@@ -47,6 +112,8 @@ impl Default for StallSettings {
             max_iter: 100,
             after_iteration_limit: false,
             start: HandoverStart::BestIterateWarm { mu_init: 1e-4, bound_push: 1e-6 },
+            linear: Some(LinearRate::default()),
+            direct_first: true,
         }
     }
 }
@@ -93,7 +160,11 @@ pub struct StallWatch {
     tol_dual: f64,
     /// KKT error of every iterate so far.
     errors: Vec<f64>,
-    reason: Arc<Mutex<Option<String>>>,
+    /// Step length of every iterate so far (that of the step to it).
+    alphas: Vec<f64>,
+    /// Objective of every iterate so far.
+    objectives: Vec<f64>,
+    reason: Arc<Mutex<Option<Stop>>>,
 }
 
 impl StallWatch {
@@ -104,12 +175,14 @@ impl StallWatch {
             tol_primal: sqp.tol_primal,
             tol_dual: sqp.tol_dual,
             errors: Vec::new(),
+            alphas: Vec::new(),
+            objectives: Vec::new(),
             reason: Arc::new(Mutex::new(None)),
         }
     }
 
     /// Where the reason for a stop will be (shared with the callback).
-    pub fn reason_handle(&self) -> Arc<Mutex<Option<String>>> {
+    pub fn reason_handle(&self) -> Arc<Mutex<Option<Stop>>> {
         Arc::clone(&self.reason)
     }
 
@@ -127,7 +200,9 @@ impl StallWatch {
     pub fn observe(&mut self, row: &IterationStats) -> ControlFlow<()> {
         let e = self.error(row);
         self.errors.push(e);
-        let why = self.stalled(row.iter);
+        self.alphas.push(row.alpha);
+        self.objectives.push(row.objective);
+        let why = self.stalled(row.iter).or_else(|| self.linear(row.iter));
         match why {
             Some(why) => {
                 if let Ok(mut r) = self.reason.lock() {
@@ -139,11 +214,12 @@ impl StallWatch {
         }
     }
 
-    /// Why the SQP stops at iteration `iter`, if it does.
-    fn stalled(&self, iter: usize) -> Option<String> {
+    /// Why the SQP stops at iteration `iter` by the iteration cap or a stall, if it does.
+    fn stalled(&self, iter: usize) -> Option<Stop> {
         let s = &self.settings;
         if iter >= s.max_iter {
-            return Some(format!("the SQP did not converge in {iter} iterations"));
+            let why = format!("the SQP did not converge in {iter} iterations");
+            return Some(Stop { kind: StopKind::IterationCap, why });
         }
         let n = self.errors.len();
         if n <= s.window {
@@ -152,13 +228,46 @@ impl StallWatch {
         let (before, window) = self.errors.split_at(n - s.window);
         let best_before = before.iter().copied().fold(f64::INFINITY, f64::min);
         let best_window = window.iter().copied().fold(f64::INFINITY, f64::min);
-        (best_window > s.factor * best_before).then(|| {
-            format!(
+        (best_window > s.factor * best_before).then(|| Stop {
+            kind: StopKind::Stalled,
+            why: format!(
                 "the SQP stalled: its KKT error (scaled, over the tolerances) fell only from \
                  {best_before:.3e} to {best_window:.3e} in the last {} iterations (iteration \
                  {iter})",
                 s.window
-            )
+            ),
+        })
+    }
+
+    /// Why the SQP stops at iteration `iter` by [`LinearRate`], if it does.
+    fn linear(&self, iter: usize) -> Option<Stop> {
+        let l = self.settings.linear.as_ref()?;
+        let n = self.errors.len();
+        if l.window == 0 || n <= l.window {
+            return None;
+        }
+        let first = n - 1 - l.window;
+        let (e, f) = (self.errors.get(first..)?, self.objectives.get(first..)?);
+        let full = self.alphas.get(first + 1..)?.iter().all(|&a| a >= 1.0);
+        let linear = e.windows(2).all(|p| p[1] < p[0] && p[1] >= l.rate * p[0]);
+        let local =
+            f.windows(2).all(|p| (p[1] - p[0]).abs() <= l.objective_change * p[1].abs().max(1.0));
+        let (Some(&e0), Some(&e1)) = (e.first(), e.last()) else {
+            return None;
+        };
+        if !(full && linear && local && e1 > 1.0 && e1.is_finite()) {
+            return None;
+        }
+        let rate = (e1 / e0).powf(1.0 / l.window as f64);
+        let remaining = e1.ln() / (1.0 / rate).ln();
+        (remaining > l.remaining).then(|| Stop {
+            kind: StopKind::Linear,
+            why: format!(
+                "the SQP converges linearly: with full steps its KKT error (scaled, over the \
+                 tolerances) fell from {e0:.3e} to {e1:.3e} in the last {} iterations, a rate of \
+                 {rate:.2} per iteration, about {remaining:.0} more iterations (iteration {iter})",
+                l.window
+            ),
         })
     }
 }
@@ -226,12 +335,13 @@ mod tests {
         }
     }
 
-    /// A KKT error that halves every iteration is never stopped; one that stops falling is
-    /// stopped exactly `window` iterations after its best value, with the reason stored.
+    /// A KKT error that halves every iteration is never stopped as a stall; one that stops
+    /// falling is stopped exactly `window` iterations after its best value, with the reason
+    /// stored.
     #[test]
     fn stops_a_stall_and_not_a_converging_solve() {
         let sqp = SqpSettings::default();
-        let settings = StallSettings { window: 5, ..Default::default() };
+        let settings = StallSettings { window: 5, linear: None, ..Default::default() };
         let mut w = StallWatch::new(settings.clone(), &sqp);
         for k in 0..40 {
             assert!(w.observe(&row(k, 1e3 * 0.5f64.powi(k as i32))).is_continue(), "{k}");
@@ -249,7 +359,51 @@ mod tests {
         // Best at k = 7 (1e-4); iterations 8..=12 do not halve it.
         assert_eq!(stop, Some(12));
         let why = reason.lock().unwrap().clone().unwrap();
-        assert!(why.contains("stalled"), "{why}");
+        assert_eq!(why.kind, StopKind::Stalled);
+        assert!(why.why.contains("stalled"), "{}", why.why);
+    }
+
+    /// The first iteration at which the watch stops the errors `e` (inf_pr, tolerance 1e-8)
+    /// reached with step lengths `alpha`, and the kind of stop.
+    fn first_stop(e: &[f64], alpha: f64) -> Option<(usize, StopKind)> {
+        first_stop_with(e, alpha, |_| 1.0)
+    }
+
+    /// [`first_stop`] with the objective `f(k)`.
+    fn first_stop_with(
+        e: &[f64],
+        alpha: f64,
+        f: impl Fn(usize) -> f64,
+    ) -> Option<(usize, StopKind)> {
+        let sqp = SqpSettings::default();
+        let mut w = StallWatch::new(StallSettings::default(), &sqp);
+        let reason = w.reason_handle();
+        for (k, &e) in e.iter().enumerate() {
+            let mut r = row(k, e);
+            r.alpha = if k == 0 { f64::NAN } else { alpha };
+            r.objective = f(k);
+            if w.observe(&r).is_break() {
+                return reason.lock().unwrap().as_ref().map(|s| (k, s.kind));
+            }
+        }
+        None
+    }
+
+    /// A linear rate of 0.3 per iteration with full steps far from the tolerance is handed over
+    /// as soon as the window is full; the same with damped steps or a changing objective, a
+    /// quadratically converging error, and a linear one that is almost converged are not.
+    #[test]
+    fn hands_over_a_linearly_converging_sqp_only() {
+        let linear: Vec<f64> = (0..30).map(|k| 1e-2 * 0.3f64.powi(k)).collect();
+        assert_eq!(first_stop(&linear, 1.0), Some((3, StopKind::Linear)));
+        assert_eq!(first_stop(&linear, 0.5), None);
+        assert_eq!(first_stop_with(&linear, 1.0, |k| 10.0 * 0.9f64.powi(k as i32)), None);
+        // E = 1e6, 1e4, 1e0, 1e-8 (tolerance units): quadratic.
+        let quadratic: Vec<f64> = (0..4).map(|k| 1e-2 * 1e-2f64.powi((1 << k) - 1)).collect();
+        assert_eq!(first_stop(&quadratic, 1.0), None);
+        // From E = 300 at rate 0.3: at most 2 more iterations after the window, fewer than 5.
+        let near: Vec<f64> = (0..8).map(|k| 3e-6 * 0.3f64.powi(k)).collect();
+        assert_eq!(first_stop(&near, 1.0), None);
     }
 
     /// The iteration cap stops the watch's SQP even while it progresses.

@@ -2,7 +2,8 @@
 //! a lighter payload, and that plan warm-starts the real one.
 //!
 //! The entry point here is [`plan`], which [`super::solve_problem`] calls when it starts from the
-//! default guess. The default guess holds the start still with the gravity-compensating efforts
+//! default guess (with the default solver after a direct attempt that stalled or failed,
+//! [`super::StallSettings::direct_first`]). The default guess holds the start still with the gravity-compensating efforts
 //! ([`super::static_efforts`]); when they exceed an effort limit (heavy payloads on RH5:
 //! the elbows and the torso from about 20 kg per hand) the guess is far from any plan within the
 //! limits, and the Gauss-Newton steps from it diverge (issue 12: 20 kg per hand ended
@@ -76,6 +77,10 @@ pub struct ContinuationRecord {
     /// Its solver runs ([`super::auto::SolverRun`]).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub light_runs: Vec<super::auto::SolverRun>,
+    /// The runs of the direct attempt before the continuation
+    /// ([`super::StallSettings::direct_first`]), if one was made.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub direct_runs: Vec<super::auto::SolverRun>,
 }
 
 /// Largest hold effort over its limit, and the actuator (its joint's name) where it is.

@@ -53,7 +53,7 @@ pub mod transcription;
 pub mod units;
 pub mod validate;
 
-pub use auto::{HandoverStart, SolverRun, StallSettings};
+pub use auto::{HandoverStart, LinearRate, SolverRun, StallSettings};
 pub use builder::{LiftProblemBuilder, Origin};
 pub use compare::{
     actuator_plan, compare_variants, compare_variants_with_plans, variant_label, ActuatorPlan,

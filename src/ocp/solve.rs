@@ -2,7 +2,7 @@
 //!
 //! The entry point here is [`solve_problem`].
 
-use super::auto::{handover, HandoverStart, SolverRun, StallSettings, StallWatch};
+use super::auto::{handover, HandoverStart, SolverRun, StallSettings, StallWatch, StopKind};
 use super::guess;
 use super::infeasibility::verdict_for;
 use super::problem::LiftProblem;
@@ -148,10 +148,74 @@ pub fn solve_problem(problem: LiftProblem, options: SolveOptions) -> Result<OcpR
     super::checks::check_start(&problem)?;
     if options.warm_start.is_none() && options.payload_continuation {
         if let Some(plan) = super::continuation::plan(&problem)? {
+            if options.solver == NlpSolver::Auto && options.stall.direct_first {
+                return solve_direct_first(problem, options, plan);
+            }
             return solve_with_continuation(problem, options, plan);
         }
     }
-    solve_direct(problem, options)
+    solve_direct(problem, options, false)
+}
+
+/// [`solve_problem`] with a payload continuation planned and
+/// [`StallSettings::direct_first`]: the real payloads from the default guess under the stall
+/// watch (a linearly converging SQP still goes to the interior point); if that does not
+/// succeed, [`solve_with_continuation`] with the time left. The summary counts the iterations
+/// and the wall time of every stage; the direct attempt's runs come first in `solver.runs`
+/// and are also in `solver.continuation.direct_runs`.
+fn solve_direct_first(
+    problem: LiftProblem,
+    options: SolveOptions,
+    plan: super::continuation::ContinuationPlan,
+) -> Result<OcpResult, Error> {
+    let start = std::time::Instant::now();
+    let direct = solve_direct(problem.clone(), options.clone_settings(), true)?;
+    if direct.success() || direct.summary.status == SolveStatus::TimeLimit {
+        return Ok(direct);
+    }
+    let spent = start.elapsed().as_secs_f64();
+    if options.log {
+        eprintln!(
+            "payload continuation: the direct solve ended {} after {} iterations ({spent:.2} s)",
+            direct.summary.status, direct.summary.iterations
+        );
+    }
+    let options =
+        SolveOptions { max_time: options.max_time.map(|t| (t - spent).max(1e-9)), ..options };
+    let mut result = solve_with_continuation(problem, options, plan)?;
+    let s = &mut result.summary;
+    s.iterations += direct.summary.iterations;
+    s.wall_time_s = start.elapsed().as_secs_f64();
+    let direct_longest = direct.summary.solver.longest_linear_solve_s;
+    s.solver.longest_linear_solve_s = s.solver.longest_linear_solve_s.max(direct_longest);
+    let direct_runs = direct.summary.solver.runs;
+    s.solver.runs = direct_runs.iter().cloned().chain(s.solver.runs.drain(..)).collect();
+    if let Some(c) = &mut s.solver.continuation {
+        c.direct_runs = direct_runs;
+    }
+    Ok(result)
+}
+
+impl SolveOptions {
+    /// These options without the start (warm start and multipliers): the settings of another
+    /// solve of the same problem.
+    fn clone_settings(&self) -> Self {
+        Self {
+            settings: self.settings.clone(),
+            warm_start: None,
+            log: self.log,
+            structured_qp: self.structured_qp,
+            hessian: self.hessian,
+            max_memory: self.max_memory,
+            target_tolerance: self.target_tolerance,
+            solver: self.solver,
+            stall: self.stall.clone(),
+            ipm_settings: self.ipm_settings.clone(),
+            max_time: self.max_time,
+            payload_continuation: false,
+            warm_duals: None,
+        }
+    }
 }
 
 /// [`solve_problem`] in two stages: `plan.light` from the default guess, then `problem` from
@@ -168,22 +232,7 @@ fn solve_with_continuation(
     if options.log {
         eprintln!("{note}");
     }
-    let light_options = SolveOptions {
-        settings: options.settings.clone(),
-        warm_start: None,
-        log: options.log,
-        structured_qp: options.structured_qp,
-        hessian: options.hessian,
-        max_memory: options.max_memory,
-        target_tolerance: options.target_tolerance,
-        solver: options.solver,
-        stall: options.stall.clone(),
-        ipm_settings: options.ipm_settings.clone(),
-        max_time: options.max_time,
-        payload_continuation: false,
-        warm_duals: None,
-    };
-    let light = solve_direct(plan.light, light_options)?;
+    let light = solve_direct(plan.light, options.clone_settings(), false)?;
     let spent = start.elapsed().as_secs_f64();
     // The settings need a positive limit: an exhausted one stops the second stage at once.
     // A light stage stopped by the limit leaves none: the real problem is then only evaluated.
@@ -213,6 +262,7 @@ fn solve_with_continuation(
             payload_continuation: false,
             ..options
         },
+        false,
     )?;
     let s = &mut result.summary;
     s.iterations += light.summary.iterations;
@@ -229,12 +279,18 @@ fn solve_with_continuation(
         light_wall_time_s: spent,
         light_longest_linear_solve_s: light_longest,
         light_runs: light.summary.solver.runs.clone(),
+        direct_runs: Vec::new(),
     });
     Ok(result)
 }
 
-/// [`solve_problem`] from the options' start, without continuation.
-fn solve_direct(problem: LiftProblem, options: SolveOptions) -> Result<OcpResult, Error> {
+/// [`solve_problem`] from the options' start, without continuation; `attempt`: the direct
+/// attempt of [`solve_direct_first`] (see [`solve_auto`]).
+fn solve_direct(
+    problem: LiftProblem,
+    options: SolveOptions,
+    attempt: bool,
+) -> Result<OcpResult, Error> {
     let size = super::SizeEstimate::of(&problem, options.structured_qp)?;
     if size.is_large() && options.log {
         eprintln!("{size}");
@@ -247,21 +303,29 @@ fn solve_direct(problem: LiftProblem, options: SolveOptions) -> Result<OcpResult
     };
     let nlp = EulerTranscription::new(problem, x0)?;
     match options.solver {
-        NlpSolver::Sqp => solve_sqp(nlp, &options, None),
+        NlpSolver::Sqp => solve_sqp(nlp, &options, None).map(|(r, _)| r),
         NlpSolver::Ipm => solve_ipm(nlp, &options, None),
-        NlpSolver::Auto => solve_auto(nlp, &options),
+        NlpSolver::Auto => solve_auto(nlp, &options, attempt),
     }
 }
 
 /// The automatic path of [`solve_problem`] ([`super::auto`]): the SQP under a
 /// [`StallWatch`]; if it stalls or fails ([`handover`]), the interior point from
 /// [`StallSettings::start`] with the time left. The result is the interior point's unless only the SQP converged;
-/// its iterations, wall time and longest linear solve cover both runs (`solver.runs`).
-fn solve_auto(nlp: EulerTranscription, options: &SolveOptions) -> Result<OcpResult, Error> {
+/// its iterations, wall time and longest linear solve cover both runs (`solver.runs`). With
+/// `attempt` (the direct attempt before a payload continuation) only a linearly converging SQP
+/// ([`super::auto::LinearRate`]) is handed over; a stalled or failed one is returned as it is.
+fn solve_auto(
+    nlp: EulerTranscription,
+    options: &SolveOptions,
+    attempt: bool,
+) -> Result<OcpResult, Error> {
     let start = std::time::Instant::now();
     let ipm_nlp = nlp.clone();
-    let sqp = solve_sqp(nlp, options, Some(options.stall.clone()))?;
-    if !handover(sqp.summary.status, options.stall.after_iteration_limit) {
+    let (sqp, stop) = solve_sqp(nlp, options, Some(options.stall.clone()))?;
+    if !handover(sqp.summary.status, options.stall.after_iteration_limit)
+        || (attempt && stop != Some(StopKind::Linear))
+    {
         return Ok(sqp);
     }
     let spent = start.elapsed().as_secs_f64();
@@ -320,12 +384,13 @@ fn solve_auto(nlp: EulerTranscription, options: &SolveOptions) -> Result<OcpResu
     Ok(result)
 }
 
-/// The SQP path of [`solve_problem`]; under a [`StallWatch`] with `stall`, if given.
+/// The SQP path of [`solve_problem`]; under a [`StallWatch`] with `stall`, if given (then also
+/// what stopped the SQP, if the watch did).
 fn solve_sqp(
     mut nlp: EulerTranscription,
     options: &SolveOptions,
     stall: Option<StallSettings>,
-) -> Result<OcpResult, Error> {
+) -> Result<(OcpResult, Option<StopKind>), Error> {
     let mut settings = options.settings.clone().unwrap_or_else(|| nlp.problem().settings().clone());
     if options.log {
         settings.print_level = settings.print_level.max(1);
@@ -371,7 +436,8 @@ fn solve_sqp(
         options.log,
     )?;
     let problem = nlp.problem();
-    let stalled = reason.and_then(|r| r.lock().ok().and_then(|r| r.clone()));
+    let stop = reason.and_then(|r| r.lock().ok().and_then(|r| r.clone()));
+    let stalled = stop.as_ref().map(|s| s.why.clone());
     let message = if let Some(why) = &stalled {
         Some(why.clone())
     } else {
@@ -408,7 +474,7 @@ fn solve_sqp(
     };
     let summary = Summary::new(problem, &trajectory, status, sqp.iterations, wall, stats)?
         .with_target_tolerance(options.target_tolerance);
-    Ok(OcpResult { trajectory, summary, sqp: Some(sqp), ipm: None })
+    Ok((OcpResult { trajectory, summary, sqp: Some(sqp), ipm: None }, stop.map(|s| s.kind)))
 }
 
 /// The interior-point path of [`solve_problem`], from `x0` if given (else the transcription's
