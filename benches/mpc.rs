@@ -2,7 +2,8 @@
 //! RH5 15 kg lift (`problems/rh5_lift_15kg.toml`, model read from `../shared/models/rh5v2` or
 //! `$RH5V2_DIR`) in closed loop at 100 Hz against the plant simulator with 20 % more payload
 //! and a 30 N push on the left hand for 0.1 s, at horizons N = 10 (the default `[mpc]`
-//! horizon), 20, 30 and 50 (`MPC_BENCH_HORIZONS=20,30` changes the list).
+//! horizon), 20, 30 and 50 (`MPC_BENCH_HORIZONS=20,30` changes the list), and at N = 10 with a
+//! pool of 2 threads (`[mpc] threads = 2`).
 //!
 //! Per case, printed and written to `target/mpc_bench.json`: the controller's time per tick
 //! (median, p99, max; the first tick, which runs `[mpc] initial_iterations` real-time
@@ -24,7 +25,6 @@ use hybrid_trajopt::io::problem_file::ProblemFile;
 use hybrid_trajopt::mpc::{run_closed_loop, Mpc, MpcSettings, RtiTiming};
 use hybrid_trajopt::ocp::static_efforts;
 use hybrid_trajopt::ocp::{solve_problem, LiftProblem, SolveOptions, Trajectory};
-use hybrid_trajopt::qp::{reset_riccati_counters, riccati_counters};
 use hybrid_trajopt::sim::{payload_scaled_model, Plant, PlantSettings, Push};
 use hybrid_trajopt::ProblemOptions;
 use nalgebra::Vector3;
@@ -72,11 +72,12 @@ fn case(problem: &LiftProblem, plan: &Trajectory, settings: MpcSettings) -> serd
         ((plan.t.last().copied().unwrap_or(0.0) + settings.hold) * settings.rate).round() as usize;
     let mut mpc = Mpc::new(problem, plan, settings.clone()).expect("controller builds");
     let mut p = plant(problem);
-    reset_riccati_counters();
+    // The ticks run in the controller's own pool, whose threads keep their own counters.
+    mpc.reset_riccati_counters();
     let t = Instant::now();
     let run = run_closed_loop(&mut mpc, &mut p, problem, ticks).expect("closed loop runs");
     let wall = t.elapsed().as_secs_f64();
-    let c = riccati_counters();
+    let c = mpc.riccati_counters();
     let s = run.summary(problem);
     let controller: f64 = run.ticks.iter().map(|t| t.solve_time).sum();
     let ipm_iterations: u32 = run.ticks.iter().map(|t| t.qp_iterations).sum();
@@ -226,6 +227,13 @@ fn main() {
         c["label"] = json!("current defaults");
         cases.push(c);
     }
+    // The default horizon with a pool of 2 threads (the stage loops in parallel): on a quiet
+    // 2-core machine the second core takes half the per-knot work; under load it waits.
+    println!("current defaults, N = 10, a pool of 2 threads:");
+    let two = MpcSettings { threads: 2, ..MpcSettings::default() };
+    let mut c = case(&problem, &plan.trajectory, two);
+    c["label"] = json!("current defaults, threads = 2");
+    cases.push(c);
     let gemm_after = gemm_gflops(128, 50);
     let gemm = gemm_before.max(gemm_after);
     println!("reference again: {gemm_after:.2} GFLOP/s");

@@ -118,6 +118,13 @@ fn hybrid_arm_closed_loop_tracks_within_limits_and_beats_open_loop() {
     let during = run.ticks.iter().filter(|t| t.t > 0.5 && t.t < 0.7);
     let worst = during.map(|t| t.reference_error[0]).fold(0.0, f64::max);
     assert!(worst > 2.0 * e_mpc, "the push left no trace ({:.3} mm)", worst * 1e3);
+    // The Riccati counters of the controller's pool (where the ticks run) saw every
+    // factorization: one per interior-point iteration plus the start, per real-time iteration.
+    let c = mpc.riccati_counters();
+    let qp: u64 = run.ticks.iter().map(|t| u64::from(t.qp_iterations)).sum();
+    let rti: u64 = run.ticks.iter().map(|t| t.iterations as u64).sum();
+    assert_eq!(c.factorizations, qp + rti, "factorizations counted in the pool");
+    assert!(c.solves >= 2 * qp && c.factorization_flops > 0.0 && c.flops_per_second() > 0.0);
 }
 
 /// A plant that applies each command one tick late (and the arm's other mismatch): the

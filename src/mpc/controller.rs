@@ -10,7 +10,7 @@ use crate::ocp::guess::{from_trajectory, static_efforts};
 use crate::ocp::{
     EulerTranscription, Layout, LiftProblem, Relinearization, TrackingReference, Trajectory,
 };
-use crate::qp::QpStatus;
+use crate::qp::{reset_riccati_counters, riccati_counters, QpStatus, RiccatiCounters};
 use crate::sim::{Plant, PlantSettings};
 use crate::Error;
 use nalgebra::DVector;
@@ -192,6 +192,20 @@ impl Mpc {
     /// The current disturbance estimate (nv).
     pub fn disturbance(&self) -> &DVector<f64> {
         self.observer.estimate()
+    }
+
+    /// The Riccati counters ([`crate::qp::riccati_counters`]) of the controller's pool, summed
+    /// over its threads: the ticks run there, and the counters are per thread.
+    pub fn riccati_counters(&self) -> RiccatiCounters {
+        self.pool
+            .broadcast(|_| riccati_counters())
+            .iter()
+            .fold(RiccatiCounters::default(), |a, c| a.merge(c))
+    }
+
+    /// Sets the Riccati counters of every thread of the controller's pool to zero.
+    pub fn reset_riccati_counters(&self) {
+        self.pool.broadcast(|_| reset_riccati_counters());
     }
 
     /// One control tick at time `tick · h` from the measured state `(q, v)` (nv each), run in

@@ -39,15 +39,39 @@ use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 use std::time::Instant;
 
-/// Affine maps of one knot's variables in terms of `ξ = [X_k; u_k]`, and the normalization of
-/// its bound rows.
+/// The offset of the affine map of one knot's variables in terms of `ξ = [X_k; u_k]`, and the
+/// normalization of its bound rows.
 #[derive(Clone, Debug)]
 struct KnotMap {
-    /// `[δq_k; δv_k; δa_k; δu_k; δλ_k] = gamma ξ + gamma0` (knot N: `[δq_N; δv_N]`).
-    gamma: DMatrix<f64>,
+    /// `[δq_k; δv_k; δa_k; δu_k; δλ_k] = Γ ξ + gamma0` (knot N: `[δq_N; δv_N]`), `Γ` the
+    /// knot's elimination's `gamma`.
     gamma0: DVector<f64>,
     /// Normalization of each general row of the stage (original multiplier = scaled / scale).
     row_scales: Vec<f64>,
+}
+
+/// A knot's reduced cost Hessian `Γᵀ P Γ` with the `P` entries it was made from: a receding
+/// horizon's kept knots (same `Γ`) bring the same ones back after a shift.
+#[derive(Clone, Debug)]
+struct CostMap {
+    p: Vec<(usize, usize, f64)>,
+    h: DMatrix<f64>,
+}
+
+impl CostMap {
+    /// `Γᵀ P Γ`: from `cached` when `gamma` is the one it was made with (`kept`: the knot's
+    /// elimination was kept) and `p` is the same (exactly), else anew.
+    fn hessian(
+        cached: Option<Self>,
+        kept: bool,
+        p: &[(usize, usize, f64)],
+        gamma: &DMatrix<f64>,
+    ) -> DMatrix<f64> {
+        match cached {
+            Some(c) if kept && c.p == p => c.h,
+            _ => sandwich(p, gamma),
+        }
+    }
 }
 
 /// The QP backend for transcription QPs.
@@ -76,6 +100,12 @@ pub struct OcpQpSolver {
     plan: Option<Relinearization>,
     /// Whether a solve recovers the equality multipliers (default true).
     multipliers: bool,
+    /// Per knot: the reduced cost Hessian of the last solve (shifted with the blocks), reused
+    /// when its `P` and `Γ` come back unchanged; kept only once the solver has been shifted
+    /// (a receding horizon: an SQP relinearizes every knot).
+    cost_maps: Vec<Option<CostMap>>,
+    /// Whether [`OcpQpSolver::shift`] has been called (the cost maps are kept from then on).
+    receding: bool,
 }
 
 impl OcpQpSolver {
@@ -122,6 +152,8 @@ impl OcpQpSolver {
             cache: None,
             plan: None,
             multipliers: true,
+            cost_maps: vec![None; l.n + 1],
+            receding: false,
         };
         s.load(qp, None)?;
         Ok(s)
@@ -145,6 +177,11 @@ impl OcpQpSolver {
         shift_blocks(&mut self.blocks);
         if let Some(e) = &mut self.cache {
             e.shift();
+        }
+        self.receding = true;
+        self.cost_maps.rotate_left(1);
+        if let Some(last) = self.cost_maps.last_mut() {
+            *last = None;
         }
     }
 
@@ -233,7 +270,7 @@ fn elimination_error(e: super::elimination::EliminationError) -> QpError {
 /// `Γᵀ P Γ` for the symmetric `P` given by its entries (both triangles): only the rows of `Γ`
 /// that `P` touches enter (a knot's cost involves the tracked positions, the independent
 /// velocities and the efforts, not every variable of the knot group), gathered into compact
-/// matrices for one blocked product.
+/// matrices for two blocked products.
 fn sandwich(p: &[(usize, usize, f64)], gam: &DMatrix<f64>) -> DMatrix<f64> {
     let (rows, cols) = gam.shape();
     let mut index = vec![usize::MAX; rows];
@@ -252,38 +289,48 @@ fn sandwich(p: &[(usize, usize, f64)], gam: &DMatrix<f64>) -> DMatrix<f64> {
     }
     let nr = used.len();
     let g = DMatrix::from_fn(nr, cols, |i, j| gam[(used[i], j)]);
-    let mut pg = DMatrix::zeros(nr, cols);
-    for j in 0..cols {
-        let gj = &g.as_slice()[j * nr..(j + 1) * nr];
-        let oj = &mut pg.as_mut_slice()[j * nr..(j + 1) * nr];
-        for &(r, c, v) in p {
-            oj[index[r]] += v * gj[index[c]];
-        }
+    // P on the used rows, dense: the tracked frames' Gauss-Newton term couples every position
+    // they depend on, so P Γ as a blocked product beats the entry-wise one.
+    let mut pd = DMatrix::zeros(nr, nr);
+    for &(r, c, v) in p {
+        pd[(index[r], index[c])] += v;
     }
+    let pg = &pd * &g;
     // Γᵀ (P Γ) as a blocked product (nalgebra's `tr_mul` works by dot products).
     g.transpose() * &pg
 }
 
 impl OcpQpSolver {
     /// The elimination of the loaded blocks: anew, or the kept one with the knots of the
-    /// loaded plan redone.
-    fn eliminate(&mut self) -> Result<Elimination, QpError> {
+    /// loaded plan redone; with, per knot, whether its elimination was kept.
+    fn eliminate(&mut self) -> Result<(Elimination, Vec<bool>), QpError> {
         let l = &self.l;
         let kept = match (self.plan.take(), self.cache.take()) {
-            (Some(plan), Some(mut e)) => e.update(l, &self.blocks, &plan).map(|()| e),
-            _ => Elimination::new(l, &self.blocks, false),
+            (Some(plan), Some(mut e)) => e.update(l, &self.blocks, &plan).map(|()| {
+                let kept = (0..=l.n).map(|k| !plan.elimination(k)).collect();
+                (e, kept)
+            }),
+            _ => Elimination::new(l, &self.blocks, false).map(|e| (e, vec![false; l.n + 1])),
         };
         kept.map_err(elimination_error)
     }
 
-    /// Builds the reduced OCP-QP of elimination `elim`: the reduced dynamics, the costs and the
-    /// bounds through the maps; returns it with the per-knot affine maps.
-    fn reduce(&self, elim: &Elimination) -> Result<(OcpQp, Vec<KnotMap>), QpError> {
+    /// Builds the reduced OCP-QP of elimination `elim` (`kept`: the knots whose elimination is
+    /// the last solve's): the reduced dynamics, the costs and the bounds through the maps;
+    /// returns it with the per-knot affine maps.
+    fn reduce(
+        &mut self,
+        elim: &Elimination,
+        kept: &[bool],
+    ) -> Result<(OcpQp, Vec<KnotMap>), QpError> {
         let l = &self.l;
         let offsets = elim.offsets(l, &self.blocks).map_err(elimination_error)?;
         let (mut stages, mut maps): (Vec<OcpStage>, Vec<KnotMap>) =
             (0..=l.n).into_par_iter().map(|k| self.stage_dynamics(elim, &offsets[k], k)).unzip();
-        self.map_costs_and_bounds(&mut stages, &mut maps, elim.nx);
+        let mut cost_maps = std::mem::take(&mut self.cost_maps);
+        cost_maps.resize(l.n + 1, None);
+        self.map_costs_and_bounds(elim, kept, (&mut stages, &mut maps), &mut cost_maps);
+        self.cost_maps = cost_maps;
         let x0 = DVector::zeros(elim.nx);
         Ok((OcpQp { stages, x0 }, maps))
     }
@@ -296,11 +343,7 @@ impl OcpQpSolver {
         k: usize,
     ) -> (OcpStage, KnotMap) {
         let (nx, na) = (elim.nx, self.l.na);
-        let map = KnotMap {
-            gamma: elim.knots[k].gamma.clone(),
-            gamma0: off.gamma0.clone(),
-            row_scales: Vec::new(),
-        };
+        let map = KnotMap { gamma0: off.gamma0.clone(), row_scales: Vec::new() };
         if k == self.l.n {
             return (OcpStage::zeros(nx, 0, 0, 0), map);
         }
@@ -312,16 +355,25 @@ impl OcpQpSolver {
         (st, map)
     }
 
-    /// Costs `Γᵀ P Γ`, `Γᵀ (P γ0 + g)` and every finite bound as a stage row (per knot, in
-    /// parallel).
-    fn map_costs_and_bounds(&self, stages: &mut [OcpStage], maps: &mut [KnotMap], nx: usize) {
+    /// Costs `Γᵀ P Γ` (from `cost_maps` where the knot's `Γ` was `kept` and its `P` is
+    /// unchanged; `cost_maps` then hold this solve's), `Γᵀ (P γ0 + g)` and every finite bound
+    /// as a stage row (per knot, in parallel).
+    fn map_costs_and_bounds(
+        &self,
+        elim: &Elimination,
+        kept: &[bool],
+        (stages, maps): (&mut [OcpStage], &mut [KnotMap]),
+        cost_maps: &mut [Option<CostMap>],
+    ) {
         let l = &self.l;
-        let (nv, na, n) = (l.nv, l.na, l.n);
-        stages.par_iter_mut().zip(maps.par_iter_mut()).enumerate().for_each(|(k, (st, m))| {
+        let (nv, na, n, nx) = (l.nv, l.na, l.n, elim.nx);
+        let knots = stages.par_iter_mut().zip(maps.par_iter_mut()).zip(cost_maps.par_iter_mut());
+        knots.enumerate().for_each(|(k, ((st, m), cached))| {
             let p = &self.p_entries[k];
             let g = &self.grad[k];
-            let (gam, gam0) = (&m.gamma, &m.gamma0);
-            let h = sandwich(p, gam);
+            let (gam, gam0) = (&elim.knots[k].gamma, &m.gamma0);
+            let kept_k = kept.get(k).copied().unwrap_or(false);
+            let h = CostMap::hessian(cached.take(), kept_k, p, gam);
             let mut pg0 = g.clone();
             for &(r, c, v) in p {
                 pg0[r] += v * gam0[c];
@@ -375,6 +427,9 @@ impl OcpQpSolver {
                 scales.push(sc);
             }
             m.row_scales = scales;
+            if self.receding {
+                *cached = Some(CostMap { p: p.clone(), h });
+            }
         });
     }
 
@@ -389,7 +444,7 @@ impl OcpQpSolver {
         let n = l.n;
         let (nv, na) = (l.nv, l.na);
         self.z.fill(0.0);
-        for (k, map) in maps.iter().enumerate().take(n + 1) {
+        for (k, (map, e)) in maps.iter().zip(&elim.knots).enumerate().take(n + 1) {
             let mut xi = sol.x[k].clone();
             if k < n {
                 xi = DVector::from_iterator(
@@ -397,7 +452,7 @@ impl OcpQpSolver {
                     xi.iter().copied().chain(sol.u[k].iter().copied()),
                 );
             }
-            let g = &map.gamma * &xi + &map.gamma0;
+            let g = &e.gamma * &xi + &map.gamma0;
             for (local, global) in knot_variables(&self.l, k) {
                 self.x[global] = g[local];
             }
@@ -450,8 +505,8 @@ impl QpSolver for OcpQpSolver {
 
     fn solve(&mut self) -> QpStatus {
         let t = Instant::now();
-        let result = self.eliminate().and_then(|elim| {
-            let (qp, maps) = self.reduce(&elim)?;
+        let result = self.eliminate().and_then(|(elim, kept)| {
+            let (qp, maps) = self.reduce(&elim, &kept)?;
             let t1 = Instant::now();
             let (sol, status, _info) = solve_ocp_qp(&qp, &self.settings);
             let t2 = Instant::now();

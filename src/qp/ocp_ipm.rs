@@ -384,13 +384,15 @@ impl<'a> OcpIpm<'a> {
         let st = &self.qp.stages[n / 2];
         let r = &self.ineq[n / 2].rows;
         eprintln!(
-            "ipm: N {n}, stage {}: nx {}, nu {}, {} inequality rows ({} sparse, {} dense)",
+            "ipm: N {n}, stage {}: nx {}, nu {}, {} inequality rows ({} sparse, {} dense in {} \
+             groups)",
             n / 2,
             st.nx(),
             st.nu(),
             r.rows,
             r.sparse.len(),
-            r.dense.len()
+            r.dense.len(),
+            r.dense_groups.len()
         );
     }
 

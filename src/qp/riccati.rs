@@ -56,6 +56,22 @@ pub struct RiccatiCounters {
 }
 
 impl RiccatiCounters {
+    /// The counters of `self` and `other` together (the counts, flops and times summed, the
+    /// fastest rate the larger): the work of two threads.
+    pub fn merge(&self, other: &Self) -> Self {
+        Self {
+            factorizations: self.factorizations + other.factorizations,
+            solves: self.solves + other.solves,
+            factorization_flops: self.factorization_flops + other.factorization_flops,
+            solve_flops: self.solve_flops + other.solve_flops,
+            factorization_time: self.factorization_time + other.factorization_time,
+            solve_time: self.solve_time + other.solve_time,
+            fastest_factorization_rate: self
+                .fastest_factorization_rate
+                .max(other.fastest_factorization_rate),
+        }
+    }
+
     /// All flops per second of wall time in the recursion (0 before any work).
     pub fn flops_per_second(&self) -> f64 {
         let t = self.factorization_time + self.solve_time;
@@ -110,6 +126,11 @@ pub(crate) struct StageRows {
     /// First column in which a dense row has a nonzero (the rows of state bounds leave the
     /// controls' columns empty): `WᵀW` is formed on the trailing columns only.
     pub dense_col0: usize,
+    /// The dense rows grouped by coefficients: consecutive entries of `dense` whose rows are
+    /// equal up to sign (the upper and lower bound of one general row) share a group, given as
+    /// its first position in `dense` and its length. A group enters `WᵀW` once, as
+    /// `(Σ σ) g gᵀ`, so a two-sided bound costs the product one row, not two.
+    pub dense_groups: Vec<(usize, usize)>,
     /// Number of rows.
     pub rows: usize,
 }
@@ -145,7 +166,22 @@ impl StageRows {
         let dense_col0 = (0..cols).find(|&j| g_dense.column(j).iter().any(|&v| v != 0.0));
         let dense_col0 = dense_col0.unwrap_or(cols);
         let dense = dense.into_iter().map(|i| offset + i).collect();
-        Self { sparse, dense, g_dense, dense_col0, rows: offset + n_general }
+        let dense_groups = Self::groups(&g_dense);
+        Self { sparse, dense, g_dense, dense_col0, dense_groups, rows: offset + n_general }
+    }
+
+    /// Consecutive rows of `g` equal up to sign, as (first row, length) ([`Self::dense_groups`]).
+    fn groups(g: &DMatrix<f64>) -> Vec<(usize, usize)> {
+        let same =
+            |a: usize, b: usize, sign: f64| (0..g.ncols()).all(|j| g[(a, j)] == sign * g[(b, j)]);
+        let mut groups: Vec<(usize, usize)> = Vec::with_capacity(g.nrows());
+        for i in 0..g.nrows() {
+            match groups.last_mut() {
+                Some((first, len)) if same(i, *first, 1.0) || same(i, *first, -1.0) => *len += 1,
+                _ => groups.push((i, 1)),
+            }
+        }
+        groups
     }
 
     /// `G [u; x]` (`u` empty on the last stage).
@@ -500,7 +536,7 @@ impl Riccati {
             }
             s.m.push(DMatrix::zeros(d, d));
             s.h.push(h);
-            s.w.push(DMatrix::zeros(rows[k].dense.len(), d - rows[k].dense_col0.min(d)));
+            s.w.push(DMatrix::zeros(rows[k].dense_groups.len(), d - rows[k].dense_col0.min(d)));
             s.nu.push(nu);
             s.nx.push(nx);
         }
@@ -545,7 +581,7 @@ impl Riccati {
                 if barrier {
                     let rk = &rows[k];
                     let sparse: usize = rk.sparse.iter().map(|(_, r)| 3 * r.len() * r.len()).sum();
-                    let nw = rk.dense.len() as f64;
+                    let nw = rk.dense_groups.len() as f64;
                     let dw = d - (rk.dense_col0 as f64).min(d);
                     f += sparse as f64 + nw * dw + nw * dw * (dw + 1.0);
                 }
@@ -608,15 +644,22 @@ impl Riccati {
                 }
                 if !rk.dense.is_empty() {
                     // Only the columns from `dense_col0` on: the others are zero in every row.
+                    // One row per group of equal rows: (Σ σ)^{1/2} times their coefficients.
                     let c0 = rk.dense_col0.min(d);
                     let nd = rk.dense.len();
+                    let ng = rk.dense_groups.len();
                     let g = rk.g_dense.as_slice();
-                    let sq: Vec<f64> = rk.dense.iter().map(|&r| sig[r].sqrt()).collect();
+                    let sq: Vec<f64> = rk
+                        .dense_groups
+                        .iter()
+                        .map(|&(i0, len)| rk.dense[i0..i0 + len].iter().map(|&r| sig[r]).sum())
+                        .map(f64::sqrt)
+                        .collect();
                     let ws = w.as_mut_slice();
                     for j in c0..d {
-                        let (gj, wj) = (&g[j * nd..(j + 1) * nd], &mut ws[(j - c0) * nd..]);
-                        for ((wi, gi), si) in wj.iter_mut().zip(gj).zip(&sq) {
-                            *wi = si * gi;
+                        let (gj, wj) = (&g[j * nd..(j + 1) * nd], &mut ws[(j - c0) * ng..]);
+                        for ((wi, &(i0, _)), si) in wj.iter_mut().zip(&rk.dense_groups).zip(&sq) {
+                            *wi = si * gj[i0];
                         }
                     }
                     let wv = view(w);
@@ -762,5 +805,26 @@ impl Riccati {
             dx.push(xn);
         }
         (dx, du, dpi)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The two bounds of one general row (rows equal up to sign) form one group of the barrier
+    /// product; a different row starts a new one.
+    #[test]
+    fn two_sided_rows_share_a_group() {
+        let g = [
+            [0.0, 1.0, -2.0, 3.0],
+            [0.0, -1.0, 2.0, -3.0],
+            [0.0, 3.0, 1.0, 1.0],
+            [0.0, 1.0, -2.0, 3.0],
+        ];
+        let rows = StageRows::from_parts(vec![vec![(0, 1.0)]], 4, 1, 4, |i, j| g[i][j]);
+        assert_eq!(rows.dense, vec![1, 2, 3, 4]);
+        assert_eq!(rows.dense_col0, 1);
+        assert_eq!(rows.dense_groups, vec![(0, 2), (2, 1), (3, 1)]);
     }
 }
