@@ -35,7 +35,8 @@ use std::time::Instant;
 /// dimensions (the dense rows of `[B A]` and of the inequalities, the selection rows, the
 /// sparse bound rows): per stage `2·nx⁺·n_d·d` for `T = Lᵀ[B A]`, `nx⁺·d(d+1)` for `TᵀT`,
 /// `n_w·d(d+1)` for `WᵀW`, `d³/3` for the Cholesky factorization (d = nu + nx, nx⁺ the next
-/// state, n_d the dense dynamics rows, n_w the dense inequality rows), and the triangular and
+/// state, n_d the dense dynamics rows, n_w the groups of dense inequality rows,
+/// `StageRows::dense_groups`), and the triangular and
 /// dynamics products of each solve.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RiccatiCounters {
