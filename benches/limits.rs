@@ -1,8 +1,8 @@
 //! `cargo bench --bench limits`: the lifts at the actuator limits (issue 12), solved by the
-//! default solver (`auto`: the SQP, the interior point when it stalls), the Gauss-Newton SQP
-//! alone, the interior-point method alone (`--solver ipm`) and IPOPT on the same transcription
-//! (`python_ref/solve_ipopt.py`), one after the other in one run; the rows go to
-//! `target/limits_bench.json`.
+//! default solver (`auto`: the SQP, the interior point when it stalls or converges linearly),
+//! the Gauss-Newton SQP alone (`--solver sqp`, "before"), optionally the interior-point method
+//! alone (`--solver ipm`), and IPOPT on the same transcription (`python_ref/solve_ipopt.py`),
+//! one after the other in one run; the rows go to `target/limits_bench.json`.
 //!
 //! Cases:
 //! - the hybrid arm with the elbow actuator's force limit at 450, 200, 150, 100 and 30 N (the
@@ -16,15 +16,19 @@
 //! single linear solve (a QP for the SQP, a KKT factorization and solve for the IPM); for IPOPT
 //! its status, iterations and solve time (`summary.json`'s `wall_time_s`, without building the
 //! CasADi functions) and the ratio IPOPT / default solver of the wall times (`> X` when IPOPT
-//! stopped at its wall-time limit: the ratio is then a lower bound). RH5 runs read the model from
-//! `../shared/models/rh5v2` (or `$RH5V2_DIR`).
+//! stopped at its wall-time limit: the ratio is then a lower bound); per case the machine's load
+//! averages when it ended (`load_average`). RH5 runs read the model from
+//! `../shared/models/rh5v2` (or `$RH5V2_DIR`). `cargo bench --profile release --bench limits`
+//! runs the same code with the release build's debug info, so a built `target/release` is
+//! reused instead of building every dependency again for the bench profile.
 //!
 //! Environment (for the bench only): `LIMITS_BENCH_CASES` (comma-separated substrings of case
 //! names to run, default all), `LIMITS_BENCH_SOLVERS` (comma-separated of `auto`, `sqp`,
-//! `ipm`, default all three), `LIMITS_BENCH_MAX_TIME` (wall-time limit per solve of ours, s,
+//! `ipm`, default `auto,sqp`: the interior point alone needs minutes on the heavy RH5 payloads), `LIMITS_BENCH_MAX_TIME` (wall-time limit per solve of ours, s,
 //! default 300), `LIMITS_BENCH_IPOPT` (`0`: skip IPOPT), `LIMITS_BENCH_IPOPT_MAX_TIME` (IPOPT's
-//! `max_wall_time`; default 20x the default solver's wall time on the case, within 60-600 s:
-//! enough to show a 5x ratio, else IPOPT's time is reported as "> limit"), `PYTHON` (default
+//! `max_wall_time`; default 10x the default solver's wall time on the case, within 60-600 s:
+//! enough to show a 5x ratio, else IPOPT's time is reported as "> limit", with
+//! `ipopt_time_limited`), `PYTHON` (default
 //! `/work/venv/bin/python` if present, else `python3`). IPOPT uses the exact Hessian on the arm and the tree, and on the full RH5 model a
 //! Gauss-Newton phase first (`--hessian gn-exact`: from the start the exact Hessian does not
 //! converge in 25 min there, README).
@@ -196,14 +200,14 @@ fn main() {
         .map(|s| s.split(',').map(str::to_string).collect())
         .unwrap_or_default();
     let max_time = env_f64("LIMITS_BENCH_MAX_TIME", 300.0);
-    // IPOPT's wall-time limit per case: the variable's value, else 20x the default solver's
+    // IPOPT's wall-time limit per case: the variable's value, else 10x the default solver's
     // wall time on the case, within [60, 600] s (enough to show the 5x of issue 12, or to report
     // "> X s").
     let ipopt_time_fixed =
         std::env::var("LIMITS_BENCH_IPOPT_MAX_TIME").ok().and_then(|v| v.parse::<f64>().ok());
     let with_ipopt = std::env::var("LIMITS_BENCH_IPOPT").map_or(true, |v| v != "0");
     let kinds: Vec<NlpSolver> = std::env::var("LIMITS_BENCH_SOLVERS")
-        .unwrap_or_else(|_| "auto,sqp,ipm".into())
+        .unwrap_or_else(|_| "auto,sqp".into())
         .split(',')
         .filter_map(|k| match k.trim() {
             "auto" => Some(NlpSolver::Auto),
@@ -244,7 +248,7 @@ fn main() {
             let ours = reference.unwrap_or_else(|| {
                 solvers.iter().filter_map(|r| r["wall_s"].as_f64()).fold(0.0f64, f64::max)
             });
-            let limit = ipopt_time_fixed.unwrap_or((20.0 * ours).clamp(60.0, 600.0));
+            let limit = ipopt_time_fixed.unwrap_or((10.0 * ours).clamp(60.0, 600.0));
             let mut r = ipopt(case, &dir.join("ipopt").join(&case.name), limit);
             r["max_wall_time_s"] = json!(limit);
             println!(
@@ -260,7 +264,7 @@ fn main() {
         } else {
             json!({ "status": "skipped" })
         };
-        let mut row = json!({ "case": case.name, "ipopt": ip });
+        let mut row = json!({ "case": case.name, "ipopt": ip, "load_average": load_average() });
         for (kind, r) in kinds.iter().zip(&solvers) {
             let wall = r["wall_s"].as_f64().unwrap_or(f64::NAN);
             row[kind.name()] = r.clone();
@@ -277,6 +281,14 @@ fn main() {
         write_rows(&rows, max_time);
     }
     println!("wrote {ROOT}/target/limits_bench.json");
+}
+
+/// The machine's load averages over 1, 5 and 15 min (`/proc/loadavg`), if readable: the
+/// timings of a row are comparable within the row only when the machine is shared.
+fn load_average() -> Value {
+    let text = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    let loads: Vec<f64> = text.split_whitespace().take(3).filter_map(|v| v.parse().ok()).collect();
+    json!(loads)
 }
 
 /// Writes `target/limits_bench.json`.
