@@ -93,8 +93,16 @@ struct RowSource {
 }
 
 /// Inequality rows of one stage: `Gx x + Gu u ≤ h`, with where each row came from.
+///
+/// A soft row (softness `σ > 0`, [`OcpStage::soft_u`]) is `G ξ ≤ h + t` with the cost `½ t²/σ`;
+/// its `t = σ z` is eliminated, so the row reads `G ξ + s − σ z = h` and its barrier weight
+/// becomes `1 / (s/z + σ)` (the hard row's `z/s` at `σ = 0`).
 struct Ineq {
     h: DVector<f64>,
+    /// Softness of each row (all 0 without soft rows).
+    soft: DVector<f64>,
+    /// Any soft row?
+    any_soft: bool,
     /// The bound of each row.
     origin: Vec<RowSource>,
     /// The rows `[Gu Gx]` split by structure for the factorization.
@@ -288,6 +296,7 @@ fn inequalities(qp: &OcpQp) -> Vec<Ineq> {
         .map(|st| {
             let (nx, nu) = (st.nx(), st.nu());
             let mut h = Vec::new();
+            let mut soft = Vec::new();
             let mut origin = Vec::new();
             // Rows of [Gu Gx] (ξ = [u; x]): control bounds as single entries, general rows
             // `lg ≤ C x + D u ≤ ug` as ±[D C].
@@ -297,11 +306,13 @@ fn inequalities(qp: &OcpQp) -> Vec<Ineq> {
                 if st.ubu[i].is_finite() {
                     sparse_u.push((i, 1.0));
                     h.push(st.ubu[i]);
+                    soft.push(st.soft_u.get(i).copied().unwrap_or(0.0));
                     origin.push(RowSource { origin: RowOrigin::Control(i), sign: 1.0 });
                 }
                 if st.lbu[i].is_finite() {
                     sparse_u.push((i, -1.0));
                     h.push(-st.lbu[i]);
+                    soft.push(st.soft_u.get(i).copied().unwrap_or(0.0));
                     origin.push(RowSource { origin: RowOrigin::Control(i), sign: -1.0 });
                 }
             }
@@ -309,11 +320,13 @@ fn inequalities(qp: &OcpQp) -> Vec<Ineq> {
                 if st.ug[g].is_finite() {
                     general.push((g, 1.0));
                     h.push(st.ug[g]);
+                    soft.push(st.soft_g.get(g).copied().unwrap_or(0.0));
                     origin.push(RowSource { origin: RowOrigin::General(g), sign: 1.0 });
                 }
                 if st.lg[g].is_finite() {
                     general.push((g, -1.0));
                     h.push(-st.lg[g]);
+                    soft.push(st.soft_g.get(g).copied().unwrap_or(0.0));
                     origin.push(RowSource { origin: RowOrigin::General(g), sign: -1.0 });
                 }
             }
@@ -329,7 +342,8 @@ fn inequalities(qp: &OcpQp) -> Vec<Ineq> {
                 nu + nx,
                 coef,
             );
-            Ineq { h: DVector::from_vec(h), origin, rows }
+            let any_soft = soft.iter().any(|&v| v > 0.0);
+            Ineq { h: DVector::from_vec(h), soft: DVector::from_vec(soft), any_soft, origin, rows }
         })
         .collect()
 }
@@ -402,7 +416,7 @@ impl<'a> OcpIpm<'a> {
     }
 
     /// The start: the equality-constrained LQ solution, slacks pushed inside (at least
-    /// `IPM_S0`), multipliers `IPM_Z0`.
+    /// `IPM_S0`), multipliers `IPM_Z0` (a violated soft row's the one that meets it).
     fn start(&mut self) -> Iterate {
         let (qp, n) = (self.qp, self.n);
         let mut x: Vec<DVector<f64>> = qp.stages.iter().map(|s| DVector::zeros(s.nx())).collect();
@@ -436,6 +450,10 @@ impl<'a> OcpIpm<'a> {
             for r in 0..g.h.len() {
                 s[k][r] = (g.h[r] - gw[r]).max(IPM_S0);
                 z[k][r] = IPM_Z0;
+                if g.soft[r] > 0.0 {
+                    // A violated soft row starts with its slack t = σ z at the violation.
+                    z[k][r] = ((gw[r] + s[k][r] - g.h[r]) / g.soft[r]).max(IPM_Z0);
+                }
             }
         }
         Iterate { x, u, pi, s, z }
@@ -474,7 +492,10 @@ impl<'a> OcpIpm<'a> {
                     r_d = Some(rd);
                 }
                 let r_u = (k < n).then_some(r_u);
-                let r_s = g.rows.mul(self.control(&p.u, k), &p.x[k]) + &p.s[k] - &g.h;
+                let mut r_s = g.rows.mul(self.control(&p.u, k), &p.x[k]) + &p.s[k] - &g.h;
+                if g.any_soft {
+                    r_s -= g.soft.component_mul(&p.z[k]);
+                }
                 eq = eq.max(r_s.amax());
                 StageResidual { r_x, r_u, r_d, r_s, stat, eq }
             })
@@ -519,7 +540,12 @@ impl<'a> OcpIpm<'a> {
         let (gx, gu): (Vec<DVector<f64>>, Vec<DVector<f64>>) = (0..=n)
             .into_par_iter()
             .map(|k| {
-                let t = (p.z[k].component_mul(&r.rs[k]) - &rc[k]).component_div(&p.s[k]);
+                let t = if self.ineq[k].any_soft {
+                    self.barrier_weights(p, k)
+                        .component_mul(&(&r.rs[k] - rc[k].component_div(&p.z[k])))
+                } else {
+                    (p.z[k].component_mul(&r.rs[k]) - &rc[k]).component_div(&p.s[k])
+                };
                 let nuk = if k < n { r.ru[k].len() } else { 0 };
                 let (tu, tx) = self.ineq[k].rows.tr_mul(&t, nuk, r.rx[k].len());
                 let gu = if k < n { &r.ru[k] + tu } else { tu };
@@ -531,12 +557,30 @@ impl<'a> OcpIpm<'a> {
             .into_par_iter()
             .map(|k| {
                 let gw = self.ineq[k].rows.mul(self.control(&du, k), &dx[k]);
+                if self.ineq[k].any_soft {
+                    // Δz = Σ (G Δξ + r_s − r_c/z), Δs = −r_s − G Δξ + σ Δz.
+                    let dzk = self
+                        .barrier_weights(p, k)
+                        .component_mul(&(&gw + &r.rs[k] - rc[k].component_div(&p.z[k])));
+                    let dsk = -&r.rs[k] - gw + self.ineq[k].soft.component_mul(&dzk);
+                    return (dsk, dzk);
+                }
                 let dsk = -&r.rs[k] - gw;
                 let dzk = -(&rc[k] + p.z[k].component_mul(&dsk)).component_div(&p.s[k]);
                 (dsk, dzk)
             })
             .unzip();
         Iterate { x: dx, u: du, pi: dpi, s: ds, z: dz }
+    }
+
+    /// The barrier weights of stage `k`'s rows at `p`: `z/s` for a hard row, `1/(s/z + σ)`
+    /// for a soft one.
+    fn barrier_weights(&self, p: &Iterate, k: usize) -> DVector<f64> {
+        let g = &self.ineq[k];
+        if !g.any_soft {
+            return p.z[k].component_div(&p.s[k]);
+        }
+        DVector::from_fn(g.h.len(), |r, _| 1.0 / (p.s[k][r] / p.z[k][r] + g.soft[r]))
     }
 
     /// The stationarity residual of direction `d` in the unreduced Newton system with
@@ -720,7 +764,7 @@ pub fn solve_ocp_qp(qp: &OcpQp, settings: &IpmSettings) -> (OcpSolution, IpmStat
             break;
         }
         // Barrier weights Σ = z/s.
-        let sig: Vec<DVector<f64>> = (0..=ipm.n).map(|k| p.z[k].component_div(&p.s[k])).collect();
+        let sig: Vec<DVector<f64>> = (0..=ipm.n).map(|k| ipm.barrier_weights(&p, k)).collect();
         if !ipm.ric.factorize(&ipm.rows, Some(&sig), 1e-14) {
             status = IpmStatus::NumericalError;
             break;
@@ -751,7 +795,7 @@ mod tests {
     use super::*;
     use crate::model::sample::SplitMix64;
     use crate::qp::ocp_qp::OcpStage;
-    use crate::qp::{ClarabelQp, QpSettings, QpSolver};
+    use crate::qp::{ClarabelQp, CscMatrix, QpSettings, QpSolver, SparseQp};
     use nalgebra::DMatrix;
 
     fn random_qp(seed: u64, n: usize, nx: usize, nu: usize, ng: usize) -> OcpQp {
@@ -804,6 +848,143 @@ mod tests {
             }
         }
         qp
+    }
+
+    /// `qp` with soft rows written out for a general QP solver: one free slack `t` per soft
+    /// control bound and general row (`row − t ∈ [l, u]`, cost `½ t² / σ`), the soft control
+    /// bounds as rows. Returns the QP (variables: `to_sparse`'s, then the slacks).
+    fn explicit_slacks(qp: &OcpQp) -> SparseQp {
+        let sp = qp.to_sparse();
+        let n_stages = qp.horizon();
+        let (n, m) = (sp.n(), sp.m());
+        let (mut uoff, mut goff) = (vec![0; n_stages], vec![0; n_stages + 1]);
+        let (mut col, mut row) = (0, 0);
+        for k in 0..=n_stages {
+            let st = &qp.stages[k];
+            if k >= 1 {
+                col += st.nx();
+            }
+            if k < n_stages {
+                uoff[k] = col;
+                col += st.nu();
+            }
+            goff[k] = row;
+            row += st.ng() + if k < n_stages { st.a.nrows() } else { 0 };
+        }
+        let triplets = |a: &CscMatrix| {
+            let mut t = Vec::new();
+            for c in 0..a.ncols {
+                for p in a.colptr[c]..a.colptr[c + 1] {
+                    t.push((a.rowval[p], c, a.nzval[p]));
+                }
+            }
+            t
+        };
+        let (mut pt, mut at) = (triplets(&sp.P), triplets(&sp.A));
+        let (mut l, mut u, mut lb, mut ub, mut q) =
+            (sp.l.clone(), sp.u.clone(), sp.lb.clone(), sp.ub.clone(), sp.q.clone());
+        let mut nt = 0;
+        let mut slack = |sigma: f64, pt: &mut Vec<(usize, usize, f64)>| {
+            let c = n + nt;
+            nt += 1;
+            pt.push((c, c, 1.0 / sigma));
+            c
+        };
+        let mut extra_rows = 0;
+        for k in 0..=n_stages {
+            let st = &qp.stages[k];
+            for g in 0..st.ng() {
+                if st.soft_g[g] > 0.0 {
+                    let c = slack(st.soft_g[g], &mut pt);
+                    at.push((goff[k] + g, c, -1.0));
+                }
+            }
+            for i in 0..st.nu() {
+                if st.soft_u[i] > 0.0 {
+                    let c = slack(st.soft_u[i], &mut pt);
+                    let r = m + extra_rows;
+                    extra_rows += 1;
+                    at.push((r, uoff[k] + i, 1.0));
+                    at.push((r, c, -1.0));
+                    l.push(st.lbu[i]);
+                    u.push(st.ubu[i]);
+                    lb[uoff[k] + i] = f64::NEG_INFINITY;
+                    ub[uoff[k] + i] = f64::INFINITY;
+                }
+            }
+        }
+        let nn = n + nt;
+        lb.resize(nn, f64::NEG_INFINITY);
+        ub.resize(nn, f64::INFINITY);
+        q.resize(nn, 0.0);
+        let build = |nr: usize, tr: &[(usize, usize, f64)]| {
+            let rows: Vec<usize> = tr.iter().map(|t| t.0).collect();
+            let cols: Vec<usize> = tr.iter().map(|t| t.1).collect();
+            let (mut a, map) = CscMatrix::from_triplets(nr, nn, &rows, &cols).unwrap();
+            a.nzval.fill(0.0);
+            for (t, &slot) in tr.iter().zip(&map) {
+                a.nzval[slot] += t.2;
+            }
+            a
+        };
+        let mut out = SparseQp::new(build(nn, &pt), build(m + extra_rows, &at));
+        (out.q, out.l, out.u, out.lb, out.ub) = (q, l, u, lb, ub);
+        out
+    }
+
+    /// Soft rows (control bounds and general rows with softness σ > 0) give the solution of the
+    /// same QP with explicit slacks (Clarabel), on QPs whose hard form is infeasible: bounds
+    /// that exclude the origin on every row, control boxes narrower than the dynamics need.
+    #[test]
+    fn soft_rows_match_explicit_slacks_in_clarabel() {
+        for seed in 20..26 {
+            let mut qp = random_qp(seed, 10, 4, 2, 3);
+            let mut hard = qp.clone();
+            for (k, st) in qp.stages.iter_mut().enumerate() {
+                st.lg.fill(1.0);
+                st.ug.fill(1.5);
+                st.soft_g = DVector::from_fn(st.ng(), |g, _| 0.1 + 0.2 * g as f64);
+                st.lbu.fill(-0.02);
+                st.ubu.fill(0.02);
+                // Every other stage keeps hard control bounds.
+                st.soft_u = DVector::from_element(st.nu(), if k % 2 == 0 { 0.5 } else { 0.0 });
+                hard.stages[k].lg.fill(1.0);
+                hard.stages[k].ug.fill(1.5);
+            }
+            let (sol, status, _) = solve_ocp_qp(&qp, &IpmSettings::default());
+            assert_eq!(status, IpmStatus::Solved, "seed {seed}");
+            let sp = explicit_slacks(&qp);
+            let mut cl = ClarabelQp::setup(&sp, &QpSettings::default()).unwrap();
+            assert!(cl.solve().is_solved(), "seed {seed}");
+            let xc = cl.solution().x.to_vec();
+            let mut xo = Vec::new();
+            for k in 0..qp.horizon() {
+                if k >= 1 {
+                    xo.extend(sol.x[k].iter());
+                }
+                xo.extend(sol.u[k].iter());
+            }
+            xo.extend(sol.x[qp.horizon()].iter());
+            let err =
+                xo.iter().zip(&xc).map(|(a, b): (&f64, &f64)| (a - b).abs()).fold(0.0, f64::max);
+            assert!(err < 1e-6, "seed {seed}: primal differs by {err:e}");
+            // The rows are violated (the soft rows are active) and the hard controls hold.
+            let mut worst = 0.0f64;
+            for (k, st) in qp.stages.iter().enumerate() {
+                let u = if k < qp.horizon() { sol.u[k].clone() } else { DVector::zeros(0) };
+                let g = &st.c * &sol.x[k] + &st.d * &u;
+                for r in 0..st.ng() {
+                    worst = worst.max(st.lg[r] - g[r]).max(g[r] - st.ug[r]);
+                }
+                if k % 2 == 1 && k < qp.horizon() {
+                    assert!(u.iter().all(|v| v.abs() <= 0.02 + 1e-8), "seed {seed}: {u}");
+                }
+            }
+            assert!(worst > 1e-3, "seed {seed}: no row violated ({worst:e})");
+            // Hard rows with the same bounds: the solver reports no solution.
+            let (_, hard_status, _) = solve_ocp_qp(&hard, &IpmSettings::default());
+            assert_ne!(hard_status, IpmStatus::Solved, "seed {seed}: hard form solved");
+        }
     }
 
     /// The Riccati IPM and Clarabel agree on random constrained OCP-QPs (primal, objective, and

@@ -45,6 +45,11 @@ pub struct OcpStage {
     pub lg: DVector<f64>,
     /// General upper bounds.
     pub ug: DVector<f64>,
+    /// Softness `σ = 1/ρ ≥ 0` of each control bound (both sides): `lbu − t ≤ u ≤ ubu + t`
+    /// with the cost `½ ρ t²` instead of the hard bound; 0 (the default) keeps it hard.
+    pub soft_u: DVector<f64>,
+    /// Softness of each general row (see [`OcpStage::soft_u`]).
+    pub soft_g: DVector<f64>,
 }
 
 impl OcpStage {
@@ -65,6 +70,8 @@ impl OcpStage {
             d: DMatrix::zeros(ng, nu),
             lg: DVector::from_element(ng, f64::NEG_INFINITY),
             ug: DVector::from_element(ng, f64::INFINITY),
+            soft_u: DVector::zeros(nu),
+            soft_g: DVector::zeros(ng),
         }
     }
 
