@@ -9,7 +9,7 @@ use hybrid_trajopt::io::output::{default_dir, write_capacity_outputs, OutputDir}
 use hybrid_trajopt::io::problem_file::ProblemFile;
 use hybrid_trajopt::io::problem_file::ProblemOptions;
 use hybrid_trajopt::study::{
-    capacity_with_progress, CapacityOptions, CapacitySolver, CapacityVariant, WarmIpm,
+    capacity_with_progress, CapacityOptions, CapacitySolver, CapacityVariant,
 };
 use hybrid_trajopt::{LiftProblem, LiftProblemBuilder};
 use std::path::PathBuf;
@@ -73,11 +73,13 @@ pub struct CapacityCommand {
     /// iterate, and for the variant's later solves).
     #[arg(long, value_enum)]
     solver: Option<CapacitySolverArg>,
-    /// Interior-point solves warm-started from an interior-point solution also take its
-    /// multipliers, with a small initial barrier (1e-4) and bound push (1e-6): fewer iterations
-    /// on short steps, but longer steps fail (off by default, see `CapacityOptions::warm_ipm`).
+    /// Interior-point solves start from the nearest solution's plan only (with the default
+    /// barrier start), in steps of any length. By default they also take its multipliers, with
+    /// a small initial barrier (1e-4) and bound push (1e-6), at most 60 iterations, in steps of
+    /// at most 5 % of the solved mass (ladder solves lead to farther masses): see
+    /// `CapacityOptions::warm_ipm`.
     #[arg(long)]
-    warm_multipliers: bool,
+    no_warm_multipliers: bool,
     /// Wall-time limit of every solve (s; default 120).
     #[arg(long)]
     max_time: Option<f64>,
@@ -136,8 +138,8 @@ impl CapacityCommand {
         if let Some(v) = self.solver {
             o.solver = v.into();
         }
-        if self.warm_multipliers {
-            o.warm_ipm = Some(WarmIpm::default());
+        if self.no_warm_multipliers {
+            o.warm_ipm = None;
         }
         if let Some(m) = self.max_solves {
             o.max_solves = m;

@@ -23,14 +23,16 @@
 //! [`CapacityOptions::max_time`]), and the acceptable-tolerance stop of either solver is
 //! disabled (`acceptable_iter` above `max_iter`): a capacity solve either reaches `solved` or is
 //! unknown. The solver is [`CapacityOptions::solver`]: by default ([`CapacitySolver::Auto`]) the
-//! SQP ([`NlpSolver::Auto`]) until one of its solves stalls or does not converge, then the
+//! SQP ([`NlpSolver::Auto`], at most [`CapacityOptions::sqp_watch_iter`] SQP iterations) until
+//! one of its solves stalls or does not converge, then the
 //! interior-point solver (that mass from the SQP's best iterate, [`crate::ocp::auto`], and the
 //! variant's later solves from their warm starts). A warm start
 //! carries the plan (states, accelerations, efforts, loop forces); the Gauss-Newton SQP's QP
 //! Hessian does not use constraint multipliers, and its first QP returns new ones. An
-//! interior-point solve can also start from the interior-point multipliers of the nearest solved
-//! mass ([`CapacityOptions::warm_ipm`], off by default: faster on short steps, less robust on
-//! long ones).
+//! interior-point solve also starts from the multipliers of the nearest solved mass (either
+//! solver's), with a small barrier and bound push, if that mass is within
+//! [`super::WarmIpm::max_step`]; a mass farther from every solved one is approached by ladder
+//! solves at that reach ([`Search::ladder`]; [`CapacityOptions::warm_ipm`], on by default).
 //!
 //! Variants run in parallel on one rayon pool with as many threads as cores (or
 //! [`CapacityOptions::jobs`] if larger): [`CapacityOptions::jobs`] workers take one variant at a
@@ -200,6 +202,7 @@ struct VariantStudy {
     ipm_settings: IpmSettings,
     warm_ipm: Option<WarmIpm>,
     solver: CapacitySolver,
+    sqp_watch_iter: usize,
     search: SearchSettings,
     target_tolerance: f64,
 }
@@ -283,6 +286,7 @@ impl VariantStudy {
             ipm_settings,
             warm_ipm: options.warm_ipm,
             solver: options.solver,
+            sqp_watch_iter: options.sqp_watch_iter,
             search: SearchSettings {
                 from: range.from,
                 to: top,
@@ -313,6 +317,7 @@ impl VariantStudy {
                 Next::Done(r) => break r,
                 Next::Solve { mass, phase } => (mass, phase),
             };
+            let (mass, phase) = self.ladder(&search, mass, phase, &gathered.converged, solver);
             let warm = nearest_converged(mass, &gathered.converged);
             let (mut plan, duals) =
                 self.solve_at(mass, phase, warm, gathered.records.len() + 1, &mut solver)?;
@@ -364,7 +369,7 @@ impl VariantStudy {
         solver: &mut NlpSolver,
     ) -> Result<(CapacityPlan, Option<WarmDuals>), Error> {
         let problem = with_payload_mass(&self.base, mass)?.build()?;
-        let result = self.solve_with(&problem, warm, *solver)?;
+        let result = self.solve_with(&problem, mass, warm, *solver)?;
         let runs = &result.summary.solver.runs;
         let first_attempt = match runs.as_slice() {
             [first, _, ..] => Some(FirstAttempt {
@@ -375,7 +380,10 @@ impl VariantStudy {
             }),
             _ => None,
         };
-        if *solver == NlpSolver::Auto && runs.last().is_some_and(|r| r.solver == "ipm") {
+        // The SQP did not converge (handed over, or at the time limit): the interior point
+        // from now on.
+        let sqp_failed = runs.first().is_some_and(|r| r.solver == "sqp" && !r.status.is_success());
+        if *solver == NlpSolver::Auto && sqp_failed {
             *solver = NlpSolver::Ipm;
         }
         let used = match runs.last().map(|r| r.solver.as_str()) {
@@ -399,7 +407,7 @@ impl VariantStudy {
             mass_kg: mass,
             warm_start_from_kg: warm.map(|w| w.mass),
             solver: used.name().into(),
-            warm_multipliers: warm.is_some_and(|w| self.warm_duals(w, used).is_some()),
+            warm_multipliers: warm.is_some_and(|w| self.warm_duals(w, mass, used).is_some()),
             first_attempt: first_attempt.clone(),
             status: s.status,
             iterations: s.iterations - first_attempt.as_ref().map_or(0, |f| f.iterations),
@@ -419,7 +427,11 @@ impl VariantStudy {
             bracket_liftable_kg: None,
             bracket_upper_kg: None,
         };
-        let duals = result.ipm.map(|r| WarmDuals { lambda: r.lambda, z: r.z });
+        let duals = match (result.ipm, result.sqp) {
+            (Some(r), _) => Some(WarmDuals { lambda: r.lambda, z: r.z }),
+            (None, Some(r)) => Some(WarmDuals { lambda: r.lambda, z: r.z }),
+            (None, None) => None,
+        };
         let plan = CapacityPlan {
             problem,
             trajectory: result.trajectory,
@@ -439,25 +451,62 @@ impl VariantStudy {
         (self.variant != CapacityVariant::Full && m.is_finite()).then_some(m)
     }
 
-    /// The multipliers an interior-point solve (`solver`) starting from `warm` starts with.
-    fn warm_duals<'w>(&self, warm: &'w Converged, solver: NlpSolver) -> Option<&'w WarmDuals> {
-        let on = solver == NlpSolver::Ipm && self.warm_ipm.is_some();
+    /// The longest step (kg) an interior-point solve with multipliers takes from a solved
+    /// `mass` ([`WarmIpm::max_step`]; at least the tolerance); infinite without
+    /// [`CapacityOptions::warm_ipm`].
+    fn reach(&self, mass: f64) -> f64 {
+        self.warm_ipm.map_or(f64::INFINITY, |w| (w.max_step * mass).max(self.search.tolerance))
+    }
+
+    /// The multipliers an interior-point solve (`solver`) at `mass` starting from `warm` starts
+    /// with: `warm`'s, if [`CapacityOptions::warm_ipm`] is on and `mass` is within its reach.
+    fn warm_duals<'w>(
+        &self,
+        warm: &'w Converged,
+        mass: f64,
+        solver: NlpSolver,
+    ) -> Option<&'w WarmDuals> {
+        let near = (mass - warm.mass).abs() <= self.reach(warm.mass) + 1e-9;
+        let on = solver == NlpSolver::Ipm && self.warm_ipm.is_some() && near;
         warm.duals.as_ref().filter(|_| on)
     }
 
-    /// One solve of `problem` from `warm` with `solver` and the study's budgets.
+    /// The mass to solve instead of `mass` (asked by the search in `phase`): once the variant
+    /// solves with the interior point and [`CapacityOptions::warm_ipm`] is on, a mass beyond
+    /// the reach of the nearest solved one is approached by a ladder solve
+    /// ([`Search::ladder`]).
+    fn ladder(
+        &self,
+        search: &Search,
+        mass: f64,
+        phase: Phase,
+        converged: &[Converged],
+        solver: NlpSolver,
+    ) -> (f64, Phase) {
+        match nearest_converged(mass, converged) {
+            Some(near) if solver == NlpSolver::Ipm && self.warm_ipm.is_some() => {
+                search.ladder(mass, phase, near.mass, self.reach(near.mass))
+            }
+            _ => (mass, phase),
+        }
+    }
+
+    /// One solve of `problem` (every payload at `mass`) from `warm` with `solver` and the
+    /// study's budgets.
     fn solve_with(
         &self,
         problem: &LiftProblem,
+        mass: f64,
         warm: Option<&Converged>,
         solver: NlpSolver,
     ) -> Result<OcpResult, Error> {
-        let duals = warm.and_then(|w| self.warm_duals(w, solver)).cloned();
+        let duals = warm.and_then(|w| self.warm_duals(w, mass, solver)).cloned();
         let ipm_settings = match (&duals, &self.warm_ipm) {
             (Some(_), Some(w)) => IpmSettings {
                 mu_init: w.mu_init,
                 bound_push: w.bound_push,
                 bound_frac: w.bound_push,
+                max_iter: w.max_iter.min(self.ipm_settings.max_iter),
                 ..self.ipm_settings.clone()
             },
             _ => self.ipm_settings.clone(),
@@ -469,7 +518,11 @@ impl VariantStudy {
             warm_start: warm.map(|w| w.trajectory.clone()),
             warm_duals: duals,
             // The iteration budget is per solver run: an SQP at it hands over.
-            stall: StallSettings { after_iteration_limit: true, ..StallSettings::default() },
+            stall: StallSettings {
+                after_iteration_limit: true,
+                max_iter: self.sqp_watch_iter,
+                ..StallSettings::default()
+            },
             target_tolerance: self.target_tolerance,
             ..SolveOptions::default()
         };

@@ -69,7 +69,7 @@ pub enum CapacitySolver {
     /// Every solve with the interior-point solver ([`NlpSolver::Ipm`]).
     Ipm,
     /// [`NlpSolver::Auto`] (the SQP, and the interior point from its best iterate when the SQP
-    /// stalls or fails) until the interior point took over once; the variant's later solves
+    /// stalls or fails) until a solve's SQP run did not converge; the variant's later solves
     /// use the interior-point solver only. The default: the SQP is faster on light payloads, the
     /// interior-point solver converges where every actuator of the full model is at its limit.
     #[default]
@@ -96,20 +96,38 @@ impl CapacitySolver {
     }
 }
 
-/// How an interior-point solve starts from a neighbouring mass's interior-point solution: with
-/// its multipliers ([`crate::ipm::WarmDuals`]), a small initial barrier and a small push off the
-/// bounds, so that the start stays near that solution (active bounds stay nearly active).
+/// How an interior-point solve starts from a neighbouring mass's solution: with its multipliers
+/// ([`crate::ipm::WarmDuals`], from either solver), a small initial barrier and a small push off
+/// the bounds, so that the start stays near that solution (active bounds stay nearly active);
+/// and how far such a step may go: an interior-point solve farther than
+/// [`WarmIpm::max_step`] from every solved mass is preceded by **ladder** solves, each that far
+/// from the last (a continuation from the nearest solved plan instead of one long jump).
+///
+/// Why: from a plan alone (the default `mu_init` 0.1) the interior point's first iteration raises
+/// the barrier parameter to about 100 and leaves the neighbour's solution; on the full RH5 model
+/// above 100 kg per hand such solves failed erratically (measured, from the 100 kg plan:
+/// 101.5 kg solved in 35 iterations, 102 kg `restoration_failed` after 150, 103 kg
+/// `restoration_failed` after 84; from the 110 kg plan, 110 kg itself `restoration_failed`),
+/// while the same steps with the multipliers solve in 12-20 iterations each (101.5 to 110 kg in
+/// steps of 0.5-2 kg).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct WarmIpm {
     /// Initial barrier parameter of a warm-started solve. Default `1e-4`.
     pub mu_init: f64,
     /// `bound_push` and `bound_frac` of a warm-started solve. Default `1e-6`.
     pub bound_push: f64,
+    /// Longest step of an interior-point solve from a solved mass, as a fraction of that mass
+    /// (at least the tolerance). Default 0.05 (measured from 101.5 kg up: steps of 1.4-2.7 %
+    /// took 12-40 iterations, 3.4 % from 116 kg 72, 4 % from 120 kg did not converge in 150).
+    pub max_step: f64,
+    /// Iteration limit of a solve started with the multipliers (at most
+    /// [`CapacityOptions::max_iter`]). Default 60.
+    pub max_iter: usize,
 }
 
 impl Default for WarmIpm {
     fn default() -> Self {
-        Self { mu_init: 1e-4, bound_push: 1e-6 }
+        Self { mu_init: 1e-4, bound_push: 1e-6, max_step: 0.05, max_iter: 60 }
     }
 }
 
@@ -186,15 +204,17 @@ pub struct CapacityOptions {
     pub max_iter: usize,
     /// Which solver. Default [`CapacitySolver::Auto`].
     pub solver: CapacitySolver,
+    /// With [`CapacitySolver::Auto`]: the SQP hands a solve over to the interior point after
+    /// this many iterations ([`crate::ocp::StallSettings::max_iter`]). Default 30: on the full
+    /// RH5 model the SQP solves 7.5-27.8 kg per hand in 7-23 iterations, and at 34-40 kg it
+    /// took 35-42 iterations to reach the 120 s limit without converging (at load 7).
+    pub sqp_watch_iter: usize,
     /// Interior-point settings (before the budgets above are applied); `None`: the defaults.
     /// Default `None`.
     pub ipm_settings: Option<IpmSettings>,
-    /// Interior-point solves warm-started from an interior-point solution start with its
-    /// multipliers ([`WarmIpm`]); `None`: from its plan only, with `ipm_settings`' start.
-    /// Default `None`: measured on the hybrid arm (`capacity --variants full --solver ipm`),
-    /// the multipliers cut 1-1.5 kg steps from 19-22 to 4-7 iterations, but steps of 2.5 kg
-    /// and more that the plan alone solves in 53-82 iterations no longer converge in 150, and
-    /// the search ends at 12.25 kg instead of 29.31 kg.
+    /// Interior-point solves warm-started from a solution start with its multipliers, in
+    /// steps of at most [`WarmIpm::max_step`] ([`WarmIpm`]); `None`: from its plan only, with
+    /// `ipm_settings`' start, in steps of any length. Default `Some(WarmIpm::default())`.
     pub warm_ipm: Option<WarmIpm>,
     /// Wall-time limit of every solve (s). Default 120.
     pub max_time: f64,
@@ -222,8 +242,9 @@ impl Default for CapacityOptions {
             jobs: 0,
             max_iter: 150,
             solver: CapacitySolver::Auto,
+            sqp_watch_iter: 30,
             ipm_settings: None,
-            warm_ipm: None,
+            warm_ipm: Some(WarmIpm::default()),
             max_time: 120.0,
             max_solves: 40,
             step: None,
@@ -285,9 +306,16 @@ impl CapacityOptions {
         if let Some(w) = self.warm_ipm {
             positive("warm ipm mu_init", w.mu_init, "")?;
             positive("warm ipm bound_push", w.bound_push, "")?;
+            positive("warm ipm max_step", w.max_step, "")?;
+            if w.max_iter == 0 {
+                return Err(bad("warm ipm max_iter", "must be >= 1".into()));
+            }
         }
         if self.max_iter == 0 {
             return Err(bad("max iter", "must be >= 1".into()));
+        }
+        if self.sqp_watch_iter == 0 {
+            return Err(bad("sqp watch iter", "must be >= 1".into()));
         }
         if self.max_solves == 0 {
             return Err(bad("max solves", "must be >= 1".into()));

@@ -62,6 +62,9 @@ pub enum Phase {
     Bisect,
     /// A second attempt at an unknown bracket end, from another starting point.
     Retry,
+    /// A step towards a mass farther from every solved mass than a solve may start
+    /// ([`super::WarmIpm::max_step`]): continuation from the nearest solved plan.
+    Ladder,
 }
 
 /// How the search ended.
@@ -193,7 +196,8 @@ impl Search {
         }
     }
 
-    fn round(&self, m: f64) -> f64 {
+    /// `m` rounded to the search's grid and clamped to the mass range.
+    pub fn round(&self, m: f64) -> f64 {
         let r = (m / self.grid).round() * self.grid;
         // Round to a short decimal (the grid is a power of ten).
         let digits = (-self.grid.log10()).max(0.0) as i32;
@@ -375,6 +379,31 @@ impl Search {
         }
     }
 
+    /// The mass to solve instead of `mass` (asked in `phase`) when solves may start at most
+    /// `reach` kg from a solved mass and `near` is the nearest: `mass` itself within the reach;
+    /// else a ladder step from `near` towards `mass`, as long as the reach (on the grid, not
+    /// beyond it), if that mass has not been tried ([`Phase::Ladder`]). Not for
+    /// [`Phase::BracketDown`] (the bottom of the range is solved directly).
+    pub fn ladder(&self, mass: f64, phase: Phase, near: f64, reach: f64) -> (f64, Phase) {
+        if phase == Phase::BracketDown || (mass - near).abs() <= reach + 1e-9 {
+            return (mass, phase);
+        }
+        // Half a grid step short, so that rounding keeps the rung within the reach.
+        let step = (reach - 0.5 * self.grid).max(0.0).copysign(mass - near);
+        let rung = self.round(near + step);
+        let between = (rung - near) * (mass - rung) > 0.0;
+        if between && self.class(rung).is_none() {
+            (rung, Phase::Ladder)
+        } else {
+            (mass, phase)
+        }
+    }
+
+    /// The grid the masses are rounded to (kg).
+    pub fn grid(&self) -> f64 {
+        self.grid
+    }
+
     /// Solves recorded so far.
     pub fn solves(&self) -> usize {
         self.solves
@@ -519,6 +548,46 @@ mod tests {
         let (lo, (hi, c)) = (b.liftable.unwrap(), b.upper.unwrap());
         assert_eq!(c, Class::NotLiftable);
         assert!(lo <= 40.0 && 40.0 < hi && hi - lo <= 0.25, "[{lo}, {hi}]");
+    }
+
+    /// Solves converge only from starts within 5 % of the start's mass (or from the default
+    /// guess at the start mass): with the ladder ([`Search::ladder`]) every solve starts within
+    /// that reach of a solved mass, none is unknown, and the search still brackets the
+    /// capacity (120 kg) to the tolerance, climbing from 40 kg in ladder steps.
+    #[test]
+    fn the_ladder_keeps_every_start_within_reach() {
+        let reach = |m: f64| (0.05 * m).max(0.25);
+        let s =
+            SearchSettings { to: 1000.0, start: 40.0, step: 13.3, max_solves: 100, ..settings() };
+        let mut search = Search::new(s);
+        let mut solved: Vec<f64> = Vec::new();
+        let mut ladders = 0;
+        let resolution = loop {
+            let (mass, phase) = match search.next() {
+                Next::Done(r) => break r,
+                Next::Solve { mass, phase } => (mass, phase),
+            };
+            let near =
+                solved.iter().copied().min_by(|a, b| (a - mass).abs().total_cmp(&(b - mass).abs()));
+            let (mass, phase) = match near {
+                Some(n) => search.ladder(mass, phase, n, reach(n)),
+                None => (mass, phase),
+            };
+            ladders += usize::from(phase == Phase::Ladder);
+            let start =
+                solved.iter().copied().min_by(|a, b| (a - mass).abs().total_cmp(&(b - mass).abs()));
+            if let Some(n) = start {
+                assert!((mass - n).abs() <= reach(n) + 1e-9, "{mass} kg from {n} kg");
+            }
+            let class = if mass <= 120.0 { Class::Liftable } else { Class::NotLiftable };
+            solved.push(mass);
+            search.record(mass, phase, class, Attempt { start, solved: true, margin: None });
+        };
+        assert_eq!(resolution, Resolution::Resolved, "{solved:?}");
+        let b = search.bracket();
+        let (lo, (hi, _)) = (b.liftable.unwrap(), b.upper.unwrap());
+        assert!(lo <= 120.0 && 120.0 < hi && hi - lo <= 0.25 + 1e-12, "[{lo}, {hi}]");
+        assert!(ladders > 10, "{ladders} ladder solves: {solved:?}");
     }
 
     /// Runs a search whose every solve converges, liftable where `margin(mass) <= 1`, with the
