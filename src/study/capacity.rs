@@ -380,9 +380,13 @@ impl VariantStudy {
             }),
             _ => None,
         };
-        // The SQP did not converge (handed over, or at the time limit): the interior point
-        // from now on.
-        let sqp_failed = runs.first().is_some_and(|r| r.solver == "sqp" && !r.status.is_success());
+        // From a warm start, the SQP did not converge (handed over, or at the time limit); from
+        // the default guess (whose first attempts may be a direct try and a continuation), the
+        // interior point ended it: the interior point from now on.
+        let sqp_failed = match warm {
+            Some(_) => runs.first().is_some_and(|r| r.solver == "sqp" && !r.status.is_success()),
+            None => runs.last().is_some_and(|r| r.solver == "ipm"),
+        };
         if *solver == NlpSolver::Auto && sqp_failed {
             *solver = NlpSolver::Ipm;
         }
