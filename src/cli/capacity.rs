@@ -83,7 +83,7 @@ pub struct CapacityCommand {
     /// Wall-time limit of every solve (s; default 120).
     #[arg(long)]
     max_time: Option<f64>,
-    /// At most this many solves per variant (default 40).
+    /// At most this many solves per variant (default 100).
     #[arg(long)]
     max_solves: Option<usize>,
     /// Output directory (default `out/<problem>-capacity`).

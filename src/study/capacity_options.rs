@@ -218,7 +218,8 @@ pub struct CapacityOptions {
     pub warm_ipm: Option<WarmIpm>,
     /// Wall-time limit of every solve (s). Default 120.
     pub max_time: f64,
-    /// At most this many solves per variant. Default 40.
+    /// At most this many solves per variant. Default 100 (the full RH5 model climbs from 19.4 to
+    /// 79.5 kg per hand in 29 ladder solves of 5 %).
     pub max_solves: usize,
     /// First upward step of the bracket (kg); `None`: a third of the start mass, at least four
     /// times the tolerance. Default `None`.
@@ -246,7 +247,7 @@ impl Default for CapacityOptions {
             ipm_settings: None,
             warm_ipm: Some(WarmIpm::default()),
             max_time: 120.0,
-            max_solves: 40,
+            max_solves: 100,
             step: None,
             step_growth: 1.5,
             max_mass: 1000.0,
