@@ -235,9 +235,14 @@ fn solve_with_continuation(
     let light = solve_direct(plan.light, options.clone_settings(), false)?;
     let spent = start.elapsed().as_secs_f64();
     // The settings need a positive limit: an exhausted one stops the second stage at once.
-    // A light stage stopped by the limit leaves none: the real problem is then only evaluated.
+    // A light stage stopped by the limit leaves none, and neither does a rest shorter than
+    // twice one of its iterations (the second stage's first iteration, whose QP starts far
+    // from the optimum, cannot be interrupted and is at least as long): the real problem is
+    // then only evaluated at the light plan.
+    let iteration = light_iteration_time(&light, spent);
     let remaining = match options.max_time {
         Some(_) if light.summary.status == SolveStatus::TimeLimit => Some(1e-9),
+        Some(t) if t - spent < 2.0 * iteration => Some(1e-9),
         t => t.map(|t| (t - spent).max(1e-9)),
     };
     let warm = light.success().then(|| light.trajectory.clone());
@@ -282,6 +287,13 @@ fn solve_with_continuation(
         direct_runs: Vec::new(),
     });
     Ok(result)
+}
+
+/// The light stage's longest iteration, estimated (s): its mean iteration time or its longest
+/// linear solve, whichever is longer.
+fn light_iteration_time(light: &OcpResult, spent: f64) -> f64 {
+    let mean = spent / light.summary.iterations.max(1) as f64;
+    mean.max(light.summary.solver.longest_linear_solve_s)
 }
 
 /// [`solve_problem`] from the options' start, without continuation; `attempt`: the direct
