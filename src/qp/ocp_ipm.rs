@@ -957,16 +957,7 @@ mod tests {
             let mut cl = ClarabelQp::setup(&sp, &QpSettings::default()).unwrap();
             assert!(cl.solve().is_solved(), "seed {seed}");
             let xc = cl.solution().x.to_vec();
-            let mut xo = Vec::new();
-            for k in 0..qp.horizon() {
-                if k >= 1 {
-                    xo.extend(sol.x[k].iter());
-                }
-                xo.extend(sol.u[k].iter());
-            }
-            xo.extend(sol.x[qp.horizon()].iter());
-            let err =
-                xo.iter().zip(&xc).map(|(a, b): (&f64, &f64)| (a - b).abs()).fold(0.0, f64::max);
+            let err = primal_difference(&sol, qp.horizon(), &xc);
             assert!(err < 1e-6, "seed {seed}: primal differs by {err:e}");
             // The rows are violated (the soft rows are active) and the hard controls hold.
             let mut worst = 0.0f64;
@@ -985,6 +976,20 @@ mod tests {
             let (_, hard_status, _) = solve_ocp_qp(&hard, &IpmSettings::default());
             assert_ne!(hard_status, IpmStatus::Solved, "seed {seed}: hard form solved");
         }
+    }
+
+    /// Largest |difference| between our primal, packed in the sparse QP's order
+    /// `[u0, x1, u1, ..., xN]`, and Clarabel's `xc`.
+    fn primal_difference(sol: &OcpSolution, horizon: usize, xc: &[f64]) -> f64 {
+        let mut xo = Vec::new();
+        for k in 0..horizon {
+            if k >= 1 {
+                xo.extend(sol.x[k].iter());
+            }
+            xo.extend(sol.u[k].iter());
+        }
+        xo.extend(sol.x[horizon].iter());
+        xo.iter().zip(xc).map(|(a, b): (&f64, &f64)| (a - b).abs()).fold(0.0, f64::max)
     }
 
     /// The Riccati IPM and Clarabel agree on random constrained OCP-QPs (primal, objective, and
@@ -1009,17 +1014,7 @@ mod tests {
             let mut cl = ClarabelQp::setup(&sp, &QpSettings::default()).unwrap();
             assert!(cl.solve().is_solved());
             let xc = cl.solution().x.to_vec();
-            // Pack ours in the same order [u0, x1, u1, ..., xN].
-            let mut xo = Vec::new();
-            for k in 0..qp.horizon() {
-                if k >= 1 {
-                    xo.extend(sol.x[k].iter());
-                }
-                xo.extend(sol.u[k].iter());
-            }
-            xo.extend(sol.x[qp.horizon()].iter());
-            let err =
-                xo.iter().zip(&xc).map(|(a, b): (&f64, &f64)| (a - b).abs()).fold(0.0, f64::max);
+            let err = primal_difference(&sol, qp.horizon(), &xc);
             assert!(err < 1e-6, "seed {seed}: primal differs by {err:e}");
             // Any active constraint? (the test must exercise the inequalities)
             let active: f64 = sol.z_u.iter().chain(&sol.z_g).map(|z| z.amax()).fold(0.0, f64::max);
