@@ -21,7 +21,11 @@
 //! With a payload continuation planned ([`super::continuation`]) the real payloads are tried
 //! directly first ([`StallSettings::direct_first`]): the hold-effort ratio does not tell which
 //! starts diverge (RH5 tree-lower needs 1.79x an effort limit and converges directly, RH5 full
-//! at 20 kg per hand 1.80x and diverges), the watch does, within about 5 iterations.
+//! at 20 kg per hand 1.80x and diverges), the watch does, within about 5 iterations. A direct
+//! attempt that stalls after reducing its KKT error below the start's (the start is in the
+//! basin, the Gauss-Newton Hessian is what stalls) goes to the interior point instead
+//! ([`StallSettings::direct_stall`], [`direct_handover`]); one whose best iterate is still its
+//! start (diverging Gauss-Newton steps) falls back on the continuation.
 
 use super::status::SolveStatus;
 use crate::sqp::{IterationStats, SqpSettings};
@@ -55,6 +59,17 @@ pub struct StallSettings {
     /// Default `true` (measured: RH5 tree-lower 20 SQP iterations directly, 11 + 27 with the
     /// continuation first; README, "Where the Gauss-Newton SQP is weak").
     pub direct_first: bool,
+    /// Where the interior point starts when the direct attempt ([`StallSettings::direct_first`])
+    /// stalls after its KKT error fell below the start's (its best iterate is not the start);
+    /// `None`: run the payload continuation then too, as after a direct attempt that diverges
+    /// (whose best iterate is its start). Default [`HandoverStart::BestIterate`]: the stalled
+    /// iterate with the interior point's own multipliers, `mu_init` and `bound_push` (its
+    /// multipliers are not near the optimum's; measured on the hybrid arm at an elbow limit of
+    /// 100 N, `sqp-solve solve` on the limits bench's copy: 9 SQP + 19 interior-point
+    /// iterations, against 9 + 32 with [`StallSettings::start`]'s warm start at `mu_init` 1e-4
+    /// and `bound_push` 1e-6, 9 + 21 with its multipliers at `bound_push` 1e-2, 9 + 30 from the
+    /// guess, and 9 + 7 + 5 + 31 = 52 with the continuation).
+    pub direct_stall: Option<HandoverStart>,
 }
 
 /// When a converging SQP goes to the interior point: over the last [`LinearRate::window`]
@@ -114,6 +129,7 @@ impl Default for StallSettings {
             start: HandoverStart::BestIterateWarm { mu_init: 1e-4, bound_push: 1e-6 },
             linear: Some(LinearRate::default()),
             direct_first: true,
+            direct_stall: Some(HandoverStart::BestIterate),
         }
     }
 }
@@ -294,6 +310,23 @@ pub fn handover(status: SolveStatus, after_iteration_limit: bool) -> bool {
     )
 }
 
+/// Where the interior point starts after the direct attempt ([`StallSettings::direct_first`])
+/// was stopped by the watch with `stop` (`None`: it ended by itself) and had its best iterate at
+/// iteration `best_iteration`; `None`: no hand-over (the caller runs the payload continuation).
+/// A linearly converging attempt goes over from [`StallSettings::start`], a stalled one whose
+/// best iterate is not its start from [`StallSettings::direct_stall`].
+pub fn direct_handover(
+    settings: &StallSettings,
+    stop: Option<StopKind>,
+    best_iteration: usize,
+) -> Option<HandoverStart> {
+    match stop {
+        Some(StopKind::Linear) => Some(settings.start),
+        Some(StopKind::Stalled) if best_iteration > 0 => settings.direct_stall,
+        _ => None,
+    }
+}
+
 /// One run of an NLP solver within a solve (`summary.json`: `solver.runs`, in order).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SolverRun {
@@ -414,6 +447,23 @@ mod tests {
         let stops: Vec<bool> =
             (0..4).map(|k| w.observe(&row(k, 0.5f64.powi(k as i32))).is_break()).collect();
         assert_eq!(stops, [false, false, false, true]);
+    }
+
+    /// The direct attempt goes to the interior point when linear (warm start) or stalled after
+    /// progress (its own start); not when its best iterate is the start, nor at the cap.
+    #[test]
+    fn direct_attempt_hands_over_after_progress_only() {
+        let s = StallSettings::default();
+        assert_eq!(direct_handover(&s, Some(StopKind::Linear), 0), Some(s.start));
+        assert_eq!(
+            direct_handover(&s, Some(StopKind::Stalled), 8),
+            Some(HandoverStart::BestIterate)
+        );
+        assert_eq!(direct_handover(&s, Some(StopKind::Stalled), 0), None);
+        assert_eq!(direct_handover(&s, Some(StopKind::IterationCap), 8), None);
+        assert_eq!(direct_handover(&s, None, 8), None);
+        let off = StallSettings { direct_stall: None, ..Default::default() };
+        assert_eq!(direct_handover(&off, Some(StopKind::Stalled), 8), None);
     }
 
     #[test]

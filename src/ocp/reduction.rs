@@ -93,6 +93,8 @@ pub struct OcpQpSolver {
     z: Vec<f64>,
     info: QpInfo,
     settings: IpmSettings,
+    /// A limit below `settings.max_iter` for the next solves ([`QpSolver::set_iteration_limit`]).
+    iteration_limit: Option<usize>,
     /// The elimination of the last solve, kept for a relinearized one
     /// ([`OcpQpSolver::update_values_relinearized`]).
     cache: Option<Elimination>,
@@ -149,6 +151,7 @@ impl OcpQpSolver {
             z: vec![0.0; qp.n()],
             info: QpInfo::default(),
             settings: IpmSettings::default(),
+            iteration_limit: None,
             cache: None,
             plan: None,
             multipliers: true,
@@ -508,7 +511,11 @@ impl QpSolver for OcpQpSolver {
         let result = self.eliminate().and_then(|(elim, kept)| {
             let (qp, maps) = self.reduce(&elim, &kept)?;
             let t1 = Instant::now();
-            let (sol, status, _info) = solve_ocp_qp(&qp, &self.settings);
+            let max_iter = self
+                .iteration_limit
+                .map_or(self.settings.max_iter, |n| n.min(self.settings.max_iter));
+            let settings = IpmSettings { max_iter, ..self.settings.clone() };
+            let (sol, status, _info) = solve_ocp_qp(&qp, &settings);
             let t2 = Instant::now();
             self.info.iterations = sol.iterations as u32;
             self.recover(&maps, &elim, &sol)?;
@@ -530,6 +537,10 @@ impl QpSolver for OcpQpSolver {
 
     fn solution(&self) -> QpSolution<'_> {
         QpSolution { x: &self.x, y: &self.y, z: &self.z }
+    }
+
+    fn set_iteration_limit(&mut self, limit: Option<usize>) {
+        self.iteration_limit = limit;
     }
 
     fn info(&self) -> QpInfo {

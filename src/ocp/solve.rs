@@ -2,7 +2,9 @@
 //!
 //! The entry point here is [`solve_problem`].
 
-use super::auto::{handover, HandoverStart, SolverRun, StallSettings, StallWatch, StopKind};
+use super::auto::{
+    direct_handover, handover, HandoverStart, SolverRun, StallSettings, StallWatch, StopKind,
+};
 use super::guess;
 use super::infeasibility::verdict_for;
 use super::problem::LiftProblem;
@@ -159,7 +161,8 @@ pub fn solve_problem(problem: LiftProblem, options: SolveOptions) -> Result<OcpR
 
 /// [`solve_problem`] with a payload continuation planned and
 /// [`StallSettings::direct_first`]: the real payloads from the default guess under the stall
-/// watch (a linearly converging SQP still goes to the interior point); if that does not
+/// watch (a linearly converging SQP, or one that stalls after progress, still goes to the
+/// interior point: [`direct_handover`]); if that does not
 /// succeed, [`solve_with_continuation`] with the time left. The summary counts the iterations
 /// and the wall time of every stage; the direct attempt's runs come first in `solver.runs`
 /// and are also in `solver.continuation.direct_runs`.
@@ -326,7 +329,8 @@ fn solve_direct(
 /// [`StallSettings::start`] with the time left. The result is the interior point's unless only the SQP converged;
 /// its iterations, wall time and longest linear solve cover both runs (`solver.runs`). With
 /// `attempt` (the direct attempt before a payload continuation) only a linearly converging SQP
-/// ([`super::auto::LinearRate`]) is handed over; a stalled or failed one is returned as it is.
+/// ([`super::auto::LinearRate`]) or one that stalled after progress is handed over
+/// ([`direct_handover`]); a diverging or failed one is returned as it is.
 fn solve_auto(
     nlp: EulerTranscription,
     options: &SolveOptions,
@@ -335,11 +339,18 @@ fn solve_auto(
     let start = std::time::Instant::now();
     let ipm_nlp = nlp.clone();
     let (sqp, stop) = solve_sqp(nlp, options, Some(options.stall.clone()))?;
-    if !handover(sqp.summary.status, options.stall.after_iteration_limit)
-        || (attempt && stop != Some(StopKind::Linear))
-    {
+    if !handover(sqp.summary.status, options.stall.after_iteration_limit) {
         return Ok(sqp);
     }
+    let handover_start = if attempt {
+        let best = sqp.sqp.as_ref().map_or(0, |r| r.best_iteration);
+        match direct_handover(&options.stall, stop, best) {
+            Some(s) => s,
+            None => return Ok(sqp),
+        }
+    } else {
+        options.stall.start
+    };
     let spent = start.elapsed().as_secs_f64();
     let why = match sqp.summary.solver.runs.first().and_then(|r| r.handed_over.clone()) {
         Some(w) => w,
@@ -350,11 +361,11 @@ fn solve_auto(
             "solver auto: {why} after {} iterations ({spent:.2} s); the interior point takes \
              over ({})",
             sqp.summary.iterations,
-            options.stall.start.describe()
+            handover_start.describe()
         );
     }
     let mut ipm_settings = options.ipm_settings.clone().unwrap_or_default();
-    let (x0, warm_duals) = match options.stall.start {
+    let (x0, warm_duals) = match handover_start {
         HandoverStart::Guess => (None, options.warm_duals.clone()),
         HandoverStart::BestIterate => (sqp.sqp.as_ref().map(|r| r.x.clone()), None),
         HandoverStart::BestIterateWarm { mu_init, bound_push } => {

@@ -361,6 +361,10 @@ pub trait QpSolver {
     /// Wall-time limit in seconds for subsequent solves (default: ignored).
     fn set_time_limit(&mut self, _seconds: f64) {}
 
+    /// Iteration limit for subsequent solves (`None`: the backend's own), below the backend's
+    /// own; a solve stopped by it ends [`QpStatus::MaxIterations`] (default: ignored).
+    fn set_iteration_limit(&mut self, _limit: Option<usize>) {}
+
     /// Backend name for logs.
     fn name(&self) -> &'static str;
 }

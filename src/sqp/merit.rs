@@ -126,12 +126,26 @@ impl Solver {
         let base = if from_soc { &w.dsoc } else { &w.d };
         self.asm.jac_mul(&w.jac, base, &mut w.jd);
         self.asm.set_soc_bounds(&w.ct, &w.jd, &w.cl, &w.cu);
-        let upd = self.qp.as_mut().map(|q| q.update_vectors(&self.asm.scaled));
+        if !from_soc {
+            self.step_work.step_qp_iterations = self.qp.as_ref().map_or(0, |q| q.info().iterations);
+        }
+        let limit = soc_iteration_limit(
+            self.step_work.step_qp_iterations,
+            self.settings.line_search.soc_qp_iterations,
+        );
+        let upd = self.qp.as_mut().map(|q| {
+            q.set_iteration_limit(limit);
+            q.update_vectors(&self.asm.scaled)
+        });
         self.timing.qp_assembly += t.elapsed().as_secs_f64();
         if !matches!(upd, Some(Ok(()))) {
             return false;
         }
-        if !self.run_qp(false).is_solved() {
+        let solved = self.run_qp(false).is_solved();
+        if let Some(q) = self.qp.as_mut() {
+            q.set_iteration_limit(None);
+        }
+        if !solved {
             return false;
         }
         let Some(qp) = self.qp.as_ref() else { return false };
@@ -152,5 +166,27 @@ impl Solver {
             }
             Err(_) => false,
         }
+    }
+}
+
+/// The iteration limit of a second-order correction's QP after a step whose QP took
+/// `step_iterations` ([`super::LineSearchSettings::soc_qp_iterations`] = `factor`): `None` (no
+/// limit) when the step's count is unknown (0) or the factor infinite.
+fn soc_iteration_limit(step_iterations: u32, factor: f64) -> Option<usize> {
+    let limit = (f64::from(step_iterations) * factor).ceil();
+    (step_iterations > 0 && limit.is_finite()).then(|| (limit as usize).max(1))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::soc_iteration_limit;
+
+    #[test]
+    fn soc_limit_scales_the_step_qp_iterations() {
+        assert_eq!(soc_iteration_limit(8, 1.5), Some(12));
+        assert_eq!(soc_iteration_limit(13, 1.5), Some(20));
+        assert_eq!(soc_iteration_limit(1, 0.1), Some(1));
+        assert_eq!(soc_iteration_limit(0, 1.5), None);
+        assert_eq!(soc_iteration_limit(8, f64::INFINITY), None);
     }
 }

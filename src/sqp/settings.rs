@@ -157,11 +157,26 @@ pub struct LineSearchSettings {
     /// Try a second-order correction when the full step is rejected and increases the
     /// constraint violation (Maratos effect). Default `true`.
     pub second_order_correction: bool,
+    /// A second-order correction's QP may take at most this many times the interior-point
+    /// iterations of the step's own QP (with a QP backend that takes an iteration limit: the
+    /// structured one); a correction stopped there is not taken, and the line search
+    /// backtracks as after a rejected one. The correction shares the step's matrices, so it
+    /// never costs much more than the step. Default 1.5 (measured, `sqp-solve solve` on copies
+    /// of `problems/rh5_lift_15kg.toml`: the corrections that took longer than 1.5x their
+    /// step's QP, 20-32 iterations after 8-13, were all rejected, and were the longest linear
+    /// solves of the 15 and 20 kg lifts).
+    pub soc_qp_iterations: f64,
 }
 
 impl Default for LineSearchSettings {
     fn default() -> Self {
-        Self { armijo: 1e-4, backtrack: 0.5, min_step: 1e-10, second_order_correction: true }
+        Self {
+            armijo: 1e-4,
+            backtrack: 0.5,
+            min_step: 1e-10,
+            second_order_correction: true,
+            soc_qp_iterations: 1.5,
+        }
     }
 }
 
@@ -448,6 +463,14 @@ impl SqpSettings {
         in_open_unit("line_search.armijo", self.line_search.armijo)?;
         in_open_unit("line_search.backtrack", self.line_search.backtrack)?;
         in_open_unit("line_search.min_step", self.line_search.min_step)?;
+        let soc = self.line_search.soc_qp_iterations;
+        if soc.is_nan() || soc <= 0.0 {
+            return Err(SettingsError::BadValue {
+                field: "line_search.soc_qp_iterations",
+                value: soc,
+                expected: "> 0 (may be inf)",
+            });
+        }
         in_open_unit("penalty.rho", self.penalty.rho)?;
         let f = &self.filter;
         in_open_unit("filter.gamma_theta", f.gamma_theta)?;

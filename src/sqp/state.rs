@@ -31,6 +31,9 @@ pub type QpFactory = Box<
 pub(crate) struct StepWork {
     pub(crate) qp_iterations: u32,
     pub(crate) trials: u32,
+    /// Iterations of the step's own QP (the last QP solved before its second-order
+    /// corrections), which bound theirs ([`super::LineSearchSettings::soc_qp_iterations`]).
+    pub(crate) step_qp_iterations: u32,
 }
 
 /// The filter and its bookkeeping.
