@@ -424,6 +424,15 @@ pub(crate) fn diag_mul(d: &DVector<f64>, m: &DMatrix<f64>) -> DMatrix<f64> {
     out
 }
 
+/// `m diag(d)` (columns of `m` scaled by `d`).
+fn mul_diag(m: &DMatrix<f64>, d: &DVector<f64>) -> DMatrix<f64> {
+    let mut out = m.clone();
+    for (mut c, &dj) in out.column_iter_mut().zip(d.iter()) {
+        c *= dj;
+    }
+    out
+}
+
 /// The whole elimination of one linearization.
 pub(crate) struct Elimination {
     pub nz: usize,
@@ -674,10 +683,15 @@ fn knot_elimination(
     let ay1 = diag_mul(&g1.component_mul(&a1), zp);
     let ay = diag_mul(&(g1.component_mul(&a0) + g0.component_mul(&b1)), zk);
     let aym = diag_mul(&g0.component_mul(&b0), zm);
-    // Dynamics rows: E_{y+} y_{k+1} + E_y y_k + E_{y−} y_{k−1} + Du u (+ e) + Dl λ + const = 0.
+    // Dynamics rows: E_{y+} y_{k+1} + E_y y_k + E_{y−} y_{k−1} + Du u (+ e) + Dl λ + const = 0,
+    // with E_y = (Dq + Dv diag(b1) + Da diag(g1 a0 + g0 b1)) Z_k and
+    // E_{y−} = (Dv diag(b0) + Da diag(g0 b0)) Z_{k−1}: the nv × nv sums first, one product each.
     let ey1 = &b.da * &ay1;
-    let ey = &b.dq * zk + &b.dv * diag_mul(&b1, zk) + &b.da * &ay;
-    let eym = &b.dv * diag_mul(&b0, zm) + &b.da * &aym;
+    let ey = (&b.dq
+        + mul_diag(&b.dv, &b1)
+        + mul_diag(&b.da, &(g1.component_mul(&a0) + g0.component_mul(&b1))))
+        * zk;
+    let eym = (mul_diag(&b.dv, &b0) + mul_diag(&b.da, &g0.component_mul(&b0))) * zm;
     let mut nmat = DMatrix::zeros(nv, nv);
     nmat.view_mut((0, 0), (nv, nz)).copy_from(&ey1);
     nmat.view_mut((0, nz), (nv, nc)).copy_from(&b.dl);

@@ -83,6 +83,11 @@ pub struct OcpQpSolver {
     /// (`[q, v, a, u, λ]` order), both triangles, sorted by column. The cost Hessian of a knot
     /// is sparse (tracking in q, diagonal regularization), so `P Γ` is a sparse product.
     p_entries: Vec<Vec<(usize, usize, f64)>>,
+    /// Per knot: where `p_entries` come from, fixed by the Hessian pattern: `(slot in P's
+    /// values, row, column)` in local indices, both triangles, sorted by column.
+    p_slots: Vec<KnotSlots>,
+    /// `(knot group, local index)` of every variable ([`local_index`]).
+    local: Vec<(usize, usize)>,
     grad: Vec<DVector<f64>>,
     lb: Vec<f64>,
     ub: Vec<f64>,
@@ -136,11 +141,16 @@ impl OcpQpSolver {
                 cols.push(c);
             }
         }
+        let local: Vec<(usize, usize)> =
+            (0..qp.n()).map(|c| local_index(&l, var_of(&l, c))).collect();
+        let p_slots = hessian_slots(&qp.P, &local, l.n)?;
         let mut s = Self {
             l: l.clone(),
             blocks: (0..l.n).map(|_| StageBlocks::zeros(l.nv, l.na, l.nc)).collect(),
             block_map: BlockMap::new(&l, &rows, &cols),
             p_entries: vec![Vec::new(); l.n + 1],
+            p_slots,
+            local,
             grad: (0..=l.n).map(|k| DVector::zeros(group_size(&l, k))).collect(),
             lb: vec![0.0; qp.n()],
             ub: vec![0.0; qp.n()],
@@ -224,39 +234,24 @@ impl OcpQpSolver {
             self.cache = None;
         }
         set_rhs(&l, &qp.l, &mut self.blocks);
-        for e in &mut self.p_entries {
+        if qp.P.nzval.len() != self.qp_p.nzval.len() || qp.P.rowval != self.qp_p.rowval {
+            return Err(QpError::Invalid {
+                what: "transcription QP",
+                detail: "the Hessian pattern differs from the one the backend was built for".into(),
+            });
+        }
+        // The Hessian pattern is the backend's: the entries of each knot come from fixed slots,
+        // already in order (zeros left out, as `sandwich` needs no more).
+        for (e, slots) in self.p_entries.iter_mut().zip(&self.p_slots) {
             e.clear();
-        }
-        for c in 0..qp.n() {
-            let (kc, jc) = local_index(&l, var_of(&l, c));
-            for p in qp.P.colptr[c]..qp.P.colptr[c + 1] {
-                let r = qp.P.rowval[p];
-                let (kr, jr) = local_index(&l, var_of(&l, r));
-                let v = qp.P.nzval[p];
-                if v == 0.0 {
-                    continue;
-                }
-                if kr != kc {
-                    return Err(QpError::Invalid {
-                        what: "transcription QP",
-                        detail: format!("Hessian entry ({r}, {c}) couples two knots"),
-                    });
-                }
-                self.p_entries[kc].push((jr, jc, v));
-                if jr != jc {
-                    self.p_entries[kc].push((jc, jr, v));
-                }
-            }
-        }
-        for e in &mut self.p_entries {
-            e.sort_unstable_by_key(|&(r, c, _)| (c, r));
+            let values = slots.iter().map(|&(p, r, c)| (r, c, qp.P.nzval[p]));
+            e.extend(values.filter(|&(_, _, v)| v != 0.0));
         }
         for g in &mut self.grad {
             g.fill(0.0);
         }
-        for c in 0..qp.n() {
-            let (k, j) = local_index(&l, var_of(&l, c));
-            self.grad[k][j] = qp.q[c];
+        for (&(k, j), &q) in self.local.iter().zip(&qp.q) {
+            self.grad[k][j] = q;
         }
         self.lb.copy_from_slice(&qp.lb);
         self.ub.copy_from_slice(&qp.ub);
@@ -264,6 +259,41 @@ impl OcpQpSolver {
         self.qp_q.copy_from_slice(&qp.q);
         Ok(())
     }
+}
+
+/// One knot's Hessian entries as `(slot in P's values, row, column)`, local indices.
+type KnotSlots = Vec<(usize, usize, usize)>;
+
+/// Per knot, the slots of the Hessian `p`'s values with their `(row, column)` in local indices
+/// (`local`: [`local_index`] of every variable), both triangles, sorted by column then row; an
+/// entry that couples two knots is an error.
+fn hessian_slots(
+    p: &crate::qp::CscMatrix,
+    local: &[(usize, usize)],
+    n: usize,
+) -> Result<Vec<KnotSlots>, QpError> {
+    let mut slots = vec![Vec::new(); n + 1];
+    for (c, &(kc, jc)) in local.iter().enumerate() {
+        for slot in p.colptr[c]..p.colptr[c + 1] {
+            let r = p.rowval[slot];
+            let (kr, jr) = local[r];
+            if kr != kc {
+                return Err(QpError::Invalid {
+                    what: "transcription QP",
+                    detail: format!("Hessian entry ({r}, {c}) couples two knots"),
+                });
+            }
+            let knot: &mut KnotSlots = &mut slots[kc];
+            knot.push((slot, jr, jc));
+            if jr != jc {
+                knot.push((slot, jc, jr));
+            }
+        }
+    }
+    for knot in &mut slots {
+        knot.sort_unstable_by_key(|&(_, r, c)| (c, r));
+    }
+    Ok(slots)
 }
 
 fn elimination_error(e: super::elimination::EliminationError) -> QpError {
@@ -298,9 +328,38 @@ fn sandwich(p: &[(usize, usize, f64)], gam: &DMatrix<f64>) -> DMatrix<f64> {
     for &(r, c, v) in p {
         pd[(index[r], index[c])] += v;
     }
-    let pg = &pd * &g;
-    // Γᵀ (P Γ) as a blocked product (nalgebra's `tr_mul` works by dot products).
-    g.transpose() * &pg
+    // P Γ, then Γᵀ (P Γ), by faer's sequential products (faster than nalgebra's on these
+    // sizes, and no transposed copy of Γ).
+    let mut pg = DMatrix::zeros(nr, cols);
+    let mut h = DMatrix::zeros(cols, cols);
+    faer::linalg::matmul::matmul(
+        faer_mut(&mut pg),
+        faer::Accum::Replace,
+        faer_ref(&pd),
+        faer_ref(&g),
+        1.0,
+        faer::Par::Seq,
+    );
+    faer::linalg::matmul::matmul(
+        faer_mut(&mut h),
+        faer::Accum::Replace,
+        faer_ref(&g).transpose(),
+        faer_ref(&pg),
+        1.0,
+        faer::Par::Seq,
+    );
+    h
+}
+
+/// A faer view of a nalgebra matrix.
+fn faer_ref(m: &DMatrix<f64>) -> faer::MatRef<'_, f64> {
+    faer::MatRef::from_column_major_slice(m.as_slice(), m.nrows(), m.ncols())
+}
+
+/// A mutable faer view of a nalgebra matrix.
+fn faer_mut(m: &mut DMatrix<f64>) -> faer::MatMut<'_, f64> {
+    let (r, c) = m.shape();
+    faer::MatMut::from_column_major_slice_mut(m.as_mut_slice(), r, c)
 }
 
 impl OcpQpSolver {

@@ -152,18 +152,26 @@ impl StageRows {
         let mut sparse: Vec<(usize, Vec<(usize, f64)>)> =
             sparse_rows.into_iter().enumerate().filter(|(_, r)| !r.is_empty()).collect();
         let mut dense = Vec::new();
+        // Each general row once: its coefficients into a row buffer, then either its nonzeros
+        // (a sparse row) or the whole row (a dense one, copied into `g_dense` below).
+        let mut dense_values: Vec<f64> = Vec::new();
+        let mut row = vec![0.0; cols];
         for i in 0..n_general {
-            let nz: Vec<(usize, f64)> =
-                (0..cols).map(|j| (j, coef(i, j))).filter(|&(_, v)| v != 0.0).collect();
-            if nz.len() <= limit {
-                if !nz.is_empty() {
-                    sparse.push((offset + i, nz));
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = coef(i, j);
+            }
+            let nnz = row.iter().filter(|&&v| v != 0.0).count();
+            if nnz <= limit {
+                if nnz > 0 {
+                    let nz = row.iter().enumerate().filter(|(_, &v)| v != 0.0);
+                    sparse.push((offset + i, nz.map(|(j, &v)| (j, v)).collect()));
                 }
             } else {
                 dense.push(i);
+                dense_values.extend_from_slice(&row);
             }
         }
-        let g_dense = DMatrix::from_fn(dense.len(), cols, |i, j| coef(dense[i], j));
+        let g_dense = DMatrix::from_fn(dense.len(), cols, |i, j| dense_values[i * cols + j]);
         let dense_col0 = (0..cols).find(|&j| g_dense.column(j).iter().any(|&v| v != 0.0));
         let dense_col0 = dense_col0.unwrap_or(cols);
         let dense = dense.into_iter().map(|i| offset + i).collect();
