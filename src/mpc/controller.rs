@@ -381,10 +381,20 @@ impl Mpc {
     }
 }
 
-/// The calling thread's processor time so far (s): the first field of Linux'
-/// `/proc/thread-self/schedstat` (ns on a core); `None` elsewhere.
+/// The calling thread's processor time so far (s): `clock_gettime(CLOCK_THREAD_CPUTIME_ID)`,
+/// which brings the scheduler's count up to date first (the first field of
+/// `/proc/thread-self/schedstat`, read before, lags by up to one scheduler tick, 4 ms here, so
+/// the tick times read from it came in multiples of 4 ms); `None` where it fails.
+#[cfg(unix)]
 fn thread_cpu_time() -> Option<f64> {
-    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    let ns: f64 = text.split_whitespace().next()?.parse().ok()?;
-    Some(ns * 1e-9)
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `ts` is a valid, writable `timespec`; the call writes nothing else.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    (rc == 0).then_some(ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9)
+}
+
+/// No per-thread processor time off Unix.
+#[cfg(not(unix))]
+fn thread_cpu_time() -> Option<f64> {
+    None
 }
