@@ -1,9 +1,9 @@
 //! `cargo bench --bench mpc`: the receding-horizon controller on issue 18's acceptance case, the
 //! RH5 15 kg lift (`problems/rh5_lift_15kg.toml`, model read from `../shared/models/rh5v2` or
 //! `$RH5V2_DIR`) in closed loop at 100 Hz against the plant simulator with 20 % more payload
-//! and a 30 N push on the left hand for 0.1 s, at horizons N = 10 (the default `[mpc]`
-//! horizon), 20, 30 and 50 (`MPC_BENCH_HORIZONS=20,30` changes the list), and at N = 10 with a
-//! pool of 2 threads (`[mpc] threads = 2`).
+//! and a 30 N push on the left hand for 0.1 s, with the file's `[mpc]` table at its horizon
+//! (N = 4, the acceptance run's) and at N = 10, 20, 30 and 50 (`MPC_BENCH_HORIZONS=4,10`
+//! changes the list), and at the file's horizon with a pool of 2 threads (`threads = 2`).
 //!
 //! Per case, printed and written to `target/mpc_bench.json`: the controller's time per tick
 //! (median, p99, max; the first tick, which runs `[mpc] initial_iterations` real-time
@@ -189,12 +189,14 @@ fn main() {
         ..ProblemOptions::default()
     };
     let problem = LiftProblem::from_file(&file, &options).expect("problem loads");
+    // The file's `[mpc]` table (its horizon is the acceptance run's) is the base of every case.
+    let base = file.mpc_settings().expect("[mpc] table");
     let horizons: Vec<usize> = std::env::var("MPC_BENCH_HORIZONS")
         .ok()
         .map(|s| {
             s.split(',').map(|n| n.trim().parse().expect("MPC_BENCH_HORIZONS: N,N,...")).collect()
         })
-        .unwrap_or_else(|| vec![10, 20, 30, 50]);
+        .unwrap_or_else(|| vec![base.horizon, 10, 20, 30, 50]);
     let load_before = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     let gemm_before = gemm_gflops(128, 50);
     println!("reference: dense 128 x 128 matrix product, one core: {gemm_before:.2} GFLOP/s");
@@ -211,28 +213,23 @@ fn main() {
     // Before and after in one run: the defaults before the relinearization and the looser
     // tolerance (N = 20, every knot relinearized each tick, tolerance 1e-8), then the current
     // defaults at each horizon.
-    let before = MpcSettings {
-        horizon: 20,
-        qp_tolerance: 1e-8,
-        relinearize: usize::MAX,
-        ..MpcSettings::default()
-    };
+    let before =
+        MpcSettings { horizon: 20, qp_tolerance: 1e-8, relinearize: usize::MAX, ..base.clone() };
     println!("previous defaults (N = 20, every knot relinearized, tolerance 1e-8):");
     let mut cases = vec![case(&problem, &plan.trajectory, before)];
     cases[0]["label"] = json!("previous defaults: N = 20, relinearize all, qp_tolerance 1e-8");
-    println!("current defaults:");
+    println!("the file's [mpc] table (N = {}) at each horizon:", base.horizon);
     for &n in &horizons {
-        let mut c =
-            case(&problem, &plan.trajectory, MpcSettings { horizon: n, ..MpcSettings::default() });
-        c["label"] = json!("current defaults");
+        let mut c = case(&problem, &plan.trajectory, MpcSettings { horizon: n, ..base.clone() });
+        c["label"] = json!("problem file's [mpc]");
         cases.push(c);
     }
-    // The default horizon with a pool of 2 threads (the stage loops in parallel): on a quiet
-    // 2-core machine the second core takes half the per-knot work; under load it waits.
-    println!("current defaults, N = 10, a pool of 2 threads:");
-    let two = MpcSettings { threads: 2, ..MpcSettings::default() };
+    // The file's horizon with a pool of 2 threads (the stage loops in parallel): on a quiet
+    // 2-core machine the second core takes part of the per-knot work; under load it waits.
+    println!("the file's [mpc] table, a pool of 2 threads:");
+    let two = MpcSettings { threads: 2, ..base.clone() };
     let mut c = case(&problem, &plan.trajectory, two);
-    c["label"] = json!("current defaults, threads = 2");
+    c["label"] = json!("problem file's [mpc], threads = 2");
     cases.push(c);
     let gemm_after = gemm_gflops(128, 50);
     let gemm = gemm_before.max(gemm_after);

@@ -2,9 +2,9 @@
 //! assumes and a push on a hand:
 //! - a short one on our hybrid arm (`problems/hybrid_arm_lift.toml`, N = 10, 100 Hz, a 10 N push
 //!   and effort noise): hand within 2 mm of the target at the end;
-//! - issue 18's acceptance run, the RH5 15 kg lift (`problems/rh5_lift_15kg.toml`, the default
-//!   `[mpc]` settings: N = 10 at 100 Hz, a 30 N push for 0.1 s on the left hand): both hands
-//!   within 5 mm of their targets at the end.
+//! - issue 18's acceptance run, the RH5 15 kg lift (`problems/rh5_lift_15kg.toml` with its
+//!   `[mpc]` table: N = 4 at 100 Hz, a 30 N push for 0.1 s on the left hand): both hands within
+//!   5 mm of their targets at the end.
 //!
 //! Both check that the plan played open loop on the same plant ends at least 10x farther from
 //! the targets, that every command lies within the actuator limits (the QP's efforts before the
@@ -161,8 +161,8 @@ fn hybrid_arm_closed_loop_compensates_a_known_actuator_delay() {
     );
 }
 
-/// Issue 18's acceptance: the RH5 15 kg lift at 100 Hz (N = 10), plant payload +20 %, 30 N on
-/// the left hand for 0.1 s: hands within 5 mm at the end (the plan, 1.2 s, then 0.5 s of hold),
+/// Issue 18's acceptance: the RH5 15 kg lift at 100 Hz (N = 4, the file's `[mpc]`), plant
+/// payload +20 %, 30 N on the left hand for 0.1 s: hands within 5 mm at the end (the plan, 1.2 s, then 0.5 s of hold),
 /// open loop at least 10x worse for each hand, every command within the limits, plant loop
 /// residual <= 1e-6 m. `sqp-solve mpc problems/rh5_lift_15kg.toml --mismatch payload=+20%
 /// --push GLBase_Link:30:0.5:0.1` runs the same case and writes its figures.
@@ -173,8 +173,11 @@ fn rh5_lift_closed_loop_at_100_hz_with_heavier_payload_and_a_push() {
     let plan = solve_problem(problem.clone(), options).unwrap();
     assert!(plan.success());
     let plan = plan.trajectory;
-    let settings = MpcSettings::default();
-    assert_eq!((settings.horizon, settings.rate), (10, 100.0));
+    // The problem file's `[mpc]` table, as `sqp-solve mpc` reads it.
+    let root = env!("CARGO_MANIFEST_DIR");
+    let file = ProblemFile::from_file(format!("{root}/problems/rh5_lift_15kg.toml")).unwrap();
+    let settings = file.mpc_settings().unwrap();
+    assert_eq!((settings.horizon, settings.rate), (4, 100.0));
     let ticks = ((plan.t.last().unwrap() + settings.hold) * settings.rate).round() as usize;
 
     let quiet = vec![0.0; problem.model().active_joints().len()];
