@@ -11,7 +11,9 @@ with --variants) whose bracket is resolved, with C = capacity_kg and U = upper_k
               by `solve`), and the plan must pass python_ref/certify.py (Pinocchio: dynamics, loop
               closures, integration, every imposed limit, start, objective; tracking within the
               target tolerance);
-  just above: the same solve at U (also when the study left U unknown), warm-started from the plan just below; must end `solved` (or
+  just above: the same solve at U (also when the study left U unknown), warm-started from the plan just below
+              (for an interior-point plan of the study: from it and its multipliers.json, with
+              `--solver ipm --warm-multipliers`, as the study's solves start); must end `solved` (or
               `locally_infeasible`) and not be liftable, for a reason printed here: a frame beyond
               the target tolerance, or a tree plan that the actuators cannot execute.
 
@@ -35,12 +37,19 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 
 
-def solve(args, variant: str, mass: float, warm: Path, out: Path) -> tuple[dict, str]:
-    """Runs `sqp-solve solve` at `mass`: (summary.json, stderr)."""
+def solve(args, variant: str, mass: float, warm: Path, out: Path,
+          multipliers: Path | None = None) -> tuple[dict, str]:
+    """Runs `sqp-solve solve` at `mass` from the plan `warm`: (summary.json, stderr). With
+    `multipliers` (the study's multipliers.json beside that plan), the interior point starts from
+    them as the study's solves do (barrier 1e-4, bound push 1e-6)."""
     # As in the study, only `solved` ends a solve early (no stop at the acceptable tolerances).
     cmd = [args.sqp, "solve", args.problem, "--payload-mass", repr(mass), "--warm-start", str(warm),
            "--out", str(out), "--quiet", "--max-iter", str(args.max_iter), "--acceptable-iter",
            str(args.max_iter + 1)]
+    if multipliers is not None:
+        cmd += ["--solver", "ipm", "--warm-multipliers", str(multipliers),
+                "--ipm", "mu_init=1e-4", "--ipm", "bound_push=1e-6", "--ipm", "bound_frac=1e-6",
+                "--ipm", f"acceptable_iter={args.max_iter + 1}"]
     if variant != "full":
         cmd += ["--variant", "tree", "--tree-limits", variant.removeprefix("tree-")]
     if args.model_dir:
@@ -87,7 +96,14 @@ def confirm(args, report: dict, v: dict, work: Path) -> bool:
         print(f"{name}: bracket [{c}, {u}] kg not resolved ({v['resolution']}): checking both ends")
     ok = True
     below = work / f"{name}-below"
-    s, err = solve(args, name, c, Path(args.dir) / name / "trajectory.json", below)
+    plan = Path(args.dir) / name / "trajectory.json"
+    # The study's interior-point plans start the direct solves with their multipliers, as in the
+    # study (from a plan alone the interior point's first barrier leaves it: README, capacity).
+    mult = Path(args.dir) / name / "multipliers.json"
+    ipm = any(r["mass_kg"] == c and r["status"] == "solved" and r["solver"] == "ipm"
+              for r in v["solves"])
+    mult = mult if ipm and mult.is_file() else None
+    s, err = solve(args, name, c, plan, below, mult)
     why = reasons(s, err, name, tol)
     good = s["status"] == "solved" and not why
     print(f"{name} just below, {c} kg: {s['status']} in {s['iterations']} iterations, "
@@ -106,7 +122,9 @@ def confirm(args, report: dict, v: dict, work: Path) -> bool:
     if r.returncode != 0:
         print(r.stdout + r.stderr)
     ok &= r.returncode == 0
-    s, err = solve(args, name, u, below / "trajectory.json", work / f"{name}-above")
+    # Above: from the plan just below (the study's own plan and multipliers for the interior point).
+    s, err = solve(args, name, u, plan if mult else below / "trajectory.json", work / f"{name}-above",
+                   mult)
     why = reasons(s, err, name, tol)
     converged = s["status"] in ("solved", "locally_infeasible")
     print(f"{name} just above, {u} kg: {s['status']} in {s['iterations']} iterations: "

@@ -8,8 +8,10 @@
 
 use hybrid_trajopt::io::output::{write_capacity_outputs, OutputDir};
 use hybrid_trajopt::io::problem_file::ProblemFile;
+use hybrid_trajopt::ocp::checks::check_start;
 use hybrid_trajopt::study::{
-    capacity, CapacityOptions, CapacityVariant, Class, MassRange, Reason, Resolution, Verdict,
+    capacity, start_guard_top, with_payload_mass, CapacityOptions, CapacityVariant, Class,
+    MassRange, Reason, Resolution, Verdict, WarmIpm,
 };
 use hybrid_trajopt::{LiftProblem, ProblemOptions, SolveStatus};
 use serde_json::Value;
@@ -130,6 +132,30 @@ fn arm_tree_upper_capacity_is_confirmed_by_direct_solves() {
     assert_eq!(svg.matches("<circle data-variant=\"tree-upper\"").count(), v.solves.len());
     let md = std::fs::read_to_string(dir.join("capacity.md")).unwrap();
     assert!(md.contains(&format!("| tree-upper | {below:.2} |")), "{md}");
+    // The plan's multipliers start an interior-point solve at the same mass near its optimum:
+    // it converges in fewer iterations than from the plan alone.
+    let warm = |tag: &str, multipliers: bool| {
+        let out = temp(tag).display().to_string();
+        let plan = dir.join("tree-upper/trajectory.json").display().to_string();
+        let mult = dir.join("tree-upper/multipliers.json").display().to_string();
+        let m = format!("{below}");
+        let problem = arm();
+        let mut args = vec!["solve", &problem, "--variant", "tree", "--tree-limits", "upper"];
+        args.extend(["--payload-mass", &m, "--warm-start", &plan, "--solver", "ipm"]);
+        args.extend(["--quiet", "--out", &out]);
+        if multipliers {
+            args.extend(["--warm-multipliers", &mult, "--ipm", "mu_init=1e-4"]);
+            args.extend(["--ipm", "bound_push=1e-6", "--ipm", "bound_frac=1e-6"]);
+        }
+        let (code, err) = run(&args);
+        assert_eq!(code, 0, "{tag}: {err}");
+        let s = read_json(&Path::new(&out).join("summary.json"));
+        let _ = std::fs::remove_dir_all(&out);
+        assert_eq!(s["status"], "solved", "{tag}");
+        s["iterations"].as_u64().unwrap()
+    };
+    let (with, without) = (warm("with_mult", true), warm("without_mult", false));
+    assert!(with < without, "{with} iterations with the multipliers, {without} without");
     // A second run may replace the output (plan subdirectories included).
     write_capacity_outputs(OutputDir::prepare(&dir).unwrap(), &report).unwrap();
     assert!(dir.join("tree-upper/summary.json").is_file());
@@ -225,4 +251,70 @@ fn bad_capacity_options_are_rejected_and_nothing_is_written() {
     assert!(err.contains("payload mass: must be a finite mass >= 0 kg"), "{err}");
     assert!(!out.exists());
     let _ = std::fs::remove_file(&p);
+}
+
+/// The largest mass the start guard accepts, computed from the hold efforts' affinity in the
+/// payload mass, agrees with the guard itself (`check_start`): accepted at it, refused one grid
+/// step (0.01 kg) above it; and a study's range stops there (`start_guard_kg`).
+#[test]
+fn the_start_guard_top_is_where_check_start_starts_refusing() {
+    let file = ProblemFile::from_file(arm()).unwrap();
+    let base = LiftProblem::builder_from_file(&file, &ProblemOptions::default()).unwrap();
+    let top = start_guard_top(&base, 0.25).unwrap().expect("the arm's efforts grow with mass");
+    assert!(top > 1.0, "{top} kg");
+    check_start(&with_payload_mass(&base, top).unwrap().build().unwrap())
+        .unwrap_or_else(|e| panic!("refused at the guard top {top} kg: {e}"));
+    let e = check_start(&with_payload_mass(&base, top + 0.01).unwrap().build().unwrap())
+        .expect_err("accepted above the guard top");
+    assert!(e.to_string().contains("cannot be held against gravity"), "{e}");
+    let options = CapacityOptions {
+        variants: vec![CapacityVariant::Full],
+        mass_range: MassRange { from: top + 1.0, to: None },
+        ..CapacityOptions::default()
+    };
+    let e = capacity(&base, &options).unwrap_err().to_string();
+    assert!(e.contains("start guard"), "{e}");
+}
+
+/// The reach of multiplier-started solves grows after fast solves, shrinks after slow or failed
+/// ones, within its bounds.
+#[test]
+fn the_warm_reach_adapts_within_its_bounds() {
+    let w = WarmIpm::default();
+    let mut r = w.max_step;
+    for _ in 0..20 {
+        r = w.adapt(r, w.fast_iter, true);
+    }
+    assert_eq!(r, w.max_reach);
+    assert_eq!(w.adapt(r, w.fast_iter + 1, true), r);
+    for _ in 0..40 {
+        r = w.adapt(r, 2 * w.fast_iter + 1, true);
+    }
+    assert_eq!(r, w.min_reach);
+    let r = w.adapt(w.max_step, 1, false);
+    assert!(r < w.max_step);
+}
+
+/// `solve --warm-multipliers` needs the plan and the interior point, and names a bad file.
+#[test]
+fn warm_multipliers_are_checked() {
+    let out = temp("warm_mult");
+    let o = out.display().to_string();
+    let (code, err) = run(&["solve", &arm(), "--warm-multipliers", "x.json", "--out", &o]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("needs --warm-start"), "{err}");
+    std::fs::create_dir_all(&out).unwrap();
+    let (code, err) = run(&["solve", &arm(), "--out", &o, "--quiet"]);
+    assert_eq!(code, 0, "{err}");
+    let plan = out.join("trajectory.json").display().to_string();
+    let o2 = format!("{o}-2");
+    let args = ["solve", &arm(), "--warm-start", &plan, "--warm-multipliers", &plan];
+    let (code, err) = run(&[&args[..], &["--out", &o2]].concat());
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("use it with --solver ipm"), "{err}");
+    let (code, err) = run(&[&args[..], &["--solver", "ipm", "--out", &o2]].concat());
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("trajectory.json"), "{err}");
+    assert!(!Path::new(&o2).exists());
+    let _ = std::fs::remove_dir_all(&out);
 }

@@ -62,6 +62,12 @@ pub struct SolveArgs {
     /// Start from a previous solution (trajectory.json).
     #[arg(long)]
     pub warm_start: Option<PathBuf>,
+    /// With `--warm-start` and `--solver ipm`: also start from that solution's multipliers
+    /// (the `multipliers.json` that `capacity` writes beside each plan it keeps), as the
+    /// capacity study's interior-point solves do; give a small barrier and bound push too
+    /// (`--ipm mu_init=1e-4 --ipm bound_push=1e-6 --ipm bound_frac=1e-6`).
+    #[arg(long)]
+    pub warm_multipliers: Option<PathBuf>,
     /// SQP iteration limit instead of the file's.
     #[arg(long)]
     pub max_iter: Option<usize>,

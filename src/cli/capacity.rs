@@ -75,9 +75,9 @@ pub struct CapacityCommand {
     solver: Option<CapacitySolverArg>,
     /// Interior-point solves start from the nearest solution's plan only (with the default
     /// barrier start), in steps of any length. By default they also take its multipliers, with
-    /// a small initial barrier (1e-4) and bound push (1e-6), at most 60 iterations, in steps of
-    /// at most 5 % of the solved mass (ladder solves lead to farther masses): see
-    /// `CapacityOptions::warm_ipm`.
+    /// a small initial barrier (1e-4) and bound push (1e-6), at most 150 iterations, in steps
+    /// of at most the reach (5 % of the solved mass at first, adapted to the solves'
+    /// iterations; ladder solves lead to farther masses): see `CapacityOptions::warm_ipm`.
     #[arg(long)]
     no_warm_multipliers: bool,
     /// Wall-time limit of every solve (s; default 120).

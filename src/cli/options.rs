@@ -4,6 +4,7 @@
 use super::args::SolveArgs;
 use anyhow::{bail, Context, Result};
 use clap::ValueEnum;
+use hybrid_trajopt::io::multipliers::MultipliersFile;
 use hybrid_trajopt::io::problem_file::{ProblemFile, ProblemOptions, VariantKind};
 use hybrid_trajopt::ipm::IpmSettings;
 use hybrid_trajopt::model::TreeLimitSet;
@@ -199,6 +200,17 @@ impl SolveArgs {
             }
             None => None,
         };
+        let solver = self.solver.map_or(NlpSolver::default(), Into::into);
+        let warm_duals = match &self.warm_multipliers {
+            Some(_) if warm_start.is_none() => {
+                bail!("--warm-multipliers needs --warm-start (the plan they belong to)")
+            }
+            Some(_) if solver != NlpSolver::Ipm => {
+                bail!("--warm-multipliers starts the interior point: use it with --solver ipm")
+            }
+            Some(p) => Some(MultipliersFile::read(p)?),
+            None => None,
+        };
         let structured_qp = match (self.qp, self.backend) {
             (None | Some(QpArg::Structured), None) => true,
             (None | Some(QpArg::Sparse), _) => false,
@@ -215,12 +227,12 @@ impl SolveArgs {
             hessian: self.hessian.map_or(OcpHessian::GaussNewton, Into::into),
             max_memory: self.max_memory_bytes()?,
             target_tolerance: self.target_tolerance()?,
-            solver: self.solver.map_or(NlpSolver::default(), Into::into),
+            solver,
             stall: Default::default(),
             ipm_settings: Some(self.ipm_settings()?),
             max_time: self.max_time,
             payload_continuation: !self.no_continuation,
-            warm_duals: None,
+            warm_duals,
         })
     }
 

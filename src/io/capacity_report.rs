@@ -69,7 +69,7 @@ pub fn progress_line(r: &SolveRecord) -> String {
         format!("{m:.2} kg{}", if r.warm_multipliers { " (with multipliers)" } else { "" })
     });
     format!(
-        "capacity {:<11} #{:<2} {:<11} {:>7.2} kg from {from}: {} {} it {:.1} s, target {:.2} mm, peak force {:.3} ({}) -> {}; bracket [{}, {}]",
+        "capacity {:<11} #{:<2} {:<11} {:>7.2} kg from {from}: {} {} it {:.1} s, target {:.2} mm, violation {:.1e}, peak force {:.3} ({}) -> {}; bracket [{}, {}]",
         r.variant.name(),
         r.solve,
         format!("{:?}", r.phase).to_lowercase(),
@@ -78,6 +78,7 @@ pub fn progress_line(r: &SolveRecord) -> String {
         r.iterations,
         r.time_s,
         r.max_tracking_error_m * 1e3,
+        r.max_violation,
         r.peak_force_ratio,
         r.peak_force_actuator,
         verdict_text(&r.verdict),

@@ -10,6 +10,7 @@ pub mod capacity_report;
 pub mod groups;
 pub mod mpc_plots;
 pub mod mpc_report;
+pub mod multipliers;
 pub mod output;
 mod outputs;
 pub mod plots;

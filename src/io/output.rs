@@ -10,6 +10,7 @@
 //! commit. [`default_dir`] makes a default destination from a problem name that may hold any
 //! characters (`../../escape` stays inside `out/`).
 
+use super::multipliers::MultipliersFile;
 use super::IoError;
 use std::path::{Path, PathBuf};
 
@@ -213,6 +214,14 @@ pub fn write_capacity_outputs(
     for (name, plan) in super::capacity_report::plans(report) {
         let sub = dir.join(&name);
         super::write_solution(&sub, &plan.problem, &plan.trajectory, &plan.summary)?;
+        if let Some(d) = &plan.duals {
+            let f = MultipliersFile::new(&plan.record.solver, Some(plan.record.mass_kg), d);
+            let text = serde_json::to_vec(&f).map_err(|e| IoError::Format {
+                path: "multipliers.json".into(),
+                reason: e.to_string(),
+            })?;
+            write_file(&sub, "multipliers.json", &text)?;
+        }
     }
     out.commit()
 }

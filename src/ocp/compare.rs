@@ -47,7 +47,8 @@ pub struct ComparisonRow {
     pub iterations: usize,
     /// Wall time (s).
     pub time_s: f64,
-    /// True when every actuator stays within its force, speed and stroke limits (1e-6 relative).
+    /// True when every actuator stays within its force and speed limits (1e-6 relative) and its
+    /// stroke ([`STROKE_TOLERANCE`]).
     pub executable: bool,
 }
 
@@ -110,6 +111,13 @@ pub fn compare_variants_with_plans(
     let comparison = Comparison { problem: problem.name.clone(), rows };
     Ok(ComparisonPlans { comparison, plans, full_problem })
 }
+
+/// Stroke violation of a plan in actuator space still counted as within the stroke (m): ten
+/// times what the solvers meet a stroke bound to. The interior-point solver relaxes every bound
+/// by `bound_relax_factor` x max(1, |bound|) (1e-8 m on a stroke bound below 1 m) and accepts
+/// a constraint violation of `constr_viol_tol` (1e-8); its full-model plans end on active
+/// stroke bounds 7e-9 to 1e-8 m outside them (measured on RH5 from 25.93 kg per hand on).
+pub const STROKE_TOLERANCE: f64 = 1e-7;
 
 /// The comparison row of one solved variant (`problem.variant`, `problem.tree_limits`): a tree
 /// plan is mapped into actuator space through the full model's loop kinematics.
@@ -276,7 +284,7 @@ fn row_of_plan(
         loop_residual,
         iterations: r.summary.iterations,
         time_s: r.summary.wall_time_s,
-        executable: force <= 1.0 + 1e-6 && speed <= 1.0 + 1e-6 && stroke <= 1e-9,
+        executable: force <= 1.0 + 1e-6 && speed <= 1.0 + 1e-6 && stroke <= STROKE_TOLERANCE,
     })
 }
 

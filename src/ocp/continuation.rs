@@ -117,28 +117,24 @@ fn scaled(problem: &LiftProblem, scale: f64) -> Vec<Payload> {
     payloads
 }
 
-/// The continuation's first stage, or `None` when the start can be held within the limits (or
-/// cannot be held even without payloads: then no payload scale helps).
-pub fn plan(problem: &LiftProblem) -> Result<Option<ContinuationPlan>, Error> {
-    if problem.source().payloads.iter().all(|p| p.mass <= 0.0) {
-        return Ok(None);
-    }
-    let (ratio, actuator) = hold_ratio(problem)?;
-    if ratio <= 1.0 {
-        return Ok(None);
-    }
+/// The largest common scale `s` of `problem`'s payload masses such that for every scale in
+/// `[0, s]` every effort holding the start still against gravity ([`static_efforts`]) is within
+/// `fraction` of its limit: exact, since the hold efforts are affine in the payload masses.
+/// `None` when even without payloads an effort exceeds that; infinite when no effort grows with
+/// the payloads.
+pub fn hold_scale(problem: &LiftProblem, fraction: f64) -> Result<Option<f64>, Error> {
     let empty = problem.with_payloads(scaled(problem, 0.0))?;
     let (u0, _) = static_efforts(&empty)?;
     let (u1, _) = static_efforts(problem)?;
     let b = problem.bounds();
-    let mut scale: f64 = 1.0;
+    let mut scale = f64::INFINITY;
     let rows = b.u_lower.iter().zip(b.u_upper.iter()).zip(u0.iter().zip(u1.iter()));
     for ((&lo, &hi), (&e0, &e1)) in rows {
         let limit = hi.min(-lo);
         if !(limit.is_finite() && limit > 0.0) {
             continue;
         }
-        let bound = HOLD_FRACTION * limit;
+        let bound = fraction * limit;
         if e0.abs() > bound {
             return Ok(None);
         }
@@ -153,9 +149,23 @@ pub fn plan(problem: &LiftProblem) -> Result<Option<ContinuationPlan>, Error> {
         };
         scale = scale.min(s);
     }
-    if !(scale.is_finite() && scale > 0.0 && scale < 1.0) {
+    Ok(Some(scale))
+}
+
+/// The continuation's first stage, or `None` when the start can be held within the limits (or
+/// cannot be held even without payloads: then no payload scale helps).
+pub fn plan(problem: &LiftProblem) -> Result<Option<ContinuationPlan>, Error> {
+    if problem.source().payloads.iter().all(|p| p.mass <= 0.0) {
         return Ok(None);
     }
+    let (ratio, actuator) = hold_ratio(problem)?;
+    if ratio <= 1.0 {
+        return Ok(None);
+    }
+    let scale = match hold_scale(problem, HOLD_FRACTION)? {
+        Some(s) if s.is_finite() && s > 0.0 && s < 1.0 => s,
+        _ => return Ok(None),
+    };
     let light = problem.with_payloads(scaled(problem, scale))?;
     Ok(Some(ContinuationPlan { light, scale, actuator, ratio }))
 }

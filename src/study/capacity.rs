@@ -30,9 +30,13 @@
 //! carries the plan (states, accelerations, efforts, loop forces); the Gauss-Newton SQP's QP
 //! Hessian does not use constraint multipliers, and its first QP returns new ones. An
 //! interior-point solve also starts from the multipliers of the nearest solved mass (either
-//! solver's), with a small barrier and bound push, if that mass is within
-//! [`super::WarmIpm::max_step`]; a mass farther from every solved one is approached by ladder
+//! solver's), with a small barrier and bound push, if that mass is within the current reach
+//! (from [`super::WarmIpm::max_step`], adapted to the iterations of each such solve:
+//! [`super::WarmIpm::adapt`]); a mass farther from every solved one is approached by ladder
 //! solves at that reach ([`Search::ladder`]; [`CapacityOptions::warm_ipm`], on by default).
+//!
+//! No mass above [`start_guard_top`] is searched: every solve's start guard
+//! ([`crate::ocp::checks::check_start`]) refuses it, so it is the top of the variant's range.
 //!
 //! Variants run in parallel on one rayon pool with as many threads as cores (or
 //! [`CapacityOptions::jobs`] if larger): [`CapacityOptions::jobs`] workers take one variant at a
@@ -45,10 +49,12 @@ use super::capacity_records::{
     CapacityPlan, CapacityReport, FirstAttempt, Reason, Saturation, SolveRecord, VariantCapacity,
     Verdict,
 };
-use super::capacity_search::{Attempt, Bracket, Next, Phase, Search, SearchSettings};
+use super::capacity_search::{grid, Attempt, Bracket, Next, Phase, Search, SearchSettings};
 use super::StudyError;
 use crate::ipm::{IpmSettings, WarmDuals};
-use crate::ocp::compare::{evaluate, ComparisonRow};
+use crate::ocp::checks::MAX_STATIC_RATIO;
+use crate::ocp::compare::{evaluate, ComparisonRow, STROKE_TOLERANCE};
+use crate::ocp::continuation::hold_scale;
 use crate::ocp::{
     problem_settings, solve_problem, LiftProblem, LiftProblemBuilder, NlpSolver, OcpResult,
     SolveOptions, SolveStatus, StallSettings, Summary, Trajectory,
@@ -85,6 +91,24 @@ pub fn with_payload_mass(
         p.mass = mass;
     }
     Ok(base.clone().payloads(payloads))
+}
+
+/// The largest mass per payload (kg, on the search's grid for `tolerance`) whose start the
+/// model of `base` can hold still within [`MAX_STATIC_RATIO`] times its effort limits: above it
+/// every solve is refused up front by the start guard ([`crate::ocp::checks::check_start`]), so
+/// no mass above it can be searched. `None` when no effort grows with the payload mass. (The
+/// guard rejects bad input; it is not a statement about what the robot can lift.)
+pub fn start_guard_top(base: &LiftProblemBuilder, tolerance: f64) -> Result<Option<f64>, Error> {
+    let unit = with_payload_mass(base, 1.0)?.build()?;
+    Ok(match hold_scale(&unit, MAX_STATIC_RATIO)? {
+        // Scales of 1 kg: the mass itself, rounded down onto the grid.
+        Some(s) if s.is_finite() => {
+            let g = grid(tolerance);
+            Some((s / g).floor() * g)
+        }
+        Some(_) => None,
+        None => Some(0.0),
+    })
 }
 
 /// The capacity of every variant of `options` on the problem of `base` (e.g. a problem file's,
@@ -205,6 +229,8 @@ struct VariantStudy {
     sqp_watch_iter: usize,
     search: SearchSettings,
     target_tolerance: f64,
+    /// The start guard's largest mass ([`start_guard_top`]) when it is below the range's top.
+    guard_top: Option<f64>,
 }
 
 /// A solve that ended `solved`: its plan (and, from the interior-point solver, its multipliers)
@@ -227,10 +253,11 @@ struct Gathered {
 impl Gathered {
     /// Adds a solve (with the interior-point multipliers of its result, if any); keeps the
     /// plans at the ends of `bracket` only.
-    fn add(&mut self, plan: CapacityPlan, duals: Option<WarmDuals>, bracket: &Bracket) {
+    fn add(&mut self, plan: CapacityPlan, bracket: &Bracket) {
         let mass = plan.record.mass_kg;
         if plan.summary.status == SolveStatus::Solved {
-            self.converged.push(Converged { mass, trajectory: plan.trajectory.clone(), duals });
+            let (trajectory, duals) = (plan.trajectory.clone(), plan.duals.clone());
+            self.converged.push(Converged { mass, trajectory, duals });
         }
         self.records.push(plan.record.clone());
         self.plans.retain(|p| !same(p.record.mass_kg, mass));
@@ -260,7 +287,21 @@ impl VariantStudy {
         let (kind, set) = variant.kind();
         let base = base.clone().variant(kind, set);
         let range = options.mass_range;
-        let top = options.top();
+        let guard_top = start_guard_top(&base, options.tolerance)?;
+        let top = options.top().min(guard_top.unwrap_or(f64::INFINITY));
+        if range.from >= top {
+            return Err(StudyError::InvalidOption {
+                option: "mass range",
+                reason: format!(
+                    "FROM ({} kg) is not below {top} kg, the largest mass whose start the \
+                     `{}` model can hold within {MAX_STATIC_RATIO} times its effort limits \
+                     (the start guard of every solve)",
+                    range.from,
+                    variant.name()
+                ),
+            }
+            .into());
+        }
         let start = file_mass.clamp(range.from, top);
         let problem = with_payload_mass(&base, start)?.build()?;
         let mut settings = match &options.settings {
@@ -297,6 +338,7 @@ impl VariantStudy {
                 max_solves: options.max_solves,
             },
             target_tolerance: options.target_tolerance,
+            guard_top: guard_top.filter(|&g| g < options.top()),
         })
     }
 
@@ -309,6 +351,8 @@ impl VariantStudy {
         let mut search = Search::new(self.search.clone());
         let mut gathered = Gathered::default();
         let mut solver = self.solver.first();
+        // The current reach of a multiplier-started solve (a fraction of the solved mass).
+        let mut reach = self.warm_ipm.map_or(f64::INFINITY, |w| w.max_step);
         let resolution = loop {
             if abort.load(Ordering::SeqCst) {
                 return Err(StudyError::Aborted.into());
@@ -317,11 +361,15 @@ impl VariantStudy {
                 Next::Done(r) => break r,
                 Next::Solve { mass, phase } => (mass, phase),
             };
-            let (mass, phase) = self.ladder(&search, mass, phase, &gathered.converged, solver);
+            let (mass, phase) =
+                self.ladder(&search, mass, phase, &gathered.converged, solver, reach);
             let warm = nearest_converged(mass, &gathered.converged);
-            let (mut plan, duals) =
-                self.solve_at(mass, phase, warm, gathered.records.len() + 1, &mut solver)?;
+            let number = gathered.records.len() + 1;
+            let mut plan = self.solve_at(mass, phase, warm, number, &mut solver, reach)?;
             let solved = plan.summary.status == SolveStatus::Solved;
+            if let (Some(w), true) = (self.warm_ipm, plan.record.warm_multipliers) {
+                reach = w.adapt(reach, plan.record.iterations, solved);
+            }
             let attempt = Attempt {
                 start: warm.map(|w| w.mass),
                 solved,
@@ -332,7 +380,7 @@ impl VariantStudy {
             plan.record.bracket_liftable_kg = bracket.liftable;
             plan.record.bracket_upper_kg = bracket.upper.map(|u| u.0);
             progress(&plan.record);
-            gathered.add(plan, duals, &bracket);
+            gathered.add(plan, &bracket);
         };
         let b = search.bracket();
         let plan = gathered.take_plan(b.liftable);
@@ -349,6 +397,7 @@ impl VariantStudy {
             upper_class: b.upper.map(|u| u.1),
             limited_by,
             unknown_inside_kg: search.unknown_inside(),
+            start_guard_kg: self.guard_top,
             solves: gathered.records,
             wall_time_s: start.elapsed().as_secs_f64(),
             plan,
@@ -367,9 +416,10 @@ impl VariantStudy {
         warm: Option<&Converged>,
         number: usize,
         solver: &mut NlpSolver,
-    ) -> Result<(CapacityPlan, Option<WarmDuals>), Error> {
+        reach: f64,
+    ) -> Result<CapacityPlan, Error> {
         let problem = with_payload_mass(&self.base, mass)?.build()?;
-        let result = self.solve_with(&problem, mass, warm, *solver)?;
+        let result = self.solve_with(&problem, mass, warm, *solver, reach)?;
         let runs = &result.summary.solver.runs;
         let first_attempt = match runs.as_slice() {
             [first, _, ..] => Some(FirstAttempt {
@@ -411,7 +461,7 @@ impl VariantStudy {
             mass_kg: mass,
             warm_start_from_kg: warm.map(|w| w.mass),
             solver: used.name().into(),
-            warm_multipliers: warm.is_some_and(|w| self.warm_duals(w, mass, used).is_some()),
+            warm_multipliers: warm.is_some_and(|w| self.warm_duals(w, mass, used, reach).is_some()),
             first_attempt: first_attempt.clone(),
             status: s.status,
             iterations: s.iterations - first_attempt.as_ref().map_or(0, |f| f.iterations),
@@ -419,6 +469,7 @@ impl VariantStudy {
             objective: s.objective,
             tracking_error_m: s.tracking_error.clone(),
             max_tracking_error_m: row.target_error,
+            max_violation: s.constraint_violation.values().copied().fold(0.0, f64::max),
             peak_force_ratio: row.max_force_ratio,
             peak_force_actuator: row.max_force_actuator.clone(),
             peak_force_interval: row.max_force_knot,
@@ -436,13 +487,13 @@ impl VariantStudy {
             (None, Some(r)) => Some(WarmDuals { lambda: r.lambda, z: r.z }),
             (None, None) => None,
         };
-        let plan = CapacityPlan {
+        Ok(CapacityPlan {
             problem,
             trajectory: result.trajectory,
             summary: result.summary,
             record,
-        };
-        Ok((plan, duals))
+            duals,
+        })
     }
 }
 
@@ -456,10 +507,13 @@ impl VariantStudy {
     }
 
     /// The longest step (kg) an interior-point solve with multipliers takes from a solved
-    /// `mass` ([`WarmIpm::max_step`]; at least the tolerance); infinite without
-    /// [`CapacityOptions::warm_ipm`].
-    fn reach(&self, mass: f64) -> f64 {
-        self.warm_ipm.map_or(f64::INFINITY, |w| (w.max_step * mass).max(self.search.tolerance))
+    /// `mass` at the current `reach` (a fraction of the mass; at least the tolerance); infinite
+    /// without [`CapacityOptions::warm_ipm`].
+    fn reach(&self, mass: f64, reach: f64) -> f64 {
+        match self.warm_ipm {
+            Some(_) => (reach * mass).max(self.search.tolerance),
+            None => f64::INFINITY,
+        }
     }
 
     /// The multipliers an interior-point solve (`solver`) at `mass` starting from `warm` starts
@@ -469,8 +523,9 @@ impl VariantStudy {
         warm: &'w Converged,
         mass: f64,
         solver: NlpSolver,
+        reach: f64,
     ) -> Option<&'w WarmDuals> {
-        let near = (mass - warm.mass).abs() <= self.reach(warm.mass) + 1e-9;
+        let near = (mass - warm.mass).abs() <= self.reach(warm.mass, reach) + 1e-9;
         let on = solver == NlpSolver::Ipm && self.warm_ipm.is_some() && near;
         warm.duals.as_ref().filter(|_| on)
     }
@@ -486,10 +541,11 @@ impl VariantStudy {
         phase: Phase,
         converged: &[Converged],
         solver: NlpSolver,
+        reach: f64,
     ) -> (f64, Phase) {
         match nearest_converged(mass, converged) {
             Some(near) if solver == NlpSolver::Ipm && self.warm_ipm.is_some() => {
-                search.ladder(mass, phase, near.mass, self.reach(near.mass))
+                search.ladder(mass, phase, near.mass, self.reach(near.mass, reach))
             }
             _ => (mass, phase),
         }
@@ -503,8 +559,9 @@ impl VariantStudy {
         mass: f64,
         warm: Option<&Converged>,
         solver: NlpSolver,
+        reach: f64,
     ) -> Result<OcpResult, Error> {
-        let duals = warm.and_then(|w| self.warm_duals(w, mass, solver)).cloned();
+        let duals = warm.and_then(|w| self.warm_duals(w, mass, solver, reach)).cloned();
         let ipm_settings = match (&duals, &self.warm_ipm) {
             (Some(_), Some(w)) => IpmSettings {
                 mu_init: w.mu_init,
@@ -534,10 +591,6 @@ impl VariantStudy {
     }
 }
 
-/// Stroke violation of a mapped tree plan still counted as within the stroke (m): ten times the
-/// interior-point solver's default bound relaxation on a stroke bound below 1 m.
-pub const STROKE_TOLERANCE: f64 = 1e-7;
-
 /// The verdict on a solve (see the module documentation); `row` is its evaluation in actuator
 /// space, and executability counts for tree plans (`tree`) only.
 pub fn judge(summary: &Summary, row: &ComparisonRow, target_tolerance: f64, tree: bool) -> Verdict {
@@ -554,8 +607,7 @@ pub fn judge(summary: &Summary, row: &ComparisonRow, target_tolerance: f64, tree
         .filter(|(_, &e)| e.is_nan() || e > target_tolerance)
         .map(|(f, &e)| Reason::TargetMissed { frame: f.clone(), error_m: e })
         .collect();
-    // The ratios' own tolerances rather than `row.executable`, whose stroke tolerance (1e-9 m)
-    // is below the interior-point solver's bound relaxation (1e-8 x max(1, |bound|)).
+    // The limits one by one (`row.executable` in reasons), with `row.executable`'s tolerances.
     if tree {
         if row.max_force_ratio > 1.0 + 1e-6 {
             reasons.push(Reason::ForceLimit {

@@ -99,9 +99,15 @@ impl CapacitySolver {
 /// How an interior-point solve starts from a neighbouring mass's solution: with its multipliers
 /// ([`crate::ipm::WarmDuals`], from either solver), a small initial barrier and a small push off
 /// the bounds, so that the start stays near that solution (active bounds stay nearly active);
-/// and how far such a step may go: an interior-point solve farther than
-/// [`WarmIpm::max_step`] from every solved mass is preceded by **ladder** solves, each that far
-/// from the last (a continuation from the nearest solved plan instead of one long jump).
+/// and how far such a step may go: an interior-point solve farther than the current **reach**
+/// from every solved mass is preceded by **ladder** solves, each that far from the last (a
+/// continuation from the nearest solved plan instead of one long jump).
+///
+/// The reach adapts (as a fraction of the solved mass): it starts at [`WarmIpm::max_step`], grows
+/// by [`WarmIpm::reach_growth`] (up to [`WarmIpm::max_reach`]) after a multiplier-started solve
+/// that converged in at most [`WarmIpm::fast_iter`] iterations, and shrinks by the same factor
+/// (down to [`WarmIpm::min_reach`]) after one that took more than twice as many or did not
+/// converge.
 ///
 /// Why: from a plan alone (the default `mu_init` 0.1) the interior point's first iteration raises
 /// the barrier parameter to about 100 and leaves the neighbour's solution; on the full RH5 model
@@ -116,18 +122,51 @@ pub struct WarmIpm {
     pub mu_init: f64,
     /// `bound_push` and `bound_frac` of a warm-started solve. Default `1e-6`.
     pub bound_push: f64,
-    /// Longest step of an interior-point solve from a solved mass, as a fraction of that mass
+    /// First reach of an interior-point solve from a solved mass, as a fraction of that mass
     /// (at least the tolerance). Default 0.05 (measured from 101.5 kg up: steps of 1.4-2.7 %
     /// took 12-40 iterations, 3.4 % from 116 kg 72, 4 % from 120 kg did not converge in 150).
     pub max_step: f64,
+    /// Largest reach (fraction of the solved mass). Default 0.25.
+    pub max_reach: f64,
+    /// Smallest reach (fraction of the solved mass; the reach is also at least the tolerance).
+    /// Default 0.002.
+    pub min_reach: f64,
+    /// Factor by which the reach grows or shrinks. Default 1.5.
+    pub reach_growth: f64,
+    /// A multiplier-started solve that converges in at most this many iterations grows the
+    /// reach; one that takes more than twice as many (or fails) shrinks it. Default 20.
+    pub fast_iter: usize,
     /// Iteration limit of a solve started with the multipliers (at most
-    /// [`CapacityOptions::max_iter`]). Default 60.
+    /// [`CapacityOptions::max_iter`]). Default 150.
     pub max_iter: usize,
 }
 
 impl Default for WarmIpm {
     fn default() -> Self {
-        Self { mu_init: 1e-4, bound_push: 1e-6, max_step: 0.05, max_iter: 60 }
+        Self {
+            mu_init: 1e-4,
+            bound_push: 1e-6,
+            max_step: 0.05,
+            max_reach: 0.25,
+            min_reach: 0.002,
+            reach_growth: 1.5,
+            fast_iter: 20,
+            max_iter: 150,
+        }
+    }
+}
+
+impl WarmIpm {
+    /// The reach (fraction of the solved mass) after a multiplier-started solve that took
+    /// `iterations` and ended `solved` or not (see the type's documentation).
+    pub fn adapt(&self, reach: f64, iterations: usize, solved: bool) -> f64 {
+        if solved && iterations <= self.fast_iter {
+            (reach * self.reach_growth).min(self.max_reach)
+        } else if !solved || iterations > 2 * self.fast_iter {
+            (reach / self.reach_growth).max(self.min_reach)
+        } else {
+            reach
+        }
     }
 }
 
@@ -308,6 +347,22 @@ impl CapacityOptions {
             positive("warm ipm mu_init", w.mu_init, "")?;
             positive("warm ipm bound_push", w.bound_push, "")?;
             positive("warm ipm max_step", w.max_step, "")?;
+            positive("warm ipm min_reach", w.min_reach, "")?;
+            if !(w.min_reach <= w.max_step && w.max_step <= w.max_reach) {
+                return Err(bad(
+                    "warm ipm reach",
+                    format!(
+                        "must have min_reach <= max_step <= max_reach, got {} <= {} <= {}",
+                        w.min_reach, w.max_step, w.max_reach
+                    ),
+                ));
+            }
+            if !(w.reach_growth.is_finite() && w.reach_growth >= 1.0) {
+                return Err(bad(
+                    "warm ipm reach_growth",
+                    format!("must be >= 1, got {}", w.reach_growth),
+                ));
+            }
             if w.max_iter == 0 {
                 return Err(bad("warm ipm max_iter", "must be >= 1".into()));
             }

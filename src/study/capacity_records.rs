@@ -134,6 +134,9 @@ pub struct SolveRecord {
     pub tracking_error_m: BTreeMap<String, f64>,
     /// Largest of them (m).
     pub max_tracking_error_m: f64,
+    /// Largest constraint violation of the plan, over every kind (`summary.json`'s
+    /// `constraint_violation`; units of each constraint: m, rad, N, ...).
+    pub max_violation: f64,
     /// Peak actuator usage in actuator space (for the tree: mapped through the loop kinematics):
     /// max |u| / force limit, where, and speed and stroke.
     pub peak_force_ratio: f64,
@@ -183,6 +186,9 @@ pub struct CapacityPlan {
     pub summary: Summary,
     /// Its record.
     pub record: SolveRecord,
+    /// Its multipliers (the interior point's, or the SQP's), which start a neighbouring
+    /// interior-point solve ([`super::WarmIpm`]).
+    pub duals: Option<crate::ipm::WarmDuals>,
 }
 
 /// The capacity of one variant.
@@ -202,6 +208,12 @@ pub struct VariantCapacity {
     pub limited_by: Vec<Reason>,
     /// Masses between the two where the solver did not converge.
     pub unknown_inside_kg: Vec<f64>,
+    /// The largest mass whose start the model holds still within
+    /// [`crate::ocp::checks::MAX_STATIC_RATIO`] times its effort limits, when it is below the
+    /// top of the mass range: the start guard refuses every solve above it, so it is the top
+    /// of the masses searched (a [`super::Resolution::RangeTop`] there is the guard's limit,
+    /// not the robot's).
+    pub start_guard_kg: Option<f64>,
     /// Every solve, in order.
     pub solves: Vec<SolveRecord>,
     /// Wall time of the variant's search (s).

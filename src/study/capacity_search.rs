@@ -183,7 +183,7 @@ pub struct Search {
 impl Search {
     /// A search with nothing tried yet.
     pub fn new(settings: SearchSettings) -> Self {
-        let grid = 10f64.powf((settings.tolerance / 4.0).log10().floor());
+        let grid = grid(settings.tolerance);
         let step = settings.step;
         Self {
             s: settings,
@@ -413,6 +413,11 @@ impl Search {
     pub fn class(&self, mass: f64) -> Option<Class> {
         self.classes().find(|(m, _)| same(*m, mass)).map(|(_, c)| c)
     }
+}
+
+/// The grid masses are rounded to for a search of `tolerance` (kg): 10^⌊log10(tolerance / 4)⌋.
+pub fn grid(tolerance: f64) -> f64 {
+    10f64.powf((tolerance / 4.0).log10().floor())
 }
 
 fn same(a: f64, b: f64) -> bool {
