@@ -26,7 +26,8 @@ class ProblemError(ValueError):
     """Bad problem, limits or joint-limits file (message names the file and the key)."""
 
 
-_TOP = {"name", "model", "variant", "horizon", "start", "cost", "limits", "solver"}
+# `mpc` configures `sqp-solve mpc` (the controller), not the lift's OCP: accepted and not read.
+_TOP = {"name", "model", "variant", "horizon", "start", "cost", "limits", "solver", "mpc"}
 _MODEL = {"urdf", "loops", "gravity", "lock", "locked", "payloads", "limits", "joint_position_limits"}
 _PAYLOAD = {"frame", "mass", "offset"}
 _VARIANT = {"kind", "tree_limits"}
