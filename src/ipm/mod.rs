@@ -24,8 +24,11 @@
 //!   `min ρ Σ(p + n) + ζ/2 ‖D_R (x − x_R)‖²` s.t. `c(x) − p + n = 0` on the rows the backend can
 //!   relax (the others stay equalities), with `p, n ≥ 0` eliminated from the linear systems (a
 //!   diagonal `R = P Z_p⁻¹ + N Z_n⁻¹` on those rows). It returns when the original filter
-//!   accepts a point with `θ ≤ 0.9 θ_R`. If it converges at a positive violation, the solve
-//!   ends [`IpmStatus::LocallyInfeasible`].
+//!   accepts a point with `θ ≤ 0.9 θ_R`. Where it stops otherwise (converged at a positive
+//!   violation, line search failed, iteration limit), the certificate is checked explicitly
+//!   ([`IpmInfeasibility`]: the l1 violation's gradient from the restoration multipliers,
+//!   projected on the bounds, below `stationarity_tol`, the rows not relaxed met); the solve
+//!   ends [`IpmStatus::LocallyInfeasible`] only if the check passes.
 //! - **Scaling:** objective and constraint rows by `min(1, 100 / ‖gradient‖∞)` at the start.
 //! - **Termination:** scaled KKT error `E_0 ≤ tol` with the unscaled violation, dual
 //!   infeasibility and complementarity below their tolerances; the iteration and wall-time
@@ -46,7 +49,7 @@ pub use settings::{
     RestorationSettings,
 };
 pub use solver::{Ipm, WarmDuals};
-pub use status::{IpmCounts, IpmIteration, IpmResult, IpmStatus, IpmTiming};
+pub use status::{IpmCounts, IpmInfeasibility, IpmIteration, IpmResult, IpmStatus, IpmTiming};
 
 use thiserror::Error;
 

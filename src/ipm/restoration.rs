@@ -14,13 +14,18 @@
 //! The phase ends when the original filter accepts a point with `θ ≤ required_reduction · θ_R`
 //! (the multipliers are then reset by least squares), or when it converges at a violation above
 //! `infeasibility_tol`: a stationary point of the weighted l1 violation, i.e. local
-//! infeasibility.
+//! infeasibility. That end is never taken on the restoration problem's own convergence test
+//! alone: [`Run::infeasibility_certificate`] checks the certificate explicitly at the iterate
+//! (the projected l1 gradient of the violation, from the multipliers and one product with the
+//! Jacobian, no factorization), and the phase ends `locally_infeasible` only if it passes,
+//! also where the phase stops without converging (line search failed, iteration limit).
 
 #![allow(clippy::needless_range_loop)] // index loops over several parallel vectors
 
 use super::backend::{KktBackend, KktPoint};
 use super::filter::{Acceptance, Filter, LineSearchPoint};
 use super::solver::{amax, asum, max_step_positive, monotone_next, Run, StepError};
+use super::status::IpmInfeasibility;
 use crate::nlp::Nlp;
 use std::time::Instant;
 
@@ -28,8 +33,8 @@ use std::time::Instant;
 pub(super) enum Restored {
     /// Back to the main iteration at an acceptable point.
     Returned,
-    /// Converged at a positive violation (the message names the worst rows).
-    Infeasible(String),
+    /// A checked local infeasibility certificate (the message names the worst rows).
+    Infeasible(String, IpmInfeasibility),
     /// The wall-time limit was reached.
     TimeLimit,
     /// It could not make progress (the message says why).
@@ -157,9 +162,8 @@ where
                 return Ok(Restored::TimeLimit);
             }
             if it >= rs.max_iter || self.iter >= self.s.max_iter {
-                return Ok(Restored::Failed(format!(
-                    "restoration phase: no acceptable point after {it} iterations"
-                )));
+                let why = format!("restoration phase: no acceptable point after {it} iterations");
+                return Ok(self.stopped(&st, why));
             }
             let mut e = e_mu;
             let mut changed = false;
@@ -173,9 +177,8 @@ where
                 filter.reset();
             }
             if !self.restoration_step(&mut st, &mut filter)? {
-                return Ok(Restored::Failed(
-                    "the line search of the restoration phase failed".into(),
-                ));
+                let why = "the line search of the restoration phase failed".to_string();
+                return Ok(self.stopped(&st, why));
             }
             it += 1;
             self.iter += 1;
@@ -241,7 +244,11 @@ where
         if st.mu <= floor * 1.0001 && e_mu <= self.s.kappa_eps * floor.max(self.s.tol) {
             let viol = amax(&self.c);
             if viol > rs.infeasibility_tol {
-                return Some(Restored::Infeasible(self.infeasibility_message(viol)));
+                let why = format!(
+                    "the restoration phase converged at violation {viol:.2e} (scaled), a \
+                     stationary point of its barrier problem"
+                );
+                return Some(self.stopped(st, why));
             }
             return Some(Restored::Failed(format!(
                 "the restoration phase converged at violation {viol:.2e}, but the filter does \
@@ -349,7 +356,8 @@ where
         let mut rc = cr.clone();
         for (k, &i) in st.rows.iter().enumerate() {
             let (p, n, l) = (st.p[k], st.nn[k], st.lam[i]);
-            rc[i] -= p / st.zp[k] * (l - rho + mu / p) + n / st.zn[k] * (mu / n - rho - l);
+            // From `J dx − dp + dn = −(c − p + n)` with the eliminated `dp`, `dn` below.
+            rc[i] += n / st.zn[k] * (mu / n - rho - l) - p / st.zp[k] * (l - rho + mu / p);
         }
         let t_solve = Instant::now();
         let (dx, dlam) = self.solve_kkt(&rx, &rc)?;
@@ -435,6 +443,17 @@ where
             slope,
         };
         let alpha_min = filter.min_step(&ls, &cur);
+        if self.s.print_level >= 2 {
+            let line = format!(
+                "      restoration line search: alpha_max {:.3e} alpha_min {alpha_min:.3e} theta \
+                 {:.3e} phi {:.6e} slope {slope:.3e} |dx| {:.3e} mu {mu:.3e}",
+                lengths.primal,
+                cur.theta,
+                cur.phi,
+                amax(&d.dx)
+            );
+            self.log(&line);
+        }
         let mut alpha = lengths.primal;
         let mut trials = 0u32;
         loop {
@@ -450,7 +469,15 @@ where
             if let Some((ft, ct)) = self.eval_fc(&trial.x) {
                 let theta_t = asum(&st.constraint_values(&ct, &trial.p, &trial.nn));
                 let phi_t = self.restoration_phi(st, &trial.x, &trial.p, &trial.nn);
-                if let Some(acc) = filter.accepts_trial(&ls, &cur, alpha, alpha, theta_t, phi_t) {
+                let accepted = filter.accepts_trial(&ls, &cur, alpha, alpha, theta_t, phi_t);
+                if self.s.print_level >= 2 {
+                    let line = format!(
+                        "        trial alpha {alpha:.3e}: theta {theta_t:.3e} phi {phi_t:.6e} \
+                         {accepted:?}"
+                    );
+                    self.log(&line);
+                }
+                if let Some(acc) = accepted {
                     if acc != Acceptance::Armijo {
                         filter.augment(&ls, cur.theta, cur.phi);
                     }
@@ -539,16 +566,94 @@ where
         }
     }
 
-    /// "locally infeasible" with the worst rows.
-    fn infeasibility_message(&self, viol: f64) -> String {
+    /// How the phase ends where it stops (`why`) without returning: `locally_infeasible` if
+    /// the certificate check passes at the iterate, otherwise failed, with the check's figures.
+    fn stopped(&self, st: &State, why: String) -> Restored {
+        let cert = self.infeasibility_certificate(st);
+        let viol = amax(&self.c);
+        let rs = &self.s.restoration;
+        let hard = self.hard_violation(st);
+        let proven = viol > rs.infeasibility_tol
+            && cert.violated_rows > 0
+            && hard <= cert.sign_threshold
+            && cert.stationarity <= rs.stationarity_tol;
+        if proven {
+            return Restored::Infeasible(self.infeasibility_message(viol, &cert), cert);
+        }
+        Restored::Failed(format!(
+            "{why}; no infeasibility certificate there (projected l1 gradient of the violation \
+             {:.2e}, tolerance {:.1e}; violation {viol:.2e} scaled, {:.2e} on the rows that \
+             are not relaxed)",
+            cert.stationarity, rs.stationarity_tol, hard
+        ))
+    }
+
+    /// Max scaled violation of the rows the restoration phase keeps as equalities.
+    fn hard_violation(&self, st: &State) -> f64 {
+        let mut relaxed = vec![false; self.m];
+        for &i in &st.rows {
+            relaxed[i] = true;
+        }
+        (0..self.m).filter(|&i| !relaxed[i]).fold(0.0f64, |a, i| a.max(self.c[i].abs()))
+    }
+
+    /// The explicit check of local infeasibility at the current iterate
+    /// ([`IpmInfeasibility`]): `y = λ_R / ρ`, set to `sign(c̃_i)` on the relaxed rows violated
+    /// by more than `infeasibility_tol` and clipped to `[−1, 1]` on the other relaxed rows
+    /// (so `y` is a valid subgradient multiplier of the l1 violation), then
+    /// `‖x − P(x − J̃ᵀ y)‖∞`. One Jacobian product; no factorization.
+    fn infeasibility_certificate(&self, st: &State) -> IpmInfeasibility {
+        let rs = &self.s.restoration;
+        let rho = rs.rho;
+        let threshold = rs.infeasibility_tol;
+        let mut y: Vec<f64> = st.lam.iter().map(|l| l / rho).collect();
+        let mut violated_rows = 0usize;
+        for &i in &st.rows {
+            if self.c[i].abs() > threshold {
+                violated_rows += 1;
+                y[i] = self.c[i].signum();
+            } else {
+                y[i] = y[i].clamp(-1.0, 1.0);
+            }
+        }
+        let r = self.jt_mul(&y);
+        let mut stationarity = 0.0f64;
+        for i in 0..self.n {
+            let mut t = self.x[i] - r[i];
+            if self.bounds.has_lo[i] {
+                t = t.max(self.bounds.lo[i]);
+            }
+            if self.bounds.has_hi[i] {
+                t = t.min(self.bounds.hi[i]);
+            }
+            stationarity = stationarity.max((self.x[i] - t).abs());
+        }
+        let violation_max = (0..self.m).fold(0.0f64, |a, i| a.max((self.c[i] / self.sc[i]).abs()));
+        IpmInfeasibility {
+            stationarity,
+            stationarity_tol: rs.stationarity_tol,
+            violation_l1: asum(&self.c),
+            violation_max,
+            violated_rows,
+            sign_threshold: threshold,
+        }
+    }
+
+    /// "locally infeasible" with the certificate's figures and the worst rows.
+    fn infeasibility_message(&self, viol: f64, cert: &IpmInfeasibility) -> String {
         let mut worst: Vec<(usize, f64)> =
             self.c.iter().enumerate().map(|(i, &v)| (i, (v / self.sc[i]).abs())).collect();
         worst.sort_by(|a, b| b.1.total_cmp(&a.1));
         let list: Vec<String> =
             worst.iter().take(5).map(|(i, v)| format!("row {i}: {v:.3e}")).collect();
         format!(
-            "the restoration phase converged to a stationary point of the constraint violation \
-             (max {viol:.3e} scaled; largest unscaled residuals {})",
+            "the restoration phase stopped at a checked stationary point of the l1 constraint \
+             violation (projected gradient {:.2e} <= {:.1e}; {} rows violated, l1 {:.3e} and \
+             max {viol:.3e} scaled; largest unscaled residuals {})",
+            cert.stationarity,
+            cert.stationarity_tol,
+            cert.violated_rows,
+            cert.violation_l1,
             list.join(", ")
         )
     }

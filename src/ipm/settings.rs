@@ -118,11 +118,22 @@ pub struct RestorationSettings {
     /// barrier error below `tol`) at a violation above `infeasibility_tol` (scaled, ∞-norm).
     /// Default `1e-6`.
     pub infeasibility_tol: f64,
+    /// ... and only if the explicit check of the certificate passes: the projected l1
+    /// gradient of the violation ([`crate::ipm::IpmInfeasibility::stationarity`]) is at most
+    /// this. The same check runs where the restoration phase stops without converging; if it
+    /// passes there, the end is `locally_infeasible` too. Default `1e-6`.
+    pub stationarity_tol: f64,
 }
 
 impl Default for RestorationSettings {
     fn default() -> Self {
-        Self { rho: 1000.0, required_reduction: 0.9, max_iter: 300, infeasibility_tol: 1e-6 }
+        Self {
+            rho: 1000.0,
+            required_reduction: 0.9,
+            max_iter: 300,
+            infeasibility_tol: 1e-6,
+            stationarity_tol: 1e-6,
+        }
     }
 }
 
@@ -292,6 +303,7 @@ impl IpmSettings {
             ("regularization.delta_w_max", rg.delta_w_max),
             ("restoration.rho", rs.rho),
             ("restoration.infeasibility_tol", rs.infeasibility_tol),
+            ("restoration.stationarity_tol", rs.stationarity_tol),
         ] {
             check(f, v, v.is_finite() && v > 0.0, "finite and > 0")?;
         }

@@ -9,7 +9,7 @@
 use super::backend::{Inertia, KktBackend, KktDiagonal, KktPoint};
 use super::filter::{Acceptance, Filter, LineSearchPoint};
 use super::settings::{IpmSettings, MuStrategy};
-use super::status::{IpmCounts, IpmIteration, IpmResult, IpmStatus, IpmTiming};
+use super::status::{IpmCounts, IpmInfeasibility, IpmIteration, IpmResult, IpmStatus, IpmTiming};
 use super::IpmError;
 use crate::nlp::{first_non_finite, Nlp, NlpError};
 use std::io::Write;
@@ -293,6 +293,8 @@ pub(super) struct Run<'a, P: ?Sized, B> {
     best: Option<Best>,
     /// Log details of the step that produced the current iterate.
     pub last_step: IpmIteration,
+    /// The checked infeasibility certificate, once the restoration phase found one.
+    pub infeasibility: Option<IpmInfeasibility>,
 }
 
 /// `‖v‖∞`.
@@ -407,6 +409,7 @@ where
                 curvature: 1.0,
                 time: 0.0,
             },
+            infeasibility: None,
         };
         run.jac = vec![0.0; run.jrows.len()];
         run.start_point()?;
@@ -858,8 +861,9 @@ where
                     let start = self.elapsed();
                     match self.restore() {
                         Ok(super::restoration::Restored::Returned) => {}
-                        Ok(super::restoration::Restored::Infeasible(msg)) => {
-                            return self.finish(IpmStatus::LocallyInfeasible, msg, true)
+                        Ok(super::restoration::Restored::Infeasible(msg, certificate)) => {
+                            self.infeasibility = Some(certificate);
+                            return self.finish(IpmStatus::LocallyInfeasible, msg, true);
                         }
                         Ok(super::restoration::Restored::TimeLimit) => {
                             let msg = format!("in the restoration phase (started at {start:.2} s)");
@@ -1305,6 +1309,11 @@ where
             timing: self.timing,
             counts: self.counts,
             objective_scale: self.sf,
+            infeasibility: if status == IpmStatus::LocallyInfeasible {
+                self.infeasibility
+            } else {
+                None
+            },
         }
     }
 }

@@ -100,6 +100,31 @@ pub struct IpmTiming {
     pub longest_linear_solve: f64,
 }
 
+/// The local infeasibility certificate of a [`IpmStatus::LocallyInfeasible`] solve, as checked
+/// explicitly at the returned iterate (scaled problem; see [`crate::ipm`], "Restoration").
+///
+/// With `y` the multipliers of the relaxed rows divided by the restoration's penalty `ρ` (set
+/// to `sign(c_i)` on every row violated by more than `sign_threshold`, clipped to `[−1, 1]` on
+/// the others; free on the rows that are not relaxed), `r = J̃ᵀ y` is a (Clarke) gradient of
+/// the l1 violation `Σ |c̃_i|`, and `stationarity = ‖x − P(x − r)‖∞` (`P`: projection on the
+/// bounds) is zero exactly at a first-order stationary point of that violation within the
+/// bounds.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct IpmInfeasibility {
+    /// `‖x − P(x − J̃ᵀ y)‖∞` (dimensionless: the violation's gradient is normalized by `ρ`).
+    pub stationarity: f64,
+    /// The tolerance it passed (`RestorationSettings::stationarity_tol`).
+    pub stationarity_tol: f64,
+    /// Scaled l1 violation `Σ |c̃_i|` at the iterate.
+    pub violation_l1: f64,
+    /// Max unscaled constraint residual at the iterate.
+    pub violation_max: f64,
+    /// Rows violated by more than `sign_threshold` (scaled).
+    pub violated_rows: usize,
+    /// Scaled residual above which a row counts as violated.
+    pub sign_threshold: f64,
+}
+
 /// Counts of the work done.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct IpmCounts {
@@ -149,4 +174,6 @@ pub struct IpmResult {
     pub counts: IpmCounts,
     /// Objective scale factor.
     pub objective_scale: f64,
+    /// The checked certificate of a [`IpmStatus::LocallyInfeasible`] end (`None` otherwise).
+    pub infeasibility: Option<IpmInfeasibility>,
 }

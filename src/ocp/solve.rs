@@ -537,13 +537,18 @@ fn solve_ipm(
     let problem = nlp.problem();
     let status = SolveStatus::from(r.status);
     let trajectory = Trajectory::from_solution(problem, &r.x, r.objective, status)?;
-    let certificate = || {
-        format!(
-            "the interior point's restoration phase converged (its barrier error below tol) to a \
-             stationary point of the l1 violation of the dynamics rows at a violation above \
-             infeasibility_tol (max unscaled residual {:.3e})",
+    let certificate = || match &r.infeasibility {
+        Some(c) => format!(
+            "the interior point's restoration phase stopped at a checked first-order stationary \
+             point of the l1 violation of the dynamics rows within the bounds, the other rows \
+             met (stationarity {:.3e} <= {:.1e}: the projected gradient of the violation; \
+             violation {:.3e} max unscaled, {:.3e} l1 scaled, on {} rows)",
+            c.stationarity, c.stationarity_tol, c.violation_max, c.violation_l1, c.violated_rows
+        ),
+        None => format!(
+            "the interior point ended locally infeasible (max unscaled residual {:.3e})",
             r.constraint_violation
-        )
+        ),
     };
     let infeasibility = verdict_for(&mut nlp, status, &r.x, certificate, options.log)?;
     let problem = nlp.problem();
