@@ -470,13 +470,7 @@ where
                 let theta_t = asum(&st.constraint_values(&ct, &trial.p, &trial.nn));
                 let phi_t = self.restoration_phi(st, &trial.x, &trial.p, &trial.nn);
                 let accepted = filter.accepts_trial(&ls, &cur, alpha, alpha, theta_t, phi_t);
-                if self.s.print_level >= 2 {
-                    let line = format!(
-                        "        trial alpha {alpha:.3e}: theta {theta_t:.3e} phi {phi_t:.6e} \
-                         {accepted:?}"
-                    );
-                    self.log(&line);
-                }
+                self.log_trial(alpha, theta_t, phi_t, accepted);
                 if let Some(acc) = accepted {
                     if acc != Acceptance::Armijo {
                         filter.augment(&ls, cur.theta, cur.phi);

@@ -726,6 +726,16 @@ where
         }
     }
 
+    /// Logs one line-search trial (print level 2).
+    pub fn log_trial(&mut self, alpha: f64, theta: f64, phi: f64, accepted: Option<Acceptance>) {
+        if self.s.print_level >= 2 {
+            let line = format!(
+                "        trial alpha {alpha:.3e}: theta {theta:.3e} phi {phi:.6e} {accepted:?}"
+            );
+            self.log(&line);
+        }
+    }
+
     /// Writes a line to the log.
     pub fn log(&mut self, line: &str) {
         if let Some(out) = self.out.as_mut() {
@@ -1138,13 +1148,7 @@ where
                 } else {
                     self.filter.accepts_trial(&ls, &cur, alpha, alpha, theta_t, phi_t)
                 };
-                if self.s.print_level >= 2 {
-                    let line = format!(
-                        "        trial alpha {alpha:.3e}: theta {theta_t:.3e} phi {phi_t:.6e} \
-                         {accepted:?}"
-                    );
-                    self.log(&line);
-                }
+                self.log_trial(alpha, theta_t, phi_t, accepted);
                 if let Some(acc) = accepted {
                     self.accept(&cur, acc, xt, ft, ct, dir, alpha, alpha_z, trials, false)?;
                     return Ok(Search::Accepted);
