@@ -10,8 +10,19 @@ use hybrid_trajopt::model::TreeLimitSet;
 use hybrid_trajopt::ocp::{solve_problem, LiftProblem, NlpSolver, SolveOptions};
 use hybrid_trajopt::{ProblemOptions, SolveStatus};
 use std::process::Command;
+use std::sync::{RwLock, RwLockReadGuard};
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+/// The wall-time test measures the solver's own clock, so it runs alone: it takes this lock for
+/// writing, every other test of this file for reading (they still run in parallel with each
+/// other, never beside the timed one).
+static TIMING: RwLock<()> = RwLock::new(());
+
+/// Held by every untimed test: it keeps the timed one waiting.
+fn untimed() -> RwLockReadGuard<'static, ()> {
+    TIMING.read().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
 
 fn arm(force_limit: Option<f64>) -> LiftProblem {
     let path = match force_limit {
@@ -40,6 +51,7 @@ fn arm(force_limit: Option<f64>) -> LiftProblem {
 
 #[test]
 fn hybrid_arm_lift_reaches_the_sqp_optimum() {
+    let _untimed = untimed();
     let ipm =
         solve_problem(arm(None), SolveOptions { solver: NlpSolver::Ipm, ..Default::default() })
             .unwrap();
@@ -54,6 +66,7 @@ fn hybrid_arm_lift_reaches_the_sqp_optimum() {
 /// 73 iterations; the SQP does not converge in 500 (README).
 #[test]
 fn hybrid_arm_at_a_100_newton_elbow_limit_reaches_ipopts_optimum() {
+    let _untimed = untimed();
     let r = solve_problem(
         arm(Some(100.0)),
         SolveOptions { solver: NlpSolver::Ipm, ..Default::default() },
@@ -77,6 +90,7 @@ fn hybrid_arm_at_a_100_newton_elbow_limit_reaches_ipopts_optimum() {
 /// `solver.runs` says which ran.
 #[test]
 fn the_default_solver_hands_a_stalled_sqp_to_the_interior_point() {
+    let _untimed = untimed();
     for (force, ipopt, ipopt_iterations) in [(150.0, 1.0354851, 38), (100.0, 3.9216310, 73)] {
         let r = solve_problem(arm(Some(force)), SolveOptions::default()).unwrap();
         let s = &r.summary;
@@ -103,6 +117,7 @@ fn the_default_solver_hands_a_stalled_sqp_to_the_interior_point() {
 /// without continuation (20 iterations, README) in fewer than 20 iterations in all.
 #[test]
 fn rh5_tree_lower_hands_a_linearly_converging_sqp_to_the_interior_point() {
+    let _untimed = untimed();
     let options = ProblemOptions {
         variant: Some(VariantKind::Tree),
         tree_limits: Some(TreeLimitSet::Lower),
@@ -132,6 +147,7 @@ fn rh5_tree_lower_hands_a_linearly_converging_sqp_to_the_interior_point() {
 /// per hand, with its payload continuation) ends `time_limit` (exit code 2) within 3.5 s.
 #[test]
 fn max_time_ends_with_time_limit_and_writes_the_outputs() {
+    let _alone = TIMING.write().unwrap_or_else(|poisoned| poisoned.into_inner());
     for (solver, mass) in [("ipm", "7.5"), ("sqp", "30")] {
         time_limit_case(solver, mass);
     }
