@@ -152,16 +152,27 @@ pub fn hold_scale(problem: &LiftProblem, fraction: f64) -> Result<Option<f64>, E
     Ok(Some(scale))
 }
 
-/// The continuation's first stage, or `None` when the start can be held within the limits (or
-/// cannot be held even without payloads: then no payload scale helps).
-pub fn plan(problem: &LiftProblem) -> Result<Option<ContinuationPlan>, Error> {
+/// Whether [`plan`] may plan a continuation: the problem has payloads and its start cannot be
+/// held still within the effort limits. Cheap (one RNEA at the start, no problem is built);
+/// `plan` can still return `None` (when even without payloads a hold effort is above
+/// [`HOLD_FRACTION`] of its limit).
+pub fn needed(problem: &LiftProblem) -> Result<bool, Error> {
     if problem.source().payloads.iter().all(|p| p.mass <= 0.0) {
+        return Ok(false);
+    }
+    Ok(hold_ratio(problem)?.0 > 1.0)
+}
+
+/// The continuation's first stage, or `None` when the start can be held within the limits (or
+/// cannot be held even without payloads: then no payload scale helps). It builds the problem
+/// twice more (without payloads and at the lighter ones: 0.44 s on RH5 tree-lower, whose tree
+/// limits are swept over the range of motion), so the default solver plans only after a direct
+/// attempt that needs it ([`super::solve_problem`]).
+pub fn plan(problem: &LiftProblem) -> Result<Option<ContinuationPlan>, Error> {
+    if !needed(problem)? {
         return Ok(None);
     }
     let (ratio, actuator) = hold_ratio(problem)?;
-    if ratio <= 1.0 {
-        return Ok(None);
-    }
     let scale = match hold_scale(problem, HOLD_FRACTION)? {
         Some(s) if s.is_finite() && s > 0.0 && s < 1.0 => s,
         _ => return Ok(None),

@@ -148,34 +148,71 @@ pub fn problem_settings(problem: &LiftProblem) -> Result<SqpSettings, Error> {
 /// carries the best iterate and the status says how the solve ended.
 pub fn solve_problem(problem: LiftProblem, options: SolveOptions) -> Result<OcpResult, Error> {
     super::checks::check_start(&problem)?;
-    if options.warm_start.is_none() && options.payload_continuation {
+    if options.warm_start.is_none()
+        && options.payload_continuation
+        && super::continuation::needed(&problem)?
+    {
+        if options.solver == NlpSolver::Auto && options.stall.direct_first {
+            return solve_direct_first(problem, options);
+        }
         if let Some(plan) = super::continuation::plan(&problem)? {
-            if options.solver == NlpSolver::Auto && options.stall.direct_first {
-                return solve_direct_first(problem, options, plan);
-            }
             return solve_with_continuation(problem, options, plan);
         }
     }
-    solve_direct(problem, options, false)
+    solve_direct(problem, options, None)
 }
 
-/// [`solve_problem`] with a payload continuation planned and
+/// The payload continuation of a direct attempt ([`solve_direct_first`]), planned when the
+/// attempt first needs to know whether there is one (planning builds the problem twice more:
+/// 0.44 s on RH5 tree-lower, which converges directly).
+struct LazyPlan<'p> {
+    problem: &'p LiftProblem,
+    /// `None`: not planned yet.
+    plan: Option<Option<super::continuation::ContinuationPlan>>,
+}
+
+impl<'p> LazyPlan<'p> {
+    fn new(problem: &'p LiftProblem) -> Self {
+        Self { problem, plan: None }
+    }
+
+    /// Is there a continuation to fall back on ([`super::continuation::plan`])?
+    fn exists(&mut self) -> Result<bool, Error> {
+        if self.plan.is_none() {
+            self.plan = Some(super::continuation::plan(self.problem)?);
+        }
+        Ok(matches!(self.plan, Some(Some(_))))
+    }
+
+    /// The continuation, planned now if it was not yet.
+    fn take(mut self) -> Result<Option<super::continuation::ContinuationPlan>, Error> {
+        self.exists()?;
+        Ok(self.plan.flatten())
+    }
+}
+
+/// [`solve_problem`] with a payload continuation needed ([`super::continuation::needed`]) and
 /// [`StallSettings::direct_first`]: the real payloads from the default guess under the stall
 /// watch (a linearly converging SQP, or one that stalls after progress, still goes to the
 /// interior point: [`direct_handover`]); if that does not
-/// succeed, [`solve_with_continuation`] with the time left. The summary counts the iterations
+/// succeed, [`solve_with_continuation`] with the time left. The continuation is planned only
+/// when the attempt needs it ([`LazyPlan`]); without one (`plan` is `None`) the attempt is the
+/// plain [`solve_direct`] and its result is returned. The summary counts the iterations
 /// and the wall time of every stage; the direct attempt's runs come first in `solver.runs`
 /// and are also in `solver.continuation.direct_runs`.
-fn solve_direct_first(
-    problem: LiftProblem,
-    options: SolveOptions,
-    plan: super::continuation::ContinuationPlan,
-) -> Result<OcpResult, Error> {
+fn solve_direct_first(problem: LiftProblem, options: SolveOptions) -> Result<OcpResult, Error> {
     let start = std::time::Instant::now();
-    let direct = solve_direct(problem.clone(), options.clone_settings(), true)?;
+    let mut lazy = LazyPlan::new(&problem);
+    // The start's multipliers matter only if there is no continuation (as in `solve_direct`).
+    let attempt_options =
+        SolveOptions { warm_duals: options.warm_duals.clone(), ..options.clone_settings() };
+    let direct = solve_direct(problem.clone(), attempt_options, Some(&mut lazy))?;
     if direct.success() || direct.summary.status == SolveStatus::TimeLimit {
         return Ok(direct);
     }
+    let Some(plan) = lazy.take()? else {
+        return Ok(direct);
+    };
     let spent = start.elapsed().as_secs_f64();
     if options.log {
         eprintln!(
@@ -235,7 +272,7 @@ fn solve_with_continuation(
     if options.log {
         eprintln!("{note}");
     }
-    let light = solve_direct(plan.light, options.clone_settings(), false)?;
+    let light = solve_direct(plan.light, options.clone_settings(), None)?;
     let spent = start.elapsed().as_secs_f64();
     // The settings need a positive limit: an exhausted one stops the second stage at once.
     // A light stage stopped by the limit leaves none, and neither does a rest shorter than
@@ -270,7 +307,7 @@ fn solve_with_continuation(
             payload_continuation: false,
             ..options
         },
-        false,
+        None,
     )?;
     let s = &mut result.summary;
     s.iterations += light.summary.iterations;
@@ -300,11 +337,11 @@ fn light_iteration_time(light: &OcpResult, spent: f64) -> f64 {
 }
 
 /// [`solve_problem`] from the options' start, without continuation; `attempt`: the direct
-/// attempt of [`solve_direct_first`] (see [`solve_auto`]).
+/// attempt of [`solve_direct_first`], with its continuation (see [`solve_auto`]).
 fn solve_direct(
     problem: LiftProblem,
     options: SolveOptions,
-    attempt: bool,
+    attempt: Option<&mut LazyPlan<'_>>,
 ) -> Result<OcpResult, Error> {
     let size = super::SizeEstimate::of(&problem, options.structured_qp)?;
     if size.is_large() && options.log {
@@ -330,11 +367,13 @@ fn solve_direct(
 /// its iterations, wall time and longest linear solve cover both runs (`solver.runs`). With
 /// `attempt` (the direct attempt before a payload continuation) only a linearly converging SQP
 /// ([`super::auto::LinearRate`]) or one that stalled after progress is handed over
-/// ([`direct_handover`]); a diverging or failed one is returned as it is.
+/// ([`direct_handover`]); a diverging or failed one is returned as it is. An attempt without a
+/// continuation to fall back on (planned here, when the SQP would hand over) is handed over as
+/// without `attempt`.
 fn solve_auto(
     nlp: EulerTranscription,
     options: &SolveOptions,
-    attempt: bool,
+    attempt: Option<&mut LazyPlan<'_>>,
 ) -> Result<OcpResult, Error> {
     let start = std::time::Instant::now();
     let ipm_nlp = nlp.clone();
@@ -342,6 +381,10 @@ fn solve_auto(
     if !handover(sqp.summary.status, options.stall.after_iteration_limit) {
         return Ok(sqp);
     }
+    let attempt = match attempt {
+        Some(plan) => plan.exists()?,
+        None => false,
+    };
     let handover_start = if attempt {
         let best = sqp.sqp.as_ref().map_or(0, |r| r.best_iteration);
         match direct_handover(&options.stall, stop, best) {
@@ -366,7 +409,8 @@ fn solve_auto(
     }
     let mut ipm_settings = options.ipm_settings.clone().unwrap_or_default();
     let (x0, warm_duals) = match handover_start {
-        HandoverStart::Guess => (None, options.warm_duals.clone()),
+        // The direct attempt before a continuation starts without multipliers.
+        HandoverStart::Guess => (None, options.warm_duals.clone().filter(|_| !attempt)),
         HandoverStart::BestIterate => (sqp.sqp.as_ref().map(|r| r.x.clone()), None),
         HandoverStart::BestIterateWarm { mu_init, bound_push } => {
             ipm_settings.mu_init = mu_init;
