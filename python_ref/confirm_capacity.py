@@ -6,16 +6,20 @@ with --variants) whose bracket is resolved, with C = capacity_kg and U = upper_k
 
   just below: `sqp-solve solve PROBLEM --payload-mass C [--variant tree --tree-limits SET]
               --warm-start CAPACITY_DIR/<variant>/trajectory.json`
-              must end `solved`, every tracked frame within the study's target tolerance, a tree
-              plan executable once mapped into actuator space (sqp-solve's own mapping, printed
-              by `solve`), and the plan must pass python_ref/certify.py (Pinocchio: dynamics, loop
-              closures, integration, every imposed limit, start, objective; tracking within the
-              target tolerance);
+              must end `solved`, every tracked frame within the study's target tolerance, the plan
+              executable by the actuators (a tree plan once mapped into actuator space: sqp-solve's
+              own mapping, printed by `solve`; a full-model plan, when the study's judge is
+              `executable`, its default: every actuator of the problem's limits file within its
+              force, speed and stroke limits, imposed by the problem or not, checked here from the
+              plan's joint values, speeds and efforts and the limits file alone), and the plan must
+              pass python_ref/certify.py (Pinocchio: dynamics, loop closures, integration, every
+              imposed limit, start, objective; tracking within the target tolerance);
   just above: the same solve at U (also when the study left U unknown), warm-started from the plan just below
               (for an interior-point plan of the study: from it and its multipliers.json, with
               `--solver ipm --warm-multipliers`, as the study's solves start); must end `solved` (or
               `locally_infeasible`) and not be liftable, for a reason printed here: a frame beyond
-              the target tolerance, or a tree plan that the actuators cannot execute.
+              the target tolerance, or a plan that the actuators cannot execute (which actuator,
+              which limit, by how much).
 
 Prints one line per check and exits 1 if any boundary is not confirmed.
 
@@ -70,22 +74,64 @@ def mapped_executable(stderr: str) -> tuple[bool, str]:
     return line.rstrip().endswith(": executable"), line.strip()
 
 
-def reasons(summary: dict, stderr: str, variant: str, tol: float) -> list[str]:
-    """Why the plan is not liftable (empty: liftable)."""
+# The tolerances of sqp-solve's executability check (src/ocp/compare.rs: 1e-6 relative on forces and
+# speeds, STROKE_TOLERANCE on strokes).
+RATIO_TOL, STROKE_TOL = 1e-6, 1e-7
+
+
+def full_plan_excess(args, out: Path) -> list[str]:
+    """The actuator limits a full-model plan (out/trajectory.json) exceeds, from its joint values,
+    speeds and efforts and the problem's limits file alone: every linear actuator's force, speed and
+    stroke, every serial motor's effort and speed, whether the problem imposes them or not."""
+    sys.path.insert(0, str(HERE))
+    from ocp.problem import read_problem  # the TOML reader only
+
+    p = read_problem(args.problem, args.model_dir, "full", None)
+    with open(out / "trajectory.json", encoding="utf-8") as fh:
+        doc = json.load(fh)
+    names, acts = doc["joint_names"], doc["actuator_names"]
+    col = lambda key, i: [row[i] for row in doc[key]]
+    found = []
+    groups = [(g, g.force, g.speed, (g.stroke, g.offset)) for g in p.limits.linear] + \
+             [(g, g.effort, g.speed, None) for g in p.limits.motor]
+    for g, force, speed, stroke in groups:
+        for n in g.joints:
+            u = max(abs(x) for x in col("u", acts.index(n))) / force
+            if u > 1 + RATIO_TOL:
+                found.append(f"{n} force {u:.5f}x its limit {force:g}")
+            if speed is not None:
+                v = max(abs(x) for x in col("v", names.index(n))) / speed
+                if v > 1 + RATIO_TOL:
+                    found.append(f"{n} speed {v:.5f}x its limit {speed:g}")
+            if stroke is not None:
+                (lo, hi), off = stroke
+                lengths = [x + off for x in col("q", names.index(n))]
+                e = max(max(lo - x, x - hi) for x in lengths)
+                if e > STROKE_TOL:
+                    found.append(f"{n} leaves its stroke by {e * 1e3:.3f} mm")
+    return found
+
+
+def reasons(args, summary: dict, stderr: str, variant: str, tol: float, judge: str, out: Path) -> list[str]:
+    """Why the plan in `out` is not liftable (empty: liftable), judged as the study did (`judge`)."""
     if summary["status"] == "locally_infeasible":
         return ["locally infeasible"]
-    out = [f"{f} ends {e * 1e3:.2f} mm from its target (tolerance {tol * 1e3:.1f} mm)"
-           for f, e in summary["tracking_error"].items() if not e <= tol]
+    found = [f"{f} ends {e * 1e3:.2f} mm from its target (tolerance {tol * 1e3:.1f} mm)"
+             for f, e in summary["tracking_error"].items() if not e <= tol]
     if variant != "full":
         ok, line = mapped_executable(stderr)
         if not ok:
-            out.append(line.removeprefix("mapped into actuator space: "))
-    return out
+            found.append(line.removeprefix("mapped into actuator space: "))
+    elif judge == "executable":
+        found += full_plan_excess(args, out)
+    return found
 
 
 def confirm(args, report: dict, v: dict, work: Path) -> bool:
     name = v["variant"]
     tol = report["target_tolerance_m"]
+    # capacity.json before the `judge` option judged the full model on its imposed limits only.
+    judge = report.get("judge", "imposed")
     c, u = v["capacity_kg"], v["upper_kg"]
     if c is None or u is None:
         print(f"{name}: no bracket ({v['resolution']}); nothing to confirm")
@@ -104,7 +150,7 @@ def confirm(args, report: dict, v: dict, work: Path) -> bool:
               for r in v["solves"])
     mult = mult if ipm and mult.is_file() else None
     s, err = solve(args, name, c, plan, below, mult)
-    why = reasons(s, err, name, tol)
+    why = reasons(args, s, err, name, tol, judge, below)
     good = s["status"] == "solved" and not why
     print(f"{name} just below, {c} kg: {s['status']} in {s['iterations']} iterations, "
           f"target {max(s['tracking_error'].values()) * 1e3:.2f} mm: "
@@ -123,9 +169,9 @@ def confirm(args, report: dict, v: dict, work: Path) -> bool:
         print(r.stdout + r.stderr)
     ok &= r.returncode == 0
     # Above: from the plan just below (the study's own plan and multipliers for the interior point).
-    s, err = solve(args, name, u, plan if mult else below / "trajectory.json", work / f"{name}-above",
-                   mult)
-    why = reasons(s, err, name, tol)
+    above = work / f"{name}-above"
+    s, err = solve(args, name, u, plan if mult else below / "trajectory.json", above, mult)
+    why = reasons(args, s, err, name, tol, judge, above)
     converged = s["status"] in ("solved", "locally_infeasible")
     print(f"{name} just above, {u} kg: {s['status']} in {s['iterations']} iterations: "
           + ("not liftable: " + "; ".join(why) if converged and why else

@@ -1,7 +1,8 @@
-//! The payload capacity study on our hybrid arm: the boundary it reports is confirmed by direct
-//! `sqp-solve solve --payload-mass` runs from the default guess (liftable just below, not
-//! liftable just above, with the reason), its files say the same, an unconverged solve is never
-//! counted as liftable or infeasible, and bad options are rejected before anything is written.
+//! The payload capacity study on our hybrid arm: the boundaries it reports are confirmed by direct
+//! `sqp-solve solve --payload-mass` runs (liftable just below, not liftable just above, with the
+//! reason; the full model's plans checked against the limits file read here), its files say the
+//! same, an unconverged solve is never counted as liftable or infeasible, and bad options are
+//! rejected before anything is written.
 //!
 //! The RH5 confirmation (full model, certified by Pinocchio) is `python_ref/confirm_capacity.py`,
 //! run by `.ci/run`.
@@ -10,8 +11,8 @@ use hybrid_trajopt::io::output::{write_capacity_outputs, OutputDir};
 use hybrid_trajopt::io::problem_file::ProblemFile;
 use hybrid_trajopt::ocp::checks::check_start;
 use hybrid_trajopt::study::{
-    capacity, start_guard_top, with_payload_mass, CapacityOptions, CapacityVariant, Class,
-    MassRange, Reason, Resolution, Verdict, WarmIpm,
+    capacity, start_guard_top, with_payload_mass, CapacityJudge, CapacityOptions, CapacityVariant,
+    Class, MassRange, Reason, Resolution, Verdict, WarmIpm,
 };
 use hybrid_trajopt::{LiftProblem, ProblemOptions, SolveStatus};
 use serde_json::Value;
@@ -162,6 +163,118 @@ fn arm_tree_upper_capacity_is_confirmed_by_direct_solves() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Peak usage of every actuator of the arm's limits file in a full-model plan (trajectory.json),
+/// read from the plan's joint speeds and actuator efforts and the limits file alone (not from the
+/// library's actuator-space evaluation): actuator -> (max |u| / force, max |v| / speed).
+fn full_plan_usage(traj: &Value) -> Vec<(String, f64, f64)> {
+    let text = std::fs::read_to_string(format!("{ROOT}/problems/hybrid_arm_limits.toml")).unwrap();
+    let limits: toml::Value = toml::from_str(&text).unwrap();
+    let names: Vec<&str> =
+        traj["joint_names"].as_array().unwrap().iter().map(|n| n.as_str().unwrap()).collect();
+    let acts: Vec<&str> =
+        traj["actuator_names"].as_array().unwrap().iter().map(|n| n.as_str().unwrap()).collect();
+    let rows = |key: &str| -> Vec<Vec<f64>> {
+        let rows = traj[key].as_array().unwrap().iter();
+        rows.map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()).collect()
+    };
+    let (v, u) = (rows("v"), rows("u"));
+    let mut out = Vec::new();
+    for (group, force_key) in [("linear", "force"), ("motor", "effort")] {
+        for g in limits[group].as_array().unwrap() {
+            let (force, speed) = (g[force_key].as_float().unwrap(), g["speed"].as_float().unwrap());
+            for j in g["joints"].as_array().unwrap() {
+                let j = j.as_str().unwrap();
+                let iv = names.iter().position(|n| *n == j).unwrap();
+                let iu = acts.iter().position(|n| *n == j).unwrap();
+                let peak_v = v.iter().map(|r| r[iv].abs()).fold(0.0, f64::max);
+                let peak_u = u.iter().map(|r| r[iu].abs()).fold(0.0, f64::max);
+                out.push((j.to_string(), peak_u / force, peak_v / speed));
+            }
+        }
+    }
+    out
+}
+
+/// The full arm, judged as the tree plans are (by default): the problem leaves the shoulder
+/// motors' speeds free (`motor_speed = false`), and the study's capacity is where the plan first
+/// turns a motor faster than its speed limit. Direct solves at both ends (from the study's plan
+/// and multipliers, as its solves start) agree, checked on the plans' own speeds and efforts
+/// against the limits file: just below, solved, target reached, every actuator within its force
+/// and speed limits; just above, solved, the named motor beyond its speed limit. With the old
+/// judgement (`imposed`) the same mass above counts as liftable.
+#[test]
+fn arm_full_capacity_is_where_its_plan_stops_being_executable() {
+    let file = ProblemFile::from_file(arm()).unwrap();
+    let base = LiftProblem::builder_from_file(&file, &ProblemOptions::default()).unwrap();
+    let options = CapacityOptions {
+        variants: vec![CapacityVariant::Full],
+        mass_range: MassRange { from: 0.0, to: Some(40.0) },
+        ..CapacityOptions::default()
+    };
+    assert_eq!(options.judge, CapacityJudge::Executable);
+    let report = capacity(&base, &options).unwrap();
+    let v = &report.variants[0];
+    assert_eq!(v.resolution, Resolution::Resolved, "{:#?}", v.solves);
+    let (below, above) = (v.capacity_kg.unwrap(), v.upper_kg.unwrap());
+    assert!(above > below && above - below <= 0.25 + 1e-9, "bracket [{below}, {above}]");
+    let motor = match &v.limited_by[..] {
+        [Reason::SpeedLimit { actuator, ratio }] => {
+            assert!(*ratio > 1.0 + 1e-6, "{ratio}");
+            actuator.clone()
+        }
+        other => panic!("expected a speed limit at {above} kg, got {other:?}"),
+    };
+    assert!(motor.starts_with("shoulder_"), "{motor}: not a serial motor");
+    let dir = temp("full_files");
+    write_capacity_outputs(OutputDir::prepare(&dir).unwrap(), &report).unwrap();
+    let j = read_json(&dir.join("capacity.json"));
+    assert_eq!(j["judge"], "executable");
+    let md = std::fs::read_to_string(dir.join("capacity.md")).unwrap();
+    assert!(md.contains(&format!("{motor} needs")), "{md}");
+
+    let direct = |mass: f64, plan: &Path, mult: &Path, tag: &str| -> (Value, Value) {
+        let out = temp(tag);
+        let (m, o) = (format!("{mass}"), out.display().to_string());
+        let (plan, mult) = (plan.display().to_string(), mult.display().to_string());
+        let problem = arm();
+        let mut args = vec!["solve", &problem, "--payload-mass", &m, "--warm-start", &plan];
+        args.extend(["--solver", "ipm", "--warm-multipliers", &mult, "--ipm", "mu_init=1e-4"]);
+        args.extend(["--ipm", "bound_push=1e-6", "--ipm", "bound_frac=1e-6"]);
+        args.extend(["--quiet", "--out", &o]);
+        let (code, err) = run(&args);
+        assert_eq!(code, 0, "direct solve at {mass} kg: {err}");
+        let r = (read_json(&out.join("summary.json")), read_json(&out.join("trajectory.json")));
+        let _ = std::fs::remove_dir_all(&out);
+        r
+    };
+    let (plan, mult) = (dir.join("full/trajectory.json"), dir.join("full/multipliers.json"));
+    let (s, traj) = direct(below, &plan, &mult, "full_below");
+    assert_eq!(s["status"], "solved");
+    let worst = s["tracking_error"].as_object().unwrap().values().map(|e| e.as_f64().unwrap());
+    assert!(worst.fold(0.0, f64::max) <= 0.005);
+    for (a, force, speed) in full_plan_usage(&traj) {
+        assert!(force <= 1.0 + 1e-6 && speed <= 1.0 + 1e-6, "{below} kg: {a} {force} {speed}");
+    }
+    let (s, traj) = direct(above, &plan, &mult, "full_above");
+    assert_eq!(s["status"], "solved");
+    let usage = full_plan_usage(&traj);
+    let (_, _, speed) = usage.iter().find(|(a, _, _)| *a == motor).unwrap();
+    assert!(*speed > 1.0 + 1e-6, "{above} kg: {motor} at {speed} x its speed limit");
+    let _ = std::fs::remove_dir_all(&dir);
+
+    // The old judgement: the same masses, the full plan on its imposed limits only.
+    let imposed = CapacityOptions {
+        judge: CapacityJudge::Imposed,
+        mass_range: MassRange { from: 0.0, to: Some(above) },
+        ..options
+    };
+    let report = capacity(&base, &imposed).unwrap();
+    let v = &report.variants[0];
+    assert_eq!((v.resolution, v.capacity_kg), (Resolution::RangeTop, Some(above)), "{v:#?}");
+    let top = v.solves.iter().find(|r| (r.mass_kg - above).abs() < 1e-9).unwrap();
+    assert_eq!((&top.verdict, top.executable), (&Verdict::Liftable, false));
+}
+
 /// With 3 iterations per solve nothing converges on the full arm (its SQP lift takes 7): every
 /// solve is unknown, none is counted liftable or infeasible, and the study says it found nothing
 /// rather than a capacity. With the default solver choice (`auto`) the first mass is solved by
@@ -219,6 +332,7 @@ fn bad_capacity_options_are_rejected_and_nothing_is_written() {
         (&["--variants", ""], "unknown variant ``"),
         (&["--jobs", "0"], "--jobs: expected at least 1"),
         (&["--max-iter", "0"], "max iter: must be >= 1"),
+        (&["--judge", "sideways"], "invalid value 'sideways' for '--judge"),
     ];
     let problem = arm();
     for (extra, message) in cases {

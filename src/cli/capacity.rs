@@ -9,7 +9,7 @@ use hybrid_trajopt::io::output::{default_dir, write_capacity_outputs, OutputDir}
 use hybrid_trajopt::io::problem_file::ProblemFile;
 use hybrid_trajopt::io::problem_file::ProblemOptions;
 use hybrid_trajopt::study::{
-    capacity_with_progress, CapacityOptions, CapacitySolver, CapacityVariant,
+    capacity_with_progress, CapacityJudge, CapacityOptions, CapacitySolver, CapacityVariant,
 };
 use hybrid_trajopt::{LiftProblem, LiftProblemBuilder};
 use std::path::PathBuf;
@@ -32,6 +32,25 @@ impl From<CapacitySolverArg> for CapacitySolver {
             CapacitySolverArg::Sqp => Self::Sqp,
             CapacitySolverArg::Ipm => Self::Ipm,
             CapacitySolverArg::Auto => Self::Auto,
+        }
+    }
+}
+
+/// `capacity --judge`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum CapacityJudgeArg {
+    /// Every variant's plan must be executable by the actuators (force, speed, stroke of every
+    /// actuator in actuator space, imposed by the problem or not), as `compare` decides.
+    Executable,
+    /// Tree plans as `executable`; the full model's plan only on the limits its problem imposes.
+    Imposed,
+}
+
+impl From<CapacityJudgeArg> for CapacityJudge {
+    fn from(v: CapacityJudgeArg) -> Self {
+        match v {
+            CapacityJudgeArg::Executable => Self::Executable,
+            CapacityJudgeArg::Imposed => Self::Imposed,
         }
     }
 }
@@ -62,6 +81,12 @@ pub struct CapacityCommand {
     /// (default 5; `solve --target-tolerance` is in m).
     #[arg(long)]
     target_tolerance: Option<f64>,
+    /// What makes a solved plan liftable besides the targets: `executable` (default: every
+    /// variant's plan, the full model's included, within every actuator's force, speed and
+    /// stroke limits in actuator space, as `compare` decides) or `imposed` (the full model's
+    /// plan on the limits its problem imposes only; tree plans as `executable`).
+    #[arg(long, value_enum)]
+    judge: Option<CapacityJudgeArg>,
     /// Variants solved at the same time (default: as many as cores, at most one per variant).
     #[arg(long)]
     jobs: Option<usize>,
@@ -123,6 +148,9 @@ impl CapacityCommand {
                 );
             }
             o.target_tolerance = t * 1e-3;
+        }
+        if let Some(j) = self.judge {
+            o.judge = j.into();
         }
         match self.jobs {
             Some(0) => bail!("--jobs: expected at least 1"),

@@ -7,7 +7,8 @@
 //! solve; [`super::output::write_capacity_outputs`] writes the files.
 
 use crate::study::{
-    CapacityPlan, CapacityReport, Class, Resolution, SolveRecord, VariantCapacity, Verdict,
+    CapacityJudge, CapacityPlan, CapacityReport, Class, Resolution, SolveRecord, VariantCapacity,
+    Verdict,
 };
 use std::fmt::Write;
 
@@ -69,7 +70,7 @@ pub fn progress_line(r: &SolveRecord) -> String {
         format!("{m:.2} kg{}", if r.warm_multipliers { " (with multipliers)" } else { "" })
     });
     format!(
-        "capacity {:<11} #{:<2} {:<11} {:>7.2} kg from {from}: {} {} it {:.1} s, target {:.2} mm, violation {:.1e}, peak force {:.3} ({}) -> {}; bracket [{}, {}]",
+        "capacity {:<11} #{:<2} {:<11} {:>7.2} kg from {from}: {} {} it {:.1} s, target {:.2} mm, violation {:.1e}, peak force {:.3} ({}), speed {:.3} ({}) -> {}; bracket [{}, {}]",
         r.variant.name(),
         r.solve,
         format!("{:?}", r.phase).to_lowercase(),
@@ -81,6 +82,8 @@ pub fn progress_line(r: &SolveRecord) -> String {
         r.max_violation,
         r.peak_force_ratio,
         r.peak_force_actuator,
+        r.peak_speed_ratio,
+        r.peak_speed_actuator,
         verdict_text(&r.verdict),
         kg(r.bracket_liftable_kg),
         kg(r.bracket_upper_kg),
@@ -103,10 +106,20 @@ pub fn capacity_markdown(report: &CapacityReport) -> String {
         Some(to) => format!("{:.2} to {to:.2} kg", report.mass_range.from),
         None => format!("from {:.2} kg up", report.mass_range.from),
     };
+    let executable = match report.judge {
+        CapacityJudge::Executable => {
+            "every actuator within its force, speed and stroke limits in actuator space, imposed \
+             or not (judge `executable`)"
+        }
+        CapacityJudge::Imposed => {
+            "a tree plan executable in actuator space, a full-model plan within the limits its \
+             problem imposes only (judge `imposed`)"
+        }
+    };
     let _ = writeln!(
         s,
         "Payload capacity for `{}` (every payload of {} gets the mass; liftable: solved, targets \
-         within {:.1} mm, executable in actuator space; masses {range}, tolerance {:.2} kg; solver \
+         within {:.1} mm, {executable}; masses {range}, tolerance {:.2} kg; solver \
          {}, at most {} iterations per solve; {} solves in {:.0} s on {} threads)\n",
         report.problem,
         report.payload_frames.join(", "),

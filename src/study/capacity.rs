@@ -7,11 +7,15 @@
 //! searches the largest mass that is **liftable**:
 //! - the solve ends `solved`;
 //! - every tracked frame ends within [`CapacityOptions::target_tolerance`] of its target;
-//! - for the tree abstraction, the plan is executable: mapped into actuator space through the
-//!   loop kinematics (as [`crate::ocp::compare::evaluate`] decides), every actuator stays within
-//!   its force, speed and stroke limits. A full-model plan meets the limits its problem imposes by
-//!   construction; its actuator usage is recorded all the same (a limit the problem leaves free,
-//!   such as motor speeds with `motor_speed = false`, can show a ratio above 1 there).
+//! - the plan is executable: in actuator space (a tree plan mapped through the loop kinematics,
+//!   as [`crate::ocp::compare::evaluate`] decides and `sqp-solve compare` prints), every
+//!   actuator of the limits file stays within its force, speed and stroke limits, whether the
+//!   problem imposes them or not. This holds for every variant by default
+//!   ([`CapacityJudge::Executable`]): a full-model plan meets the limits its problem imposes by
+//!   construction, but not one it leaves free (the RH5 lift, as the paper's task, leaves the
+//!   serial motors' speeds free, `motor_speed = false`). With [`CapacityJudge::Imposed`]
+//!   ([`CapacityOptions::judge`]) only tree plans are checked, and the full model's capacity is
+//!   the reach of its problem's constraints (its actuator usage is recorded all the same).
 //!
 //! A solve that ends `locally_infeasible` is not liftable (the reason says so); any other status
 //! (iteration or time limit, acceptable tolerances only, a failed line search) is **unknown**: the
@@ -44,7 +48,9 @@
 //! oversubscribed. Variants are handed out by a counter, not as rayon jobs, so a worker waiting
 //! inside a solve never picks up a whole other search (which would inflate its solve's wall time).
 
-use super::capacity_options::{CapacityOptions, CapacitySolver, CapacityVariant, WarmIpm};
+use super::capacity_options::{
+    CapacityJudge, CapacityOptions, CapacitySolver, CapacityVariant, WarmIpm,
+};
 use super::capacity_records::{
     CapacityPlan, CapacityReport, FirstAttempt, Reason, Saturation, SolveRecord, VariantCapacity,
     Verdict,
@@ -53,7 +59,7 @@ use super::capacity_search::{grid, Attempt, Bracket, Next, Phase, Search, Search
 use super::StudyError;
 use crate::ipm::{IpmSettings, WarmDuals};
 use crate::ocp::checks::MAX_STATIC_RATIO;
-use crate::ocp::compare::{evaluate, ComparisonRow, STROKE_TOLERANCE};
+use crate::ocp::compare::{actuator_plan, evaluate, ComparisonRow, STROKE_TOLERANCE};
 use crate::ocp::continuation::hold_scale;
 use crate::ocp::{
     problem_settings, solve_problem, LiftProblem, LiftProblemBuilder, NlpSolver, OcpResult,
@@ -149,6 +155,7 @@ pub fn capacity_with_progress(
         mass_range: options.mass_range,
         tolerance_kg: options.tolerance,
         target_tolerance_m: options.target_tolerance,
+        judge: options.judge,
         max_iter: options.max_iter,
         solver: options.solver,
         max_time_s: options.max_time,
@@ -229,6 +236,7 @@ struct VariantStudy {
     sqp_watch_iter: usize,
     search: SearchSettings,
     target_tolerance: f64,
+    judge: CapacityJudge,
     /// The start guard's largest mass ([`start_guard_top`]) when it is below the range's top.
     guard_top: Option<f64>,
 }
@@ -338,6 +346,7 @@ impl VariantStudy {
                 max_solves: options.max_solves,
             },
             target_tolerance: options.target_tolerance,
+            judge: options.judge,
             guard_top: guard_top.filter(|&g| g < options.top()),
         })
     }
@@ -445,8 +454,12 @@ impl VariantStudy {
             _ => NlpSolver::Sqp,
         };
         let row = evaluate(&problem, &result)?;
-        let tree = self.variant != CapacityVariant::Full;
-        let verdict = judge(&result.summary, &row, self.target_tolerance, tree);
+        let executability = self.judge.checks_executability(self.variant);
+        let verdict = judge(&result.summary, &row, self.target_tolerance, executability);
+        let free_limit_ratio = match self.variant {
+            CapacityVariant::Full => free_limit_usage(&problem, &result.trajectory)?,
+            _ => None,
+        };
         let s = &result.summary;
         let saturated = s
             .actuators
@@ -476,6 +489,7 @@ impl VariantStudy {
             peak_speed_ratio: row.max_speed_ratio,
             peak_speed_actuator: row.max_speed_actuator.clone(),
             stroke_violation_m: row.max_stroke_violation,
+            free_limit_ratio,
             executable: row.executable,
             saturated,
             verdict,
@@ -498,12 +512,20 @@ impl VariantStudy {
 }
 
 impl VariantStudy {
-    /// The usage of the limit that decides a tree plan's liftability: its peak actuator force
-    /// or speed over the limit, mapped into actuator space. `None` for the full model, whose
-    /// plans meet the actuator limits by construction (its peak usage stays at 1).
+    /// The usage of the limit that decides a plan's liftability (the search's margin: at most 1
+    /// when executable): a tree plan's peak actuator force or speed over the limit, mapped into
+    /// actuator space; a full-model plan's peak usage of the limits its problem leaves free
+    /// ([`SolveRecord::free_limit_ratio`]; the imposed ones stay at 1 at most by construction),
+    /// if they count ([`CapacityJudge::checks_executability`]). `None` otherwise.
     fn margin(&self, record: &SolveRecord) -> Option<f64> {
-        let m = record.peak_force_ratio.max(record.peak_speed_ratio);
-        (self.variant != CapacityVariant::Full && m.is_finite()).then_some(m)
+        let m = match self.variant {
+            CapacityVariant::Full if self.judge.checks_executability(self.variant) => {
+                record.free_limit_ratio?
+            }
+            CapacityVariant::Full => return None,
+            _ => record.peak_force_ratio.max(record.peak_speed_ratio),
+        };
+        m.is_finite().then_some(m)
     }
 
     /// The longest step (kg) an interior-point solve with multipliers takes from a solved
@@ -592,8 +614,13 @@ impl VariantStudy {
 }
 
 /// The verdict on a solve (see the module documentation); `row` is its evaluation in actuator
-/// space, and executability counts for tree plans (`tree`) only.
-pub fn judge(summary: &Summary, row: &ComparisonRow, target_tolerance: f64, tree: bool) -> Verdict {
+/// space, whose limits count when `executability` ([`CapacityJudge::checks_executability`]).
+pub fn judge(
+    summary: &Summary,
+    row: &ComparisonRow,
+    target_tolerance: f64,
+    executability: bool,
+) -> Verdict {
     match summary.status {
         SolveStatus::Solved => {}
         SolveStatus::LocallyInfeasible => {
@@ -608,7 +635,7 @@ pub fn judge(summary: &Summary, row: &ComparisonRow, target_tolerance: f64, tree
         .map(|(f, &e)| Reason::TargetMissed { frame: f.clone(), error_m: e })
         .collect();
     // The limits one by one (`row.executable` in reasons), with `row.executable`'s tolerances.
-    if tree {
+    if executability {
         if row.max_force_ratio > 1.0 + 1e-6 {
             reasons.push(Reason::ForceLimit {
                 actuator: row.max_force_actuator.clone(),
@@ -630,6 +657,48 @@ pub fn judge(summary: &Summary, row: &ComparisonRow, target_tolerance: f64, tree
     } else {
         Verdict::NotLiftable { reasons }
     }
+}
+
+/// The peak usage of the actuator limits that the full-model `problem` leaves free: max |u| /
+/// force limit and max |v| / speed limit (the plan's knots and intervals) over the actuators of
+/// the limits file whose bound in the problem is absent or looser than the limit (a serial
+/// motor's speed with `motor_speed = false`, ...). `None` when the problem imposes every force
+/// and speed limit, or for a tree problem. (Strokes are lengths, not ratios: they count in the
+/// verdict, not here.)
+pub fn free_limit_usage(
+    problem: &LiftProblem,
+    trajectory: &Trajectory,
+) -> Result<Option<f64>, Error> {
+    if problem.variant != crate::ocp::VariantKind::Full {
+        return Ok(None);
+    }
+    let Some(limits) = problem.actuator_limits.as_ref() else { return Ok(None) };
+    let plan = actuator_plan(problem, trajectory)?;
+    let b = &problem.bounds;
+    // A bound within 1e-9 relative of the limit imposes it.
+    let looser = |lo: Option<&f64>, hi: Option<&f64>, limit: f64| {
+        let slack = limit * (1.0 + 1e-9);
+        !matches!((lo, hi), (Some(&lo), Some(&hi)) if lo >= -slack && hi <= slack)
+    };
+    // Peak |x_a| / limit over the rows (knots or intervals).
+    let peak = |rows: &[nalgebra::DVector<f64>], a: usize, limit: f64| {
+        rows.iter().filter_map(|x| x.get(a)).fold(0.0, |m: f64, x| m.max(x.abs() / limit))
+    };
+    let mut usage: Option<f64> = None;
+    for (a, &j) in problem.full_model().active_joints().iter().enumerate() {
+        let Some(l) = limits.actuator(j) else { continue };
+        let mut free = Vec::new();
+        if looser(b.v_lower.get(j), b.v_upper.get(j), l.speed) {
+            free.push(peak(&plan.speeds, a, l.speed));
+        }
+        if looser(b.u_lower.get(a), b.u_upper.get(a), l.effort) {
+            free.push(peak(&plan.efforts, a, l.effort));
+        }
+        for r in free {
+            usage = Some(usage.map_or(r, |u| u.max(r)));
+        }
+    }
+    Ok(usage)
 }
 
 /// The starting point of a solve at `mass`: the plan of the nearest converged mass (the lower

@@ -96,6 +96,41 @@ impl CapacitySolver {
     }
 }
 
+/// Which limits decide whether a solved plan is liftable ([`super::judge`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CapacityJudge {
+    /// Every variant's plan, the full model's included, must be executable by the actuators:
+    /// every actuator of the limits file within its force, speed and stroke limits in actuator
+    /// space (a tree plan mapped through the loop kinematics), imposed by the problem or not
+    /// (as [`crate::ocp::compare::evaluate`] decides, the check `sqp-solve compare` prints). The
+    /// default: all variants are judged alike. (The RH5 lift leaves the serial motors' speeds
+    /// free, `motor_speed = false`: its full-model plans above about 76 kg per hand turn the
+    /// shoulder motors faster than their 3.14 rad/s.)
+    #[default]
+    Executable,
+    /// Tree plans as with [`CapacityJudge::Executable`]; a full-model plan only on the limits
+    /// its problem imposes (it meets them by construction: solved and the targets reached is
+    /// liftable), so a limit the problem leaves free does not count. The full model's capacity
+    /// is then the reach of the problem's constraints, not of the robot.
+    Imposed,
+}
+
+impl CapacityJudge {
+    /// `executable` or `imposed`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Executable => "executable",
+            Self::Imposed => "imposed",
+        }
+    }
+
+    /// Whether a solved plan of `variant` must be executable in actuator space to be liftable.
+    pub fn checks_executability(self, variant: CapacityVariant) -> bool {
+        self == Self::Executable || variant != CapacityVariant::Full
+    }
+}
+
 /// How an interior-point solve starts from a neighbouring mass's solution: with its multipliers
 /// ([`crate::ipm::WarmDuals`], from either solver), a small initial barrier and a small push off
 /// the bounds, so that the start stays near that solution (active bounds stay nearly active);
@@ -236,6 +271,9 @@ pub struct CapacityOptions {
     /// Largest final distance of a tracked frame from its target for a liftable plan (m).
     /// Default 0.005.
     pub target_tolerance: f64,
+    /// Which limits decide liftability. Default [`CapacityJudge::Executable`] (every variant's
+    /// plan executable in actuator space).
+    pub judge: CapacityJudge,
     /// Variants solved at the same time; 0: as many as cores, at most one per variant.
     /// Default 0.
     pub jobs: usize,
@@ -279,6 +317,7 @@ impl Default for CapacityOptions {
             mass_range: MassRange::default(),
             tolerance: 0.25,
             target_tolerance: 0.005,
+            judge: CapacityJudge::Executable,
             jobs: 0,
             max_iter: 150,
             solver: CapacitySolver::Auto,

@@ -2,7 +2,7 @@
 //!
 //! The entry point here is [`CapacityReport`]; [`SolveRecord`] is one solve.
 
-use super::capacity_options::{CapacitySolver, CapacityVariant, MassRange};
+use super::capacity_options::{CapacityJudge, CapacitySolver, CapacityVariant, MassRange};
 use super::capacity_search::{Class, Phase, Resolution};
 use crate::ocp::{LiftProblem, SolveStatus, Summary, Trajectory};
 use serde::Serialize;
@@ -150,7 +150,13 @@ pub struct SolveRecord {
     pub peak_speed_actuator: String,
     /// Largest stroke violation (m; 0 within the stroke).
     pub stroke_violation_m: f64,
-    /// Every actuator within its force, speed and stroke limits (counts for tree plans).
+    /// Full model: the peak usage of the actuator force and speed limits its problem leaves
+    /// free ([`super::capacity::free_limit_usage`]; e.g. the serial motors' speeds with
+    /// `motor_speed = false`); `None` for tree plans and when every limit is imposed.
+    pub free_limit_ratio: Option<f64>,
+    /// Every actuator within its force, speed and stroke limits in actuator space, imposed by
+    /// the problem or not (counts for every variant with [`CapacityJudge::Executable`], for tree
+    /// plans only with [`CapacityJudge::Imposed`]).
     pub executable: bool,
     /// Effort bounds active in the plan (the tree's are joint-space torque boxes).
     pub saturated: Vec<Saturation>,
@@ -241,6 +247,9 @@ pub struct CapacityReport {
     pub tolerance_kg: f64,
     /// Target tolerance (m).
     pub target_tolerance_m: f64,
+    /// Which limits decided liftability (`executable`: every variant's plan executable in
+    /// actuator space; `imposed`: the full model's on its problem's limits only).
+    pub judge: CapacityJudge,
     /// Iteration limit per solve.
     pub max_iter: usize,
     /// Solver choice (`sqp`, `ipm` or `auto`).

@@ -13,9 +13,12 @@ pub mod capacity_records;
 pub mod capacity_search;
 
 pub use capacity::{
-    capacity, capacity_with_progress, check_payload_mass, judge, start_guard_top, with_payload_mass,
+    capacity, capacity_with_progress, check_payload_mass, free_limit_usage, judge, start_guard_top,
+    with_payload_mass,
 };
-pub use capacity_options::{CapacityOptions, CapacitySolver, CapacityVariant, MassRange, WarmIpm};
+pub use capacity_options::{
+    CapacityJudge, CapacityOptions, CapacitySolver, CapacityVariant, MassRange, WarmIpm,
+};
 pub use capacity_records::{
     CapacityPlan, CapacityReport, FirstAttempt, Reason, Saturation, SolveRecord, VariantCapacity,
     Verdict,
