@@ -1,12 +1,15 @@
-//! `capacity.svg`: the largest liftable mass per variant as bars, and the peak actuator force /
-//! limit against the payload mass for each variant.
+//! `capacity.svg`: the largest liftable mass per variant as bars, and the peak actuator usage
+//! against the payload mass for each variant: the larger of the peak force / limit and the peak
+//! speed / limit over every actuator, in actuator space (what decides executability, with the
+//! stroke; the full model's forces sit at their limits, so its motor speeds show where it stops).
 //!
 //! The entry point here is [`capacity_svg`]. The figure carries its data: every bar has
 //! `data-variant` and `data-capacity-kg` attributes (`data-at-least="true"` when the search did
 //! not find the upper end), every point of the right panel `data-variant`, `data-mass-kg`,
-//! `data-force-ratio` and `data-verdict`.
+//! `data-force-ratio`, `data-speed-ratio`, `data-usage` (the larger of the two, drawn) and
+//! `data-verdict`.
 
-use crate::study::{CapacityReport, Class, Resolution, VariantCapacity, Verdict};
+use crate::study::{CapacityReport, Class, Resolution, SolveRecord, VariantCapacity, Verdict};
 use std::fmt::Write;
 
 const COLORS: [&str; 4] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd"];
@@ -138,7 +141,7 @@ pub fn capacity_svg(report: &CapacityReport) -> String {
         report.target_tolerance_m * 1e3
     );
     bars(&mut s, report);
-    force_panel(&mut s, report);
+    usage_panel(&mut s, report);
     s.push_str("</svg>\n");
     s
 }
@@ -184,11 +187,16 @@ fn bars(s: &mut String, report: &CapacityReport) {
     );
 }
 
-fn force_panel(s: &mut String, report: &CapacityReport) {
+/// The usage drawn for a solve: max(peak force / limit, peak speed / limit).
+fn usage(r: &SolveRecord) -> f64 {
+    r.peak_force_ratio.max(r.peak_speed_ratio)
+}
+
+fn usage_panel(s: &mut String, report: &CapacityReport) {
     let points: Vec<(f64, f64)> = report
         .variants
         .iter()
-        .flat_map(|v| v.solves.iter().map(|r| (r.mass_kg, r.peak_force_ratio)))
+        .flat_map(|v| v.solves.iter().map(|r| (r.mass_kg, usage(r))))
         .filter(|(m, r)| m.is_finite() && r.is_finite())
         .collect();
     let xmax = points.iter().map(|p| p.0).fold(1e-3, f64::max);
@@ -197,9 +205,9 @@ fn force_panel(s: &mut String, report: &CapacityReport) {
     let f = Frame::new(PANEL_W + 10.0, (xmin, 1.04 * xmax), (0.0, 1.1 * ymax));
     f.axes(
         s,
-        "peak actuator force / limit (tree: mapped to actuator space)",
+        "peak actuator force or speed / limit (tree: mapped)",
         "mass per payload (kg)",
-        "max |u| / force limit",
+        "max(|u| / force limit, |v| / speed limit)",
         false,
     );
     let _ = writeln!(
@@ -223,7 +231,7 @@ fn force_panel(s: &mut String, report: &CapacityReport) {
                 "{}{:.2},{:.2}",
                 if d.is_empty() { "M" } else { " L" },
                 f.sx(r.mass_kg),
-                f.sy(r.peak_force_ratio)
+                f.sy(usage(r))
             );
         }
         if !d.is_empty() {
@@ -239,12 +247,14 @@ fn force_panel(s: &mut String, report: &CapacityReport) {
             let dash = if verdict == "unknown" { r#" stroke-dasharray="1,1""# } else { "" };
             let _ = writeln!(
                 s,
-                r#"<circle data-variant="{}" data-mass-kg="{}" data-force-ratio="{}" data-verdict="{verdict}" cx="{:.2}" cy="{:.2}" r="3" fill="{fill}" stroke="{color}"{dash}/>"#,
+                r#"<circle data-variant="{}" data-mass-kg="{}" data-force-ratio="{}" data-speed-ratio="{}" data-usage="{}" data-verdict="{verdict}" cx="{:.2}" cy="{:.2}" r="3" fill="{fill}" stroke="{color}"{dash}/>"#,
                 v.variant.name(),
                 r.mass_kg,
                 r.peak_force_ratio,
+                r.peak_speed_ratio,
+                usage(r),
                 f.sx(r.mass_kg),
-                f.sy(r.peak_force_ratio)
+                f.sy(usage(r))
             );
         }
         let _ = writeln!(

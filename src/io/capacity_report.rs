@@ -69,8 +69,9 @@ pub fn progress_line(r: &SolveRecord) -> String {
     let from = r.warm_start_from_kg.map_or("default guess".into(), |m| {
         format!("{m:.2} kg{}", if r.warm_multipliers { " (with multipliers)" } else { "" })
     });
+    let free = r.free_limit_ratio.map_or(String::new(), |f| format!(", free limits {f:.4}"));
     format!(
-        "capacity {:<11} #{:<2} {:<11} {:>7.2} kg from {from}: {} {} it {:.1} s, target {:.2} mm, violation {:.1e}, peak force {:.3} ({}), speed {:.3} ({}) -> {}; bracket [{}, {}]",
+        "capacity {:<11} #{:<2} {:<11} {:>7.2} kg from {from}: {} {} it {:.1} s, target {:.2} mm, violation {:.1e}, peak force {:.3} ({}), speed {:.3} ({}){free} -> {}; bracket [{}, {}]",
         r.variant.name(),
         r.solve,
         format!("{:?}", r.phase).to_lowercase(),
