@@ -16,7 +16,7 @@
 //! hand-over costs little. Where the limits bind with large multipliers but the SQP still
 //! converges, it converges linearly (RH5 tree-lower: the KKT error falls by 0.2-0.4 per
 //! iteration, 20 iterations); the watch hands it to the interior point once the rate is
-//! measured in the local phase (RH5 tree-lower: 8 SQP + 6 interior-point iterations).
+//! measured in the local phase (RH5 tree-lower: 7 SQP + 6 interior-point iterations).
 //!
 //! With a payload continuation planned ([`super::continuation`]) the real payloads are tried
 //! directly first ([`StallSettings::direct_first`]): the hold-effort ratio does not tell which
@@ -83,7 +83,11 @@ pub struct StallSettings {
 /// point with the exact Hessian converges superlinearly from such an iterate.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LinearRate {
-    /// Iterations over which the rate is measured. Default 3.
+    /// Iterations over which the rate is measured. Default 2 (measured against 3, `sqp-solve
+    /// solve` on the limits bench's problems: the hybrid arm at 150 N 7 SQP + 4 interior-point
+    /// iterations instead of 8 + 4, RH5 tree-lower 7 + 6 instead of 8 + 6, RH5 full at 20, 25 and
+    /// 30 kg per hand 24, 25 and 23 iterations in all instead of 25, 25 and 26; the 15 kg lift,
+    /// 12.5 kg per hand and the arm at 100 and 30 N unchanged; 1: tree-lower 6 + 8).
     pub window: usize,
     /// Smallest factor per iteration that counts as linear. Default 0.1.
     pub rate: f64,
@@ -95,7 +99,7 @@ pub struct LinearRate {
 
 impl Default for LinearRate {
     fn default() -> Self {
-        Self { window: 3, rate: 0.1, remaining: 5.0, objective_change: 1e-2 }
+        Self { window: 2, rate: 0.1, remaining: 5.0, objective_change: 1e-2 }
     }
 }
 
@@ -428,7 +432,8 @@ mod tests {
     #[test]
     fn hands_over_a_linearly_converging_sqp_only() {
         let linear: Vec<f64> = (0..30).map(|k| 1e-2 * 0.3f64.powi(k)).collect();
-        assert_eq!(first_stop(&linear, 1.0), Some((3, StopKind::Linear)));
+        let window = LinearRate::default().window;
+        assert_eq!(first_stop(&linear, 1.0), Some((window, StopKind::Linear)));
         assert_eq!(first_stop(&linear, 0.5), None);
         assert_eq!(first_stop_with(&linear, 1.0, |k| 10.0 * 0.9f64.powi(k as i32)), None);
         // E = 1e6, 1e4, 1e0, 1e-8 (tolerance units): quadratic.
@@ -443,7 +448,9 @@ mod tests {
     #[test]
     fn caps_the_iterations() {
         let sqp = SqpSettings::default();
-        let mut w = StallWatch::new(StallSettings { max_iter: 3, ..Default::default() }, &sqp);
+        // Without the rate test: errors halving with full steps are linear, and it would stop first.
+        let settings = StallSettings { max_iter: 3, linear: None, ..Default::default() };
+        let mut w = StallWatch::new(settings, &sqp);
         let stops: Vec<bool> =
             (0..4).map(|k| w.observe(&row(k, 0.5f64.powi(k as i32))).is_break()).collect();
         assert_eq!(stops, [false, false, false, true]);
