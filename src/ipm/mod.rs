@@ -27,8 +27,11 @@
 //!   accepts a point with `θ ≤ 0.9 θ_R`. Where it stops otherwise (converged at a positive
 //!   violation, line search failed, iteration limit), the certificate is checked explicitly
 //!   ([`IpmInfeasibility`]: the l1 violation's gradient from the restoration multipliers,
-//!   projected on the bounds, below `stationarity_tol`, the rows not relaxed met); the solve
-//!   ends [`IpmStatus::LocallyInfeasible`] only if the check passes.
+//!   projected on the bounds, below `stationarity_tol`, the rows not relaxed met); if it fails
+//!   with the restoration multipliers, it is repeated with least-squares multipliers of the l1
+//!   violation (one factorization), then with the variables near a bound moved onto it
+//!   (`certificate_snap`; rows violated by less than `infeasibility_tol · max(1, ‖c̃‖∞)` count
+//!   as met). The solve ends [`IpmStatus::LocallyInfeasible`] only if a check passes.
 //! - **Scaling:** objective and constraint rows by `min(1, 100 / ‖gradient‖∞)` at the start.
 //! - **Termination:** scaled KKT error `E_0 ≤ tol` with the unscaled violation, dual
 //!   infeasibility and complementarity below their tolerances; the iteration and wall-time

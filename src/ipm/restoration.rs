@@ -22,7 +22,7 @@
 
 #![allow(clippy::needless_range_loop)] // index loops over several parallel vectors
 
-use super::backend::{KktBackend, KktPoint};
+use super::backend::{Inertia, KktBackend, KktDiagonal, KktPoint};
 use super::filter::{Acceptance, Filter, LineSearchPoint};
 use super::solver::{amax, asum, max_step_positive, monotone_next, Run, StepError};
 use super::status::IpmInfeasibility;
@@ -561,17 +561,61 @@ where
     }
 
     /// How the phase ends where it stops (`why`) without returning: `locally_infeasible` if
-    /// the certificate check passes at the iterate, otherwise failed, with the check's figures.
-    fn stopped(&self, st: &State, why: String) -> Restored {
-        let cert = self.infeasibility_certificate(st);
+    /// the certificate check passes at the iterate, with the restoration multipliers or (if
+    /// those fail it) with the least-squares multipliers of [`Self::polished_multipliers`];
+    /// otherwise failed, with the check's figures.
+    fn stopped(&mut self, st: &State, why: String) -> Restored {
+        let mut cert = self.infeasibility_certificate(st);
         let viol = amax(&self.c);
-        let rs = &self.s.restoration;
+        let rs = self.s.restoration.clone();
         let hard = self.hard_violation(st);
-        let proven = viol > rs.infeasibility_tol
-            && cert.violated_rows > 0
-            && hard <= cert.sign_threshold
-            && cert.stationarity <= rs.stationarity_tol;
-        if proven {
+        let candidate =
+            viol > rs.infeasibility_tol && cert.violated_rows > 0 && hard <= rs.infeasibility_tol;
+        if candidate && cert.stationarity > rs.stationarity_tol {
+            match self.polished_multipliers(st) {
+                Ok(y) => {
+                    let polished = self.certificate_with(st, y);
+                    if self.s.print_level > 0 {
+                        let line = format!(
+                            "     infeasibility certificate: projected l1 gradient {:.2e} with the \
+                             restoration multipliers, {:.2e} with least-squares ones",
+                            cert.stationarity, polished.stationarity
+                        );
+                        self.log(&line);
+                    }
+                    if polished.stationarity < cert.stationarity {
+                        cert = polished;
+                    }
+                }
+                Err(e) => {
+                    if self.s.print_level > 0 {
+                        let line =
+                            format!("     least-squares certificate multipliers failed: {e}");
+                        self.log(&line);
+                    }
+                }
+            }
+        }
+        if candidate && cert.stationarity > rs.stationarity_tol {
+            if let Some(snapped) = self.snapped_certificate(st) {
+                if self.s.print_level > 0 {
+                    let line = format!(
+                        "     infeasibility certificate: projected l1 gradient {:.2e} with the \
+                         variables within {:.0e} of a bound moved onto it",
+                        snapped.stationarity, rs.certificate_snap
+                    );
+                    self.log(&line);
+                }
+                if snapped.stationarity <= rs.stationarity_tol {
+                    let viol = amax(&self.c);
+                    return Restored::Infeasible(
+                        self.infeasibility_message(viol, &snapped),
+                        snapped,
+                    );
+                }
+            }
+        }
+        if candidate && cert.stationarity <= rs.stationarity_tol {
             return Restored::Infeasible(self.infeasibility_message(viol, &cert), cert);
         }
         Restored::Failed(format!(
@@ -580,6 +624,142 @@ where
              are not relaxed)",
             cert.stationarity, rs.stationarity_tol, hard
         ))
+    }
+
+    /// The certificate check at the iterate with every variable that lies within
+    /// `certificate_snap · max(1, |bound|)` of a bound toward which the violation's gradient
+    /// `J̃ᵀ y` ([`Self::polished_multipliers`]) pushes it moved onto that bound (the original
+    /// bound, inside the relaxed one by `bound_relax_factor · max(1, |bound|)`; only variables
+    /// that appear in no row kept as an equality, so that those rows stay met): the constraints
+    /// and the Jacobian are evaluated there and the multipliers computed again. An interior
+    /// point stops a little inside its bounds (the slack is about `μ / z`), and there the
+    /// projected gradient is at least that slack; on the bound it is not. The moved point becomes
+    /// the iterate if the check passes there (the rows that are not relaxed still met);
+    /// otherwise the iterate is left as it was. `None` if nothing moves or a step fails.
+    fn snapped_certificate(&mut self, st: &State) -> Option<IpmInfeasibility> {
+        let snap = self.s.restoration.certificate_snap;
+        // The original bound: the solver's bounds are relaxed by this (its slack stays > 0).
+        let relax = self.s.bound_relax_factor.max(1e-12);
+        let y = self.polished_multipliers(st).ok()?;
+        let r = self.jt_mul(&y);
+        let mut hard = vec![true; self.m];
+        for &i in &st.rows {
+            hard[i] = false;
+        }
+        let in_hard_rows = self.columns_of_rows(&hard);
+        let mut x = self.x.clone();
+        let mut moved = 0usize;
+        for i in (0..self.n).filter(|&i| !in_hard_rows[i]) {
+            let lo = self.bounds.lo[i];
+            let hi = self.bounds.hi[i];
+            let (lo_scale, hi_scale) = (lo.abs().max(1.0), hi.abs().max(1.0));
+            if self.bounds.has_lo[i] && r[i] > 0.0 && x[i] - lo <= snap * lo_scale {
+                x[i] = x[i].min(lo + relax * lo_scale);
+                moved += 1;
+            } else if self.bounds.has_hi[i] && r[i] < 0.0 && hi - x[i] <= snap * hi_scale {
+                x[i] = x[i].max(hi - relax * hi_scale);
+                moved += 1;
+            }
+        }
+        if moved == 0 {
+            return None;
+        }
+        let saved = (self.x.clone(), self.f, self.c.clone(), self.grad.clone(), self.jac.clone());
+        let (f, c) = self.eval_fc(&x)?;
+        self.x = x;
+        self.f = f;
+        self.c = c;
+        let cert = match self.eval_derivatives() {
+            Ok(()) => self.polished_multipliers(st).ok().map(|y| self.certificate_with(st, y)),
+            Err(_) => None,
+        };
+        let rs = &self.s.restoration;
+        let kept = cert.filter(|c| {
+            c.stationarity <= rs.stationarity_tol
+                && c.violated_rows > 0
+                && amax(&self.c) > rs.infeasibility_tol
+                && self.hard_violation(st) <= rs.infeasibility_tol
+        });
+        if kept.is_none() {
+            (self.x, self.f, self.c, self.grad, self.jac) = saved;
+            return cert;
+        }
+        kept
+    }
+
+    /// Multipliers `y` of the l1 violation's subgradient by least squares at the iterate (one
+    /// factorization of the KKT matrix, no Hessian): `y_i = sign(c̃_i)` fixed on the relaxed rows
+    /// violated by more than [`Self::sign_threshold`], and the others
+    /// `argmin ‖J̃_Vᵀ sign(c̃_V) + J̃_Fᵀ y_F‖²_{Σ⁻¹}` with `Σ = I + Z_l S_l⁻¹ + Z_u S_u⁻¹` from the
+    /// restoration's bound multipliers (so the gradient entries of variables held at a bound
+    /// weigh little). The violated rows' multipliers are held near 0 in that system by a large
+    /// diagonal `R` on their rows (`1e8`; `1e-10` on the other relaxed rows). At a stationary point of the violation whose restoration
+    /// multipliers are still off (the barrier and proximal terms at `μ_R > 0`, or a line
+    /// search stuck in rounding), these satisfy the check that the restoration's do not.
+    fn polished_multipliers(&mut self, st: &State) -> Result<Vec<f64>, StepError> {
+        const FIXED_ROW_DIAGONAL: f64 = 1e8;
+        // On the other relaxed rows (a structured backend needs R > 0 on every relaxed row).
+        const FREE_ROW_DIAGONAL: f64 = 1e-10;
+        let threshold = self.sign_threshold();
+        let mut sign = vec![0.0; self.m];
+        let mut rdiag = vec![0.0; self.m];
+        for &i in &st.rows {
+            if self.c[i].abs() > threshold {
+                sign[i] = self.c[i].signum();
+                rdiag[i] = FIXED_ROW_DIAGONAL;
+            } else {
+                rdiag[i] = FREE_ROW_DIAGONAL;
+            }
+        }
+        let t = Instant::now();
+        let zero = vec![0.0; self.m];
+        let point = KktPoint {
+            x: &self.x,
+            jacobian: &self.jac,
+            obj_factor: 0.0,
+            lambda: &zero,
+            hessian: false,
+        };
+        self.backend.update(self.nlp, &point)?;
+        self.timing.kkt_update += t.elapsed().as_secs_f64();
+        let (sl, su) = self.bounds.slacks(&self.x);
+        let sigma: Vec<f64> = (0..self.n)
+            .map(|i| {
+                let mut v = 1.0;
+                if self.bounds.has_lo[i] {
+                    v += st.zl[i] / sl[i];
+                }
+                if self.bounds.has_hi[i] {
+                    v += st.zu[i] / su[i];
+                }
+                v
+            })
+            .collect();
+        let t = Instant::now();
+        let inertia = self.backend.factor(&KktDiagonal {
+            sigma: &sigma,
+            delta_w: 0.0,
+            rows: Some(&rdiag),
+            curvature: 1.0,
+        })?;
+        self.counts.factorizations += 1;
+        let seconds = t.elapsed().as_secs_f64();
+        self.timing.factorization += seconds;
+        if inertia != Inertia::Correct {
+            return Err(StepError::Failed(
+                "the least-squares system of the certificate has the wrong inertia".into(),
+            ));
+        }
+        let rx = self.jt_mul(&sign);
+        let t_solve = Instant::now();
+        let (_, mut y) = self.solve_kkt(&rx, &zero)?;
+        self.note_linear_solve(seconds + t_solve.elapsed().as_secs_f64());
+        for &i in &st.rows {
+            if sign[i] != 0.0 {
+                y[i] = sign[i];
+            }
+        }
+        Ok(y)
     }
 
     /// Max scaled violation of the rows the restoration phase keeps as equalities.
@@ -591,16 +771,32 @@ where
         (0..self.m).filter(|&i| !relaxed[i]).fold(0.0f64, |a, i| a.max(self.c[i].abs()))
     }
 
+    /// The scaled residual above which a relaxed row counts as violated in the certificate:
+    /// `infeasibility_tol · max(1, ‖c̃‖∞)`. Relative, because an interior point approaches a
+    /// least-violation point with the rows that are met there still violated by a small
+    /// fraction of the largest violation (the l1 gradient's sign on such a row is not yet its
+    /// sign at the limit); those rows are treated as met (multiplier in `[−1, 1]`).
+    fn sign_threshold(&self) -> f64 {
+        self.s.restoration.infeasibility_tol * amax(&self.c).max(1.0)
+    }
+
     /// The explicit check of local infeasibility at the current iterate
-    /// ([`IpmInfeasibility`]): `y = λ_R / ρ`, set to `sign(c̃_i)` on the relaxed rows violated
-    /// by more than `infeasibility_tol` and clipped to `[−1, 1]` on the other relaxed rows
-    /// (so `y` is a valid subgradient multiplier of the l1 violation), then
-    /// `‖x − P(x − J̃ᵀ y)‖∞`. One Jacobian product; no factorization.
+    /// ([`IpmInfeasibility`]) with the restoration multipliers: `y = λ_R / ρ`, then
+    /// [`Self::certificate_with`].
     fn infeasibility_certificate(&self, st: &State) -> IpmInfeasibility {
+        let rho = self.s.restoration.rho;
+        let y: Vec<f64> = st.lam.iter().map(|l| l / rho).collect();
+        self.certificate_with(st, y)
+    }
+
+    /// The explicit check of local infeasibility at the current iterate with multipliers `y`:
+    /// set to `sign(c̃_i)` on the relaxed rows violated by more than [`Self::sign_threshold`] and
+    /// clipped to `[−1, 1]` on the other relaxed rows (so `y` is a valid subgradient multiplier
+    /// of the l1 violation), then `‖x − P(x − J̃ᵀ y)‖∞`. One Jacobian product; no
+    /// factorization.
+    fn certificate_with(&self, st: &State, mut y: Vec<f64>) -> IpmInfeasibility {
         let rs = &self.s.restoration;
-        let rho = rs.rho;
-        let threshold = rs.infeasibility_tol;
-        let mut y: Vec<f64> = st.lam.iter().map(|l| l / rho).collect();
+        let threshold = self.sign_threshold();
         let mut violated_rows = 0usize;
         for &i in &st.rows {
             if self.c[i].abs() > threshold {

@@ -116,13 +116,19 @@ pub struct RestorationSettings {
     pub max_iter: usize,
     /// The problem is declared locally infeasible when the restoration phase converges (its
     /// barrier error below `tol`) at a violation above `infeasibility_tol` (scaled, ∞-norm).
-    /// Default `1e-6`.
+    /// In the certificate check, a relaxed row counts as violated (its multiplier fixed to the
+    /// sign of its residual) above `infeasibility_tol · max(1, ‖c̃‖∞)`. Default `1e-6`.
     pub infeasibility_tol: f64,
     /// ... and only if the explicit check of the certificate passes: the projected l1
     /// gradient of the violation ([`crate::ipm::IpmInfeasibility::stationarity`]) is at most
     /// this. The same check runs where the restoration phase stops without converging; if it
     /// passes there, the end is `locally_infeasible` too. Default `1e-6`.
     pub stationarity_tol: f64,
+    /// Where the check fails at the iterate, it is repeated with the variables that lie within
+    /// `certificate_snap · max(1, |bound|)` of a bound (toward which the violation's gradient
+    /// pushes them) moved onto it, and the least-squares multipliers of the l1 violation there
+    /// (see [`crate::ipm`]). Default `1e-4`.
+    pub certificate_snap: f64,
 }
 
 impl Default for RestorationSettings {
@@ -133,6 +139,7 @@ impl Default for RestorationSettings {
             max_iter: 300,
             infeasibility_tol: 1e-6,
             stationarity_tol: 1e-6,
+            certificate_snap: 1e-4,
         }
     }
 }
@@ -304,6 +311,7 @@ impl IpmSettings {
             ("restoration.rho", rs.rho),
             ("restoration.infeasibility_tol", rs.infeasibility_tol),
             ("restoration.stationarity_tol", rs.stationarity_tol),
+            ("restoration.certificate_snap", rs.certificate_snap),
         ] {
             check(f, v, v.is_finite() && v > 0.0, "finite and > 0")?;
         }

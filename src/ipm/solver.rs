@@ -515,6 +515,17 @@ where
         out
     }
 
+    /// The variables that appear (structurally) in at least one of the rows marked in `rows`.
+    pub fn columns_of_rows(&self, rows: &[bool]) -> Vec<bool> {
+        let mut out = vec![false; self.n];
+        for (&r, &c) in self.jrows.iter().zip(&self.jcols) {
+            if rows[r] {
+                out[c] = true;
+            }
+        }
+        out
+    }
+
     /// Multipliers for the problem's unscaled constraints, scaled objective (for the Hessian).
     pub fn hessian_multipliers(&self, lam: &[f64]) -> Vec<f64> {
         lam.iter().zip(&self.sc).map(|(l, s)| l * s).collect()
