@@ -381,7 +381,13 @@ fn solve_auto(
     if !handover(sqp.summary.status, options.stall.after_iteration_limit) {
         return Ok(sqp);
     }
+    // A linearly converging attempt goes over from `stall.start` with or without a
+    // continuation to fall back on (unless that start takes the caller's multipliers, which
+    // the attempt does not): then the continuation is not planned.
+    let same_start = stop == Some(StopKind::Linear)
+        && (options.warm_duals.is_none() || options.stall.start != HandoverStart::Guess);
     let attempt = match attempt {
+        Some(_) if same_start => true,
         Some(plan) => plan.exists()?,
         None => false,
     };
