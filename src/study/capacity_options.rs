@@ -105,8 +105,8 @@ pub enum CapacityJudge {
     /// space (a tree plan mapped through the loop kinematics), imposed by the problem or not
     /// (as [`crate::ocp::compare::evaluate`] decides, the check `sqp-solve compare` prints). The
     /// default: all variants are judged alike. (The RH5 lift leaves the serial motors' speeds
-    /// free, `motor_speed = false`: its full-model plans above about 76 kg per hand turn the
-    /// shoulder motors faster than their 3.14 rad/s.)
+    /// free, `motor_speed = false`: its full-model plans from about 78.7 kg per hand on turn
+    /// the shoulder motors faster than their 3.14 rad/s, ALShoulder3 1.0004x at 78.73 kg.)
     #[default]
     Executable,
     /// Tree plans as with [`CapacityJudge::Executable`]; a full-model plan only on the limits
